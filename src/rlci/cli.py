@@ -164,9 +164,157 @@ def _add_interval(commands: argparse._SubParsersAction[_Parser]) -> None:
     parser.set_defaults(handler=_cmd_interval)
 
 
+# --------------------------------------------------------------------------- experiments
+
+
+def _set_arg(text: str) -> tuple[str, str]:
+    """``key=value`` from ``--set`` (the value is parsed later, by the experiment)."""
+    key, sep, value = text.partition("=")
+    if not sep or not key.strip():
+        raise argparse.ArgumentTypeError(f"must be key=value; got {text!r}")
+    return key.strip(), value.strip()
+
+
+def _positive_int(text: str) -> int:
+    """A positive integer argument."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a positive integer; got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer; got {text!r}")
+    return value
+
+
+def _seed_arg(text: str) -> int:
+    """A non-negative integer seed."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a non-negative integer; got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be a non-negative integer; got {text!r}")
+    return value
+
+
+def _add_out(parser: _Parser) -> None:
+    """The --out option."""
+    parser.add_argument("--out", default="rlci-results", metavar="DIR",
+                        help="output folder holding results.sqlite (default: rlci-results)")
+
+
+def _add_execution(parser: _Parser) -> None:
+    """--workers | --scheduler, --seed and --quiet."""
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=_positive_int, default=None, metavar="N",
+                       help="local worker processes (default: the number of cores; "
+                            "1 runs in this process)")
+    where.add_argument("--scheduler", default=None, metavar="ADDR",
+                       help="Dask scheduler address, e.g. tcp://HOST:8786 (cluster extra)")
+    parser.add_argument("--seed", type=_seed_arg, default=None, metavar="S",
+                        help="root seed (default: the experiment's own)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _unreachable(err: Exception) -> UsageError:
+    """An unreachable scheduler is bad input: one line, exit status 2."""
+    return UsageError(str(err))
+
+
+def _recorded_args(args: argparse.Namespace) -> list[str]:
+    """The parsed arguments as ``key=value`` strings, recorded with the run's session."""
+    return [f"{key}={value!r}" for key, value in sorted(vars(args).items()) if key != "handler"]
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    """``rlci run``: see :func:`rlci.experiments.commands.run_command`."""
+    from rlci.experiments.commands import run_command
+    from rlci.experiments.executors import SchedulerUnreachable
+
+    overrides = dict(args.set or [])
+    try:
+        return run_command(args.experiment, quick=args.quick, runs=args.runs, out=args.out,
+                           workers=args.workers, scheduler=args.scheduler, seed=args.seed,
+                           overrides=overrides, quiet=args.quiet, argv=_recorded_args(args))
+    except SchedulerUnreachable as err:
+        raise _unreachable(err) from None
+
+
+def _add_run(commands: argparse._SubParsersAction[_Parser]) -> None:
+    from rlci.experiments.registry import EXPERIMENTS
+
+    parser = commands.add_parser(
+        "run",
+        help="run (or resume) one experiment into DIR/results.sqlite",
+        description="Run the jobs of one experiment that are not yet in DIR/results.sqlite "
+                    "(a rerun resumes). Experiments: " + ", ".join(EXPERIMENTS) + ".",
+    )
+    parser.add_argument("experiment", metavar="EXPERIMENT", help="experiment name")
+    parser.add_argument("--quick", action="store_true", help="the quick variant (fewer runs)")
+    parser.add_argument("--runs", type=_positive_int, default=None, metavar="N",
+                        help="independent runs per setting (default: the experiment's, 30)")
+    parser.add_argument("--set", action="append", type=_set_arg, metavar="KEY=VALUE",
+                        help="override a parameter (repeatable), e.g. --set episodes=100")
+    _add_out(parser)
+    _add_execution(parser)
+    parser.set_defaults(handler=_cmd_run)
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    """``rlci report``: see :func:`rlci.experiments.commands.report_command`."""
+    from rlci.experiments.commands import report_command
+
+    try:
+        return report_command(out=args.out)
+    except FileNotFoundError as err:
+        raise UsageError(str(err)) from None
+
+
+def _add_report(commands: argparse._SubParsersAction[_Parser]) -> None:
+    parser = commands.add_parser(
+        "report",
+        help="write DIR/report.md, figures and summary.json from DIR/results.sqlite",
+        description="Write the report (markdown, PNG figures, summary.json) from the results "
+                    "database only; nothing is rerun.",
+    )
+    _add_out(parser)
+    parser.set_defaults(handler=_cmd_report)
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    """``rlci reproduce``: see :func:`rlci.experiments.commands.reproduce_command`."""
+    from rlci.experiments.commands import reproduce_command
+    from rlci.experiments.executors import SchedulerUnreachable
+
+    try:
+        return reproduce_command(quick=args.quick, out=args.out, workers=args.workers,
+                                 scheduler=args.scheduler, seed=args.seed, quiet=args.quiet,
+                                 argv=_recorded_args(args))
+    except SchedulerUnreachable as err:
+        raise _unreachable(err) from None
+
+
+def _add_reproduce(commands: argparse._SubParsersAction[_Parser]) -> None:
+    parser = commands.add_parser(
+        "reproduce",
+        help="run every experiment of the paper, then write the report",
+        description="Run (or resume) every experiment of the paper and the coverage study "
+                    "into DIR/results.sqlite, then write DIR/report.md.",
+    )
+    parser.add_argument("--quick", action="store_true", help="the quick variants (minutes)")
+    _add_out(parser)
+    _add_execution(parser)
+    parser.set_defaults(handler=_cmd_reproduce)
+
+
 # --------------------------------------------------------------------------- main
 
-COMMANDS: list[Callable[[argparse._SubParsersAction[_Parser]], None]] = [_add_interval]
+COMMANDS: list[Callable[[argparse._SubParsersAction[_Parser]], None]] = [
+    _add_interval,
+    _add_run,
+    _add_report,
+    _add_reproduce,
+]
 """Functions that each add one sub-command to the parser."""
 
 

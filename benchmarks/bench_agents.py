@@ -1,0 +1,97 @@
+"""Environment steps per second of batched Sarsa(lambda) agents on rlci/FlashingGoal-v0.
+
+A script, not a test: it prints one line per agent, the env steps of all R runs together
+divided by wall-clock time, for the epsilon-greedy, normal-UCB and bootstrap-UCB (w = 100,
+B = 1000, the paper's basic interval) agents with tile coding (10 tilings of 10 x 10 tiles,
+4 actions: R * A * T = 1,200 per-weight bound queries per batch step at R = 30), and the
+vector env alone with random actions for reference. Figures on a shared machine are
+pessimistic; run it two or three times and keep the best.
+
+    python benchmarks/bench_agents.py [--runs 30] [--seconds 20] [--lam 0.9] [--profile]
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import pstats
+import time
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import rlci  # noqa: F401 - registers the tasks
+from rlci.agents import BootstrapUCB, EpsilonGreedy, NormalUCB, SarsaLambda, train
+
+ENV_ID = "rlci/FlashingGoal-v0"
+
+
+def make_env(runs: int) -> gym.vector.VectorEnv:
+    return gym.make_vec(ENV_ID, num_envs=runs, vectorization_mode="vector_entry_point")
+
+
+def env_only(runs: int, seconds: float) -> float:
+    """Steps/s of the vector env with uniformly random actions."""
+    env = make_env(runs)
+    env.reset(seed=list(range(runs)))
+    rng = np.random.default_rng(0)
+    steps, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        for _ in range(100):
+            env.step(rng.integers(0, 4, runs))
+        steps += 100 * runs
+    return steps / (time.perf_counter() - start)
+
+
+def agent_rate(policy: Any, runs: int, seconds: float, lam: float, episodes: int) -> tuple[
+        float, int, int]:
+    """Steps/s of ``train`` for ``policy``: batches of episodes until ``seconds`` have passed."""
+    env = make_env(runs)
+    agent = SarsaLambda.for_env(env, num_tilings=10, tiles_per_dim=10, policy=policy,
+                                alpha=0.5, lam=lam, seed=0)
+    steps, rounds, start = 0, 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        result = train(agent, env, episodes)
+        steps += result.total_steps
+        rounds += 1
+    return steps / (time.perf_counter() - start), steps, rounds * episodes
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=30, help="R, runs stepped together")
+    parser.add_argument("--seconds", type=float, default=20.0, help="time budget per agent")
+    parser.add_argument("--lam", type=float, default=0.9, help="fixed lambda of the agents")
+    parser.add_argument("--episodes", type=int, default=5, help="episodes per train() call")
+    parser.add_argument("--only", choices=["env", "epsilon", "normal", "bootstrap"],
+                        help="run one line only")
+    parser.add_argument("--profile", action="store_true", help="cProfile the chosen agent")
+    args = parser.parse_args()
+    policies = {
+        "epsilon": ("epsilon-greedy (0.1)", EpsilonGreedy(0.1)),
+        "normal": ("normal-UCB (w=100)", NormalUCB(window=100)),
+        "bootstrap": ("bootstrap-UCB (w=100, B=1000, basic)",
+                      BootstrapUCB(window=100, n_resamples=1000)),
+    }
+    print(f"{ENV_ID}, R = {args.runs} runs, 10 tilings x 10x10 tiles, lambda = {args.lam}, "
+          f"{args.seconds:g} s per line")
+    if args.only in (None, "env"):
+        print(f"  {'vector env alone, random actions':40s} {env_only(args.runs, 3.0):>10,.0f} steps/s")
+    for key, (label, policy) in policies.items():
+        if args.only not in (None, key):
+            continue
+        if args.profile:
+            profile = cProfile.Profile()
+            profile.enable()
+        rate, steps, episodes = agent_rate(policy, args.runs, args.seconds, args.lam,
+                                           args.episodes)
+        print(f"  {label:40s} {rate:>10,.0f} steps/s  ({steps:,} steps, {episodes} episodes "
+              f"per run)")
+        if args.profile:
+            profile.disable()
+            pstats.Stats(profile).sort_stats("tottime").print_stats(15)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,185 @@
+"""Throughput and latency of rlci.stats intervals (a script that prints figures, not a test).
+
+    python benchmarks/bench_intervals.py [--quick]
+
+Prints the machine, then: intervals per second for K = 10,000 windows of w = 100 (l = 5,
+B = 1000) per method in one call; the median latency of a single-window call; the per-step
+query cost of the online estimators for R * A * T = 30 * 4 * 10 = 1,200 queries; and arch's
+MovingBlockBootstrap ``conf_int(method="basic")`` on the same data when arch is installed.
+The machine is shared: run it 2-3 times and keep the best figures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import statistics
+import sys
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from rlci.stats import (
+    BOOTSTRAP_METHODS,
+    GlobalWindowEstimator,
+    SparseWeightEstimator,
+    bootstrap_interval,
+    normal_interval,
+)
+
+K, W, L, B = 10_000, 100, 5, 1000
+R, A, T = 30, 4, 10
+
+
+def machine() -> str:
+    """CPU model, cores, Python, numpy and BLAS."""
+    cpu = platform.processor() or "unknown CPU"
+    try:
+        with open("/proc/cpuinfo") as handle:
+            for line in handle:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    blas = "unknown BLAS"
+    try:
+        from threadpoolctl import threadpool_info
+
+        infos = [i for i in threadpool_info() if i.get("user_api") == "blas"]
+        if infos:
+            blas = ", ".join(
+                f"{i['internal_api']} {i['version']} ({i['num_threads']} threads)" for i in infos
+            )
+    except ImportError:
+        config = np.show_config(mode="dicts")
+        info = config.get("Build Dependencies", {}).get("blas", {})
+        blas = f"{info.get('name', '?')} {info.get('version', '')} (threadpoolctl not installed)"
+    import os
+
+    return (
+        f"{cpu}; {os.cpu_count()} cores; Python {platform.python_version()}; "
+        f"numpy {np.__version__}; {blas}"
+    )
+
+
+def best_of(func: Callable[[], object], repeat: int) -> float:
+    """The fastest of ``repeat`` timed calls, in seconds."""
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        func()
+        times.append(time.perf_counter() - start)
+    return min(times)
+
+
+def median_latency(func: Callable[[], object], calls: int) -> float:
+    """Median seconds per call over ``calls`` calls."""
+    times = []
+    for _ in range(calls):
+        start = time.perf_counter()
+        func()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def bench_batch(windows: np.ndarray, repeat: int) -> None:
+    rng = np.random.default_rng(1)
+    for method in BOOTSTRAP_METHODS:
+        seconds = best_of(
+            lambda m=method: bootstrap_interval(windows, block_length=L, method=m, rng=rng),
+            repeat,
+        )
+        print(f"  bootstrap {method:<12} {windows.shape[0] / seconds:>12,.0f} intervals/s")
+    seconds = best_of(lambda: normal_interval(windows), repeat)
+    print(f"  normal                 {windows.shape[0] / seconds:>12,.0f} intervals/s")
+
+
+def bench_single(windows: np.ndarray, calls: int) -> None:
+    rng = np.random.default_rng(2)
+    for method in BOOTSTRAP_METHODS:
+        q = windows[0]
+        latency = median_latency(lambda m=method: bootstrap_interval(q, method=m, rng=rng), calls)
+        print(f"  one window, {method:<12} {latency * 1e6:>8.1f} us (median of {calls})")
+
+
+def bench_sparse(steps: int) -> None:
+    """A tile-coding-like load: each step, every run changes ~10 tiles' weights of one action
+    and queries the bounds of A * T = 40 active tiles (10 tilings x 4 actions)."""
+    rng = np.random.default_rng(3)
+    n_weights = A * 4096
+    est = SparseWeightEstimator(R, n_weights, window=W, n_resamples=B, rng=4)
+    base = rng.integers(0, 4096 - 300, size=R)
+    runs = np.repeat(np.arange(R), T)
+
+    def step(t: int) -> None:
+        tiles = (base[:, None] + (t // 3) % 250 + np.arange(T)[None, :] * 7) % 4096  # (R, T)
+        action = rng.integers(0, A, size=R)
+        changed = (action[:, None] * 4096 + tiles).ravel()
+        est.record(runs, changed, rng.standard_normal(runs.size))
+        query = (np.arange(A)[None, :, None] * 4096 + tiles[:, None, :]).reshape(R, A * T)
+        est.upper(query)
+
+    for t in range(300):  # warm up: histories fill to w
+        step(t)
+    start = time.perf_counter()
+    for t in range(300, 300 + steps):
+        step(t)
+    per_step = (time.perf_counter() - start) / steps
+    print(
+        f"  sparse estimator: {per_step * 1e3:.2f} ms per batch step of {R * A * T} queries "
+        f"(~{R * T} dirty) incl. record -> {R / per_step:,.0f} run-steps/s for the estimator alone"
+    )
+
+
+def bench_global(steps: int) -> None:
+    rng = np.random.default_rng(5)
+    d = 256
+    est = GlobalWindowEstimator(R, d, window=W, n_resamples=B, rng=6)
+    for _ in range(W):
+        est.push(rng.standard_normal((R, d)))
+    phi = (rng.random((R, A, d)) < 0.05).astype(float)
+    start = time.perf_counter()
+    for _ in range(steps):
+        est.push(rng.standard_normal((R, d)))
+        est.upper(phi)
+    per_step = (time.perf_counter() - start) / steps
+    print(f"  global estimator (d={d}): {per_step * 1e3:.2f} ms per step of R*A = {R * A} queries")
+
+
+def bench_arch(windows: np.ndarray, n_windows: int) -> None:
+    try:
+        from arch.bootstrap import MovingBlockBootstrap
+    except ImportError:
+        print("  arch not installed: skipped")
+        return
+    start = time.perf_counter()
+    for k in range(n_windows):
+        bs = MovingBlockBootstrap(L, windows[k], seed=k)
+        bs.conf_int(np.mean, reps=B, method="basic")
+    seconds = time.perf_counter() - start
+    print(f"  arch MovingBlockBootstrap basic: {n_windows / seconds:>10,.0f} intervals/s")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer repetitions")
+    args = parser.parse_args(argv)
+    repeat, calls, steps = (2, 200, 20) if args.quick else (5, 2000, 100)
+    print(machine())
+    windows = np.random.default_rng(0).standard_normal((K, W))
+    print(f"batch: K={K:,} windows, w={W}, l={L}, B={B}, one call (best of {repeat})")
+    bench_batch(windows, repeat)
+    print(f"single window: w={W}, B={B}")
+    bench_single(windows, calls)
+    print(f"online estimators: R={R} runs, A={A} actions, T={T} tilings, w={W}, B={B}")
+    bench_sparse(steps)
+    bench_global(steps)
+    print(f"arch (w={W}, l={L}, B={B}):")
+    bench_arch(windows, 20 if args.quick else 50)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

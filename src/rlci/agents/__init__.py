@@ -1,0 +1,84 @@
+"""Batched Sarsa(lambda) with tile coding, the paper's exploration policies, tuned lambda.
+
+One :class:`SarsaLambda` object holds R independent runs (weights (R, A, d)), so 30 seeds
+step together against a vector env; :func:`train` runs it and returns a frozen
+:class:`TrainResult` of per-run, per-episode arrays.
+
+Example
+-------
+>>> import gymnasium as gym
+>>> import rlci
+>>> from rlci.agents import BootstrapUCB, SarsaLambda, train
+>>> env = gym.make_vec("rlci/FlashingGoal-v0", num_envs=4,
+...                    vectorization_mode="vector_entry_point")
+>>> agent = SarsaLambda.for_env(env, num_tilings=8, tiles_per_dim=8,
+...                             policy=BootstrapUCB(window=100), lam=0.9, alpha=0.5, seed=0)
+>>> result = train(agent, env, n_episodes=5)
+>>> result.steps.shape, result.outcomes.shape          # (R, n_episodes)
+((4, 5), (4, 5))
+
+Any Gymnasium env with Box observations and Discrete actions works, single (one run) or
+vector (one run per sub-env): ``SarsaLambda.for_env(gym.make("MountainCar-v0"))``.
+
+The API
+-------
+``SarsaLambda(features, n_actions, *, n_runs=1, policy=EpsilonGreedy(0.1), alpha=0.1,
+lam=0.9, gamma=1.0, traces="replacing", clear_other_traces=False, trace_cutoff=0.01,
+initial_value=0.0, seed=0, run_ids=None)``
+    ``features`` a :class:`rlci.features.TileCoder`; step size ``alpha / num_tilings`` per
+    weight; ``initial_value`` is Q_0(s, a) (optimistic initialisation when high);
+    ``lam`` a float or :class:`ConfidenceLambda`. ``SarsaLambda.for_env(env, *,
+    num_tilings=8, tiles_per_dim=8, table_size=4096, wrap=None, gamma=None, **kwargs)``
+    builds the tile coder from the env's bounds and takes ``gamma`` from
+    ``env.metadata["gamma"]`` and ``n_runs`` from ``env.num_envs``.
+``agent.act(obs) -> actions (R,)``; ``agent.q_values(obs) -> (R, A)``;
+``agent.upper_bounds(obs) -> (R, A)`` (UCB policies);
+``agent.update(obs_t, a_t, r_tp1, obs_tp1, a_tp1, terminated, *, runs=None)`` returns the
+runs that diverged in that update (R,);
+``agent.begin_episode(runs=None)`` clears traces; ``agent.env_seeds()`` per-run env seeds.
+``train(agent, env, n_episodes, *, record_episodes=(), track_q=None, on_episode=None)``
+    ``TrainResult``: ``run_ids`` (R,), ``steps``, ``returns``, ``outcomes`` (R, n_episodes),
+    ``diverged``, ``diverged_episode`` (R,), ``trajectories``, ``q_track``, ``records()``.
+Policies (frozen dataclasses, :mod:`rlci.agents.policies`):
+    ``Greedy()``, ``EpsilonGreedy(epsilon=0.1)``, ``Softmax(temperature=1.0)``, ``Uniform()``,
+    ``NormalUCB(window=100, alpha=0.05, min_history=None, unvisited=None)``,
+    ``BootstrapUCB(window=100, alpha=0.05, min_history=None, unvisited=None,
+    block_length=None, n_resamples=1000, method="basic")``.
+``ConfidenceLambda(interval=BootstrapUCB(), smoothing=0.1)``: lambda from confidence (6.2),
+    see :mod:`rlci.agents.lambda_tuning` for the definition of "normalized".
+
+Seeds: run ``r`` draws from ``rlci._rng.run_seed_sequence(seed, run_ids[r])`` (env, policy
+and bootstrap streams spawned from it), so a run's records do not depend on R or batching.
+"""
+
+from rlci.agents.lambda_tuning import ConfidenceLambda, normalized_lambda
+from rlci.agents.policies import (
+    BootstrapUCB,
+    EpsilonGreedy,
+    Greedy,
+    NormalUCB,
+    Policy,
+    Softmax,
+    Uniform,
+)
+from rlci.agents.sarsa import RunStreams, SarsaLambda, run_streams
+from rlci.agents.train import EpisodeTrajectory, TrainResult, episode_outcomes, train
+
+__all__ = [
+    "BootstrapUCB",
+    "ConfidenceLambda",
+    "EpisodeTrajectory",
+    "EpsilonGreedy",
+    "Greedy",
+    "NormalUCB",
+    "Policy",
+    "RunStreams",
+    "SarsaLambda",
+    "Softmax",
+    "TrainResult",
+    "Uniform",
+    "episode_outcomes",
+    "normalized_lambda",
+    "run_streams",
+    "train",
+]

@@ -1,0 +1,267 @@
+"""Exploration policies of the paper's section 6.1, as frozen settings plus small pure rules.
+
+A policy object is plain data (its parameters, each with a documented default). The agent
+turns it into actions with :func:`select_actions`, which dispatches through a mapping of
+small functions, one per policy kind. Every rule is batched over runs (axis 0) and takes
+the run's own uniforms ``u`` (R, k), drawn from the run's policy stream, so run ``r``'s
+choice depends only on run ``r``'s values and generator. The number of uniforms ``k`` a
+policy consumes per step is fixed (:func:`uniforms_per_step`), never data dependent, which
+is what keeps each run's random stream independent of the other runs in the batch.
+
+Ties between equal action values (or equal bounds, e.g. several ``+inf`` bounds of
+unvisited features) are broken uniformly at random: among the tied actions, the one with
+the largest of ``A`` fresh uniforms is taken.
+
+Optimistic initialisation is not a policy but an agent setting (``initial_value`` of
+:class:`rlci.agents.SarsaLambda`), combined with :class:`Greedy` or :class:`EpsilonGreedy`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Literal, TypeAlias
+
+import numpy as np
+
+from rlci._typing import FloatArray, IntArray
+
+__all__ = [
+    "BootstrapUCB",
+    "EpsilonGreedy",
+    "Greedy",
+    "NormalUCB",
+    "Policy",
+    "Softmax",
+    "Uniform",
+]
+
+BootstrapMethod: TypeAlias = Literal["basic", "percentile", "studentized"]
+
+
+def _probability_iv(value: float, name: str) -> None:
+    """``value`` is a real number in [0, 1]."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise TypeError(f"{name} must be a real number; got {value!r}")
+    if not 0.0 <= float(value) <= 1.0:
+        raise ValueError(f"{name} must be in [0, 1]; got {value!r}")
+
+
+def _positive_int_iv(value: object, name: str, minimum: int) -> None:
+    """``value`` is an int >= ``minimum``."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise TypeError(f"{name} must be an int; got {value!r}")
+    if value < minimum:
+        raise ValueError(f"{name} must be >= {minimum}; got {value!r}")
+
+
+@dataclass(frozen=True)
+class Greedy:
+    """Greedy with respect to Q (ties at random); with ``initial_value`` > 0, the paper's
+    optimistic-initialisation baseline (section 6.1)."""
+
+
+@dataclass(frozen=True)
+class EpsilonGreedy:
+    """epsilon-greedy (section 6.1): the greedy action with probability 1 - epsilon, a
+    uniformly random action otherwise (which may be the greedy one).
+
+    Parameters
+    ----------
+    epsilon : float, default 0.1
+        Exploration probability, in [0, 1].
+    """
+
+    epsilon: float = 0.1
+
+    def __post_init__(self) -> None:
+        _probability_iv(self.epsilon, "epsilon")
+
+
+@dataclass(frozen=True)
+class Softmax:
+    """Boltzmann (softmax) exploration (section 6.1): P(a | s) proportional to
+    exp(Q(s, a) / temperature) (Sutton and Barto 2018, eq. 13.2 with preferences Q / tau).
+
+    Parameters
+    ----------
+    temperature : float, default 1.0
+        tau > 0, in the units of Q (so it needs the reward range, as the paper remarks in
+        section 5); small tau is nearly greedy, large tau nearly uniform.
+    """
+
+    temperature: float = 1.0
+
+    def __post_init__(self) -> None:
+        t = self.temperature
+        if isinstance(t, bool) or not isinstance(t, (int, float, np.floating, np.integer)):
+            raise TypeError(f"temperature must be a real number; got {t!r}")
+        if not (np.isfinite(t) and t > 0):
+            raise ValueError(f"temperature must be finite and > 0; got {t!r}")
+
+
+@dataclass(frozen=True)
+class Uniform:
+    """The uniformly random policy (a fixed policy: for evaluating Q^pi, e.g. the coverage
+    study's real Sarsa traces)."""
+
+
+@dataclass(frozen=True)
+class _UCBBase:
+    """Shared fields of the upper-confidence policies (section 4.2 and 6.1)."""
+
+    window: int = 100
+    """w: the last w values each weight took when it changed (section 4.2)."""
+    alpha: float = 0.05
+    """Two-sided level: the bound is ``high`` of a 1 - alpha interval (Algorithm 1)."""
+    min_history: int | None = None
+    """Fewest recorded changes for a weight to get a computed bound; ``None``: the
+    estimator's documented default (see :class:`rlci.stats.SparseWeightEstimator`)."""
+    unvisited: float | Literal["inf", "value"] | None = None
+    """Half-width of the interval of a weight with less history, around its current value:
+    "inf" (+inf bound: an untried feature is maximally uncertain, so greedy-on-bound tries
+    it), "value" (no bonus) or a float c >= 0; ``None``: the estimator's default ("inf")."""
+
+    def _check(self) -> None:
+        _positive_int_iv(self.window, "window", 2)
+        a = self.alpha
+        if isinstance(a, bool) or not isinstance(a, (int, float, np.floating)) or not 0 < a < 1:
+            raise ValueError(f"alpha must be in (0, 1); got {a!r}")
+        if self.min_history is not None:
+            _positive_int_iv(self.min_history, "min_history", 2)
+        v = self.unvisited
+        if not (v is None or v in ("inf", "value") or (
+            isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool)
+            and float(v) >= 0.0
+        )):
+            raise ValueError(f"unvisited must be None, 'inf', 'value' or a float >= 0; got {v!r}")
+
+
+@dataclass(frozen=True)
+class BootstrapUCB(_UCBBase):
+    """Greedy with respect to the bootstrap upper confidence bound (the paper's policy).
+
+    ucb(s, a) = sum_i ucb_i phi_i(s, a) (section 4.2), ``ucb_i`` the ``high`` of the moving
+    block bootstrap interval (Algorithm 1, :func:`rlci.stats.bootstrap_interval`) over the last
+    ``window`` values weight ``i`` took when it changed; for dense features the window of
+    Q values of the last ``window`` weight vectors (section 4.1).
+
+    Parameters
+    ----------
+    window : int, default 100
+    alpha : float, default 0.05
+    block_length : int or "auto" or None, default None
+        None: the paper's rule round(w^(1/3)) (5 for w = 100); "auto": Politis-White.
+    n_resamples : int, default 1000
+        B of Algorithm 1.
+    method : {"basic", "percentile", "studentized"}, default "basic"
+        "basic" is the paper's interval.
+    min_history, unvisited :
+        See the class attributes; None takes the estimator's defaults.
+    """
+
+    block_length: int | Literal["auto"] | None = None
+    n_resamples: int = 1000
+    method: BootstrapMethod = "basic"
+
+    def __post_init__(self) -> None:
+        self._check()
+        _positive_int_iv(self.n_resamples, "n_resamples", 1)
+        if self.method not in ("basic", "percentile", "studentized"):
+            raise ValueError(f"method must be one of ('basic', 'percentile', 'studentized'); "
+                             f"got {self.method!r}")
+        bl = self.block_length
+        if bl is not None and bl != "auto":
+            _positive_int_iv(bl, "block_length", 1)
+            if int(bl) > self.window:
+                raise ValueError(f"block_length must be <= window ({self.window}); got {bl!r}")
+
+
+@dataclass(frozen=True)
+class NormalUCB(_UCBBase):
+    """Greedy with respect to the normal-interval upper bound (the paper's comparison):
+    ucb_i = mean + z_{1-alpha/2} s / sqrt(n) over the same per-weight windows as
+    :class:`BootstrapUCB`, summed over the active features.
+
+    Parameters
+    ----------
+    window : int, default 100
+    alpha : float, default 0.05
+    min_history, unvisited :
+        As :class:`BootstrapUCB`.
+    """
+
+    def __post_init__(self) -> None:
+        self._check()
+
+
+Policy: TypeAlias = Greedy | EpsilonGreedy | Softmax | Uniform | BootstrapUCB | NormalUCB
+"""Any exploration policy the agent accepts."""
+
+UCBPolicy: TypeAlias = BootstrapUCB | NormalUCB
+
+
+def uniforms_per_step(policy: Policy, n_actions: int) -> int:
+    """How many uniforms per run one action choice consumes (fixed for a policy)."""
+    return {
+        EpsilonGreedy: 2 + n_actions,
+        Softmax: 1,
+        Uniform: 1,
+    }.get(type(policy), n_actions)
+
+
+def argmax_random_ties(values: FloatArray, u: FloatArray) -> IntArray:
+    """argmax over the last axis, ties broken by the largest of the uniforms ``u``."""
+    best = values.max(axis=-1, keepdims=True)
+    choice: IntArray = np.argmax(np.where(values == best, u, -1.0), axis=-1)
+    return choice
+
+
+def _greedy(policy: Policy, values: FloatArray, u: FloatArray) -> IntArray:
+    """Greedy (also the UCB policies, on their bounds)."""
+    return argmax_random_ties(values, u)
+
+
+def _epsilon_greedy(policy: Policy, values: FloatArray, u: FloatArray) -> IntArray:
+    """u[:, 0] decides exploration, u[:, 1] the random action, u[:, 2:] breaks ties."""
+    assert isinstance(policy, EpsilonGreedy)
+    n_actions = values.shape[-1]
+    greedy = argmax_random_ties(values, u[:, 2:])
+    random_action = np.minimum((u[:, 1] * n_actions).astype(np.intp), n_actions - 1)
+    choice: IntArray = np.where(u[:, 0] < policy.epsilon, random_action, greedy)
+    return choice
+
+
+def _softmax(policy: Policy, values: FloatArray, u: FloatArray) -> IntArray:
+    """Inverse-CDF sample of exp((q - max q) / tau), normalised (no overflow)."""
+    assert isinstance(policy, Softmax)
+    logits = (values - values.max(axis=-1, keepdims=True)) / policy.temperature
+    cdf = np.cumsum(np.exp(logits), axis=-1)
+    threshold = u[:, :1] * cdf[:, -1:]
+    choice: IntArray = np.minimum(np.sum(cdf <= threshold, axis=-1), values.shape[-1] - 1)
+    return choice.astype(np.intp)
+
+
+def _uniform(policy: Policy, values: FloatArray, u: FloatArray) -> IntArray:
+    """A uniformly random action from u[:, 0]."""
+    n_actions = values.shape[-1]
+    choice: IntArray = np.minimum((u[:, 0] * n_actions).astype(np.intp), n_actions - 1)
+    return choice
+
+
+_RULES: dict[type, Callable[[Policy, FloatArray, FloatArray], IntArray]] = {
+    Greedy: _greedy,
+    EpsilonGreedy: _epsilon_greedy,
+    Softmax: _softmax,
+    Uniform: _uniform,
+    BootstrapUCB: _greedy,
+    NormalUCB: _greedy,
+}
+
+
+def select_actions(policy: Policy, values: FloatArray, u: FloatArray) -> IntArray:
+    """Actions (R,) of ``policy`` given per-run action values (R, A) and uniforms (R, k).
+
+    ``values`` are Q for the value-based policies and the upper bounds for the UCB ones.
+    """
+    return _RULES[type(policy)](policy, values, u)

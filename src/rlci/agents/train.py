@@ -1,0 +1,390 @@
+"""The training loop: a batched agent against a (vector) Gymnasium env, per-episode records.
+
+:func:`train` steps all R runs together, one sub-env per run, until every run has finished
+``n_episodes`` episodes, and returns a frozen :class:`TrainResult` of (R, n_episodes) arrays.
+
+Semantics the loop fixes (where Gymnasium leaves a choice):
+
+- **Autoreset.** Vector envs use Gymnasium's NEXT_STEP autoreset: the ``step`` after a
+  terminal or truncated step resets that sub-env (its action is ignored; reward 0). The loop
+  never learns across that step: the transition into the reset observation is skipped, the
+  run's traces are cleared, and its next action is chosen in the new first observation.
+  A single ``gymnasium.Env`` is wrapped in a one-env ``SyncVectorEnv`` (same semantics).
+- **Terminated vs truncated.** ``terminated`` ends the return (Q(terminal) = 0);
+  ``truncated`` (a time limit) bootstraps from Q(s', a') and then starts a new episode.
+- **Outcome** of an episode, in this order: the env's ``info["goal"]`` at the last step if
+  present and not ``"none"`` (rlci's navigation tasks); ``"failed"`` if ``info["failed"]``
+  (pole balancing); ``"terminated"`` for any other terminal step; ``"timeout"`` on truncation.
+  A run that diverges gets ``"diverged"`` for the episode it diverged in and every later one.
+- **Finished runs.** A run that has completed its ``n_episodes`` (or diverged) stops learning
+  and recording; its sub-env keeps stepping (a vector env steps all sub-envs together) but
+  nothing of it reaches the agent's weights or the result. So run ``r``'s records are the same
+  whatever other runs share the batch.
+- **Returns** are undiscounted sums of rewards; ``steps`` counts the env steps of the episode.
+- **Seeds.** The env is reset once, at the start, with ``agent.env_seeds()`` (one seed per
+  run, from the run's SeedSequence); automatic resets continue each sub-env's own stream.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import numpy.typing as npt
+
+from rlci._typing import BoolArray, FloatArray, IntArray
+from rlci.agents.sarsa import SarsaLambda
+
+__all__ = ["EpisodeTrajectory", "TrainResult", "train"]
+
+OUTCOME_DTYPE = np.dtype("<U16")
+
+
+@dataclass(frozen=True)
+class EpisodeTrajectory:
+    """The observations of one recorded episode of one run.
+
+    ``positions`` (T + 1, obs_dim) holds the first observation and the observation after
+    each of the T steps; ``actions`` and ``rewards`` (T,) the steps themselves.
+    """
+
+    run: int
+    """The run's id (``agent.run_ids[r]``)."""
+    episode: int
+    positions: FloatArray
+    actions: IntArray
+    rewards: FloatArray
+    outcome: str
+
+
+@dataclass(frozen=True)
+class TrainResult:
+    """Per-run, per-episode records of :func:`train` (rows: runs, columns: episodes).
+
+    Attributes
+    ----------
+    run_ids : ndarray of int (R,)
+        Global run ids (``agent.run_ids``).
+    steps : ndarray of int64 (R, n_episodes)
+        Env steps per episode (0 for episodes never run because the run diverged).
+    returns : ndarray of float64 (R, n_episodes)
+        Undiscounted return per episode (NaN for episodes never run).
+    outcomes : ndarray of str (R, n_episodes)
+        How each episode ended (module docstring: a goal name, "failed", "terminated",
+        "timeout" or "diverged").
+    diverged : ndarray of bool (R,)
+        Runs whose weights became non-finite.
+    diverged_episode : ndarray of int64 (R,)
+        The episode a run diverged in, -1 if it did not.
+    trajectories : tuple of EpisodeTrajectory
+        The episodes asked for with ``record_episodes``, in (run, episode) order.
+    q_track : tuple of ndarray, or None
+        With ``track_q``: per run, Q_t(s, a) of the fixed pair after each of its learning
+        steps (one value per learning step, the run's whole training, in time order).
+    """
+
+    run_ids: IntArray
+    steps: npt.NDArray[np.int64]
+    returns: FloatArray
+    outcomes: npt.NDArray[np.str_]
+    diverged: BoolArray
+    diverged_episode: npt.NDArray[np.int64]
+    trajectories: tuple[EpisodeTrajectory, ...] = ()
+    q_track: tuple[FloatArray, ...] | None = None
+
+    @property
+    def n_runs(self) -> int:
+        """R."""
+        return int(self.steps.shape[0])
+
+    @property
+    def n_episodes(self) -> int:
+        """Episodes per run."""
+        return int(self.steps.shape[1])
+
+    @property
+    def total_steps(self) -> int:
+        """Env steps taken by all runs (excluding steps of finished runs)."""
+        return int(self.steps.sum())
+
+    def records(self) -> dict[str, npt.NDArray[Any]]:
+        """Columnar records, one row per (run, episode): run, episode, steps, return, outcome."""
+        r, e = np.meshgrid(self.run_ids, np.arange(self.n_episodes), indexing="ij")
+        return {"run": r.ravel(), "episode": e.ravel(), "steps": self.steps.ravel(),
+                "return": self.returns.ravel(), "outcome": self.outcomes.ravel()}
+
+
+@dataclass
+class _Bookkeeping:
+    """Mutable per-run counters of the loop (private; the result is frozen)."""
+
+    n_runs: int
+    n_episodes: int
+    steps: npt.NDArray[np.int64] = field(init=False)
+    returns: FloatArray = field(init=False)
+    outcomes: npt.NDArray[np.str_] = field(init=False)
+    episode: npt.NDArray[np.int64] = field(init=False)
+    ep_steps: npt.NDArray[np.int64] = field(init=False)
+    ep_return: FloatArray = field(init=False)
+    diverged_episode: npt.NDArray[np.int64] = field(init=False)
+
+    def __post_init__(self) -> None:
+        shape = (self.n_runs, self.n_episodes)
+        self.steps = np.zeros(shape, dtype=np.int64)
+        self.returns = np.full(shape, np.nan)
+        self.outcomes = np.full(shape, "", dtype=OUTCOME_DTYPE)
+        self.episode = np.zeros(self.n_runs, dtype=np.int64)
+        self.ep_steps = np.zeros(self.n_runs, dtype=np.int64)
+        self.ep_return = np.zeros(self.n_runs)
+        self.diverged_episode = np.full(self.n_runs, -1, dtype=np.int64)
+
+    @property
+    def running(self) -> BoolArray:
+        """Runs still collecting episodes."""
+        return self.episode < self.n_episodes
+
+    def close(self, rows: IntArray, outcomes: Sequence[str]) -> None:
+        """Store the current episode of ``rows`` with these outcomes, start the next."""
+        ep = self.episode[rows]
+        self.steps[rows, ep] = self.ep_steps[rows]
+        self.returns[rows, ep] = self.ep_return[rows]
+        self.outcomes[rows, ep] = outcomes
+        self.episode[rows] += 1
+        self.ep_steps[rows] = 0
+        self.ep_return[rows] = 0.0
+
+    def abandon(self, rows: IntArray) -> None:
+        """Diverged runs: close the current episode as "diverged", mark the rest, stop."""
+        self.diverged_episode[rows] = self.episode[rows]
+        self.close(rows, ["diverged"] * rows.size)
+        for r in rows:
+            self.outcomes[r, self.episode[r]:] = "diverged"
+        self.episode[rows] = self.n_episodes
+
+
+def _info_values(info: dict[str, Any], key: str, n: int) -> npt.NDArray[Any] | None:
+    """info[key] as an array (n,) with entries outside its ``_key`` mask set to None."""
+    if key not in info:
+        return None
+    values = np.asarray(info[key], dtype=object).reshape(n).copy()
+    mask = np.asarray(info.get(f"_{key}", np.ones(n, dtype=bool)), dtype=bool).reshape(n)
+    values[~mask] = None
+    return values
+
+
+def episode_outcomes(info: dict[str, Any], terminated: BoolArray, rows: IntArray) -> list[str]:
+    """Outcome strings of the episodes of ``rows`` that ended this step (module docstring)."""
+    n = terminated.shape[0]
+    goal = _info_values(info, "goal", n)
+    failed = _info_values(info, "failed", n)
+    outcomes = []
+    for r in rows:
+        if goal is not None and goal[r] is not None and str(goal[r]) != "none":
+            outcomes.append(str(goal[r]))
+        elif failed is not None and failed[r] is not None and bool(failed[r]):
+            outcomes.append("failed")
+        elif terminated[r]:
+            outcomes.append("terminated")
+        else:
+            outcomes.append("timeout")
+    return outcomes
+
+
+def _as_vector_env(env: Any, n_runs: int) -> gym.vector.VectorEnv:
+    """``env`` itself if a VectorEnv with ``n_runs`` sub-envs; a one-env SyncVectorEnv if an Env."""
+    if isinstance(env, gym.vector.VectorEnv):
+        if env.num_envs != n_runs:
+            raise ValueError(f"env must have num_envs == agent.n_runs ({n_runs}); "
+                             f"got num_envs={env.num_envs}")
+        mode = env.metadata.get("autoreset_mode", gym.vector.AutoresetMode.NEXT_STEP)
+        if mode != gym.vector.AutoresetMode.NEXT_STEP:
+            raise ValueError(f"env must use NEXT_STEP autoreset; got autoreset_mode={mode!r}")
+        return env
+    if isinstance(env, gym.Env):
+        if n_runs != 1:
+            raise ValueError(f"a single (non-vector) env serves one run; agent.n_runs={n_runs}: "
+                             f"pass gymnasium.make_vec(..., num_envs={n_runs})")
+        return gym.vector.SyncVectorEnv([lambda: env])
+    raise TypeError(f"env must be a gymnasium Env or VectorEnv; got {env!r}")
+
+
+@dataclass(frozen=True)
+class _TrainArgs:
+    """Validated arguments of :func:`train`."""
+
+    env: gym.vector.VectorEnv
+    n_episodes: int
+    record_episodes: frozenset[int]
+    track_obs: FloatArray | None
+    track_action: int
+
+
+def _train_iv(agent: Any, env: Any, n_episodes: Any, record_episodes: Any,
+              track_q: Any) -> _TrainArgs:
+    """Validate the arguments of :func:`train`."""
+    if not isinstance(agent, SarsaLambda):
+        raise TypeError(f"agent must be a SarsaLambda; got {agent!r}")
+    if isinstance(n_episodes, bool) or not isinstance(n_episodes, (int, np.integer)):
+        raise TypeError(f"n_episodes must be an int; got {n_episodes!r}")
+    if n_episodes < 1:
+        raise ValueError(f"n_episodes must be >= 1; got {n_episodes!r}")
+    vec = _as_vector_env(env, agent.n_runs)
+    episodes = frozenset(int(e) for e in record_episodes)
+    if any(not 0 <= e < n_episodes for e in episodes):
+        raise ValueError(f"record_episodes must be in [0, {n_episodes}); got {record_episodes!r}")
+    track_obs, track_action = None, 0
+    if track_q is not None:
+        obs, action = track_q
+        track_obs = np.asarray(obs, dtype=np.float64).reshape(1, -1)
+        track_action = int(action)
+        if not 0 <= track_action < agent.n_actions:
+            raise ValueError(f"track_q action must be in [0, {agent.n_actions}); got {action!r}")
+    return _TrainArgs(vec, int(n_episodes), episodes, track_obs, track_action)
+
+
+class _Recorder:
+    """Trajectories of the asked-for episodes and the tracked Q values."""
+
+    def __init__(self, agent: SarsaLambda, episodes: frozenset[int],
+                 track_obs: FloatArray | None, track_action: int) -> None:
+        self.episodes = episodes
+        self.open: dict[int, tuple[list[FloatArray], list[int], list[float]]] = {}
+        self.done: list[EpisodeTrajectory] = []
+        self.q: list[list[float]] | None = None
+        self._q_index: IntArray | None = None
+        if track_obs is not None:
+            tiles = agent.features.indices(track_obs)[0]
+            self._q_index = (agent._base[:, None] + track_action * agent.num_features
+                             + tiles[None, :])
+            self.q = [[] for _ in range(agent.n_runs)]
+
+    def start(self, rows: IntArray, episode: npt.NDArray[np.int64], obs: FloatArray) -> None:
+        """Begin recording the episodes starting now in ``rows`` if they are asked for."""
+        for r in rows:
+            if int(episode[r]) in self.episodes:
+                self.open[int(r)] = ([obs[r].copy()], [], [])
+
+    def step(self, rows: IntArray, obs: FloatArray, actions: IntArray, rewards: FloatArray) -> None:
+        """Append the step just taken by the learning ``rows``."""
+        for r in rows:
+            if int(r) in self.open:
+                positions, acts, rews = self.open[int(r)]
+                positions.append(obs[r].copy())
+                acts.append(int(actions[r]))
+                rews.append(float(rewards[r]))
+
+    def close(self, rows: IntArray, run_ids: Sequence[int], episode: npt.NDArray[np.int64],
+              outcomes: Sequence[str]) -> None:
+        """Finish the recorded episodes of ``rows`` (``episode`` before incrementing)."""
+        for r, outcome in zip(rows, outcomes, strict=True):
+            if int(r) in self.open:
+                positions, acts, rews = self.open.pop(int(r))
+                self.done.append(EpisodeTrajectory(
+                    run_ids[r], int(episode[r]), np.asarray(positions),
+                    np.asarray(acts, dtype=np.intp), np.asarray(rews), outcome))
+
+    def track(self, agent: SarsaLambda, rows: IntArray) -> None:
+        """Q_t(s, a) of the tracked pair, after this step's update, for the learning rows."""
+        if self.q is None or self._q_index is None:
+            return
+        values = agent._w[self._q_index[rows]].sum(axis=1)
+        for r, v in zip(rows, values, strict=True):
+            self.q[r].append(float(v))
+
+
+def train(
+    agent: SarsaLambda,
+    env: Any,
+    n_episodes: int,
+    *,
+    record_episodes: Sequence[int] = (),
+    track_q: tuple[npt.ArrayLike, int] | None = None,
+    on_episode: Callable[[int, int], None] | None = None,
+) -> TrainResult:
+    """Train ``agent`` on ``env`` until every run has finished ``n_episodes`` episodes.
+
+    Parameters
+    ----------
+    agent : SarsaLambda
+        R runs.
+    env : gymnasium VectorEnv with ``num_envs == R`` (NEXT_STEP autoreset), or an Env if R = 1
+        Episodes must end (a time limit: rlci's tasks register one).
+    n_episodes : int
+        Episodes per run.
+    record_episodes : sequence of int, default ()
+        Episode indices whose trajectories (observations, actions, rewards) are kept, for
+        every run (e.g. ``(0, n_episodes - 1)`` to draw the first and last paths).
+    track_q : (obs, action), optional
+        A fixed state-action pair whose Q_t(s, a) is recorded after every learning step of
+        every run (the coverage study's real Sarsa traces).
+    on_episode : callable(run_index, episode_index), optional
+        Called after each finished episode (e.g. a progress bar).
+
+    Returns
+    -------
+    TrainResult
+        Frozen per-run per-episode arrays (see its docstring and the module docstring).
+    """
+    args = _train_iv(agent, env, n_episodes, record_episodes, track_q)
+    vec = args.env
+    book = _Bookkeeping(agent.n_runs, args.n_episodes)
+    recorder = _Recorder(agent, args.record_episodes, args.track_obs, args.track_action)
+    all_rows = np.arange(agent.n_runs, dtype=np.intp)
+
+    obs, _ = vec.reset(seed=agent.env_seeds())  # type: ignore[arg-type]  # list: one per env
+    obs = np.asarray(obs, dtype=np.float64)
+    tiles = agent.features._indices(obs)
+    agent.begin_episode()
+    recorder.start(all_rows, book.episode, obs)
+    actions = agent._act(tiles)
+    resetting = np.zeros(agent.n_runs, dtype=bool)
+    while book.running.any():
+        obs_tp1, reward, terminated, truncated, info = vec.step(actions)
+        obs_tp1 = np.asarray(obs_tp1, dtype=np.float64)
+        reward = np.asarray(reward, dtype=np.float64)
+        terminated = np.asarray(terminated, dtype=bool)
+        truncated = np.asarray(truncated, dtype=bool)
+        tiles_tp1 = agent.features._indices(obs_tp1)
+        actions_tp1 = agent._act(tiles_tp1)
+        learn = book.running & ~resetting
+        newly_diverged = agent._update(tiles, actions, reward, tiles_tp1, actions_tp1,
+                                       terminated, learn)
+        rows = np.flatnonzero(learn)
+        book.ep_steps[rows] += 1
+        book.ep_return[rows] += reward[rows]
+        recorder.step(rows, obs_tp1, actions, reward)
+        recorder.track(agent, np.flatnonzero(learn & ~agent.diverged))
+        if newly_diverged.any():
+            gone = np.flatnonzero(newly_diverged)
+            recorder.close(gone, agent.run_ids, book.episode, ["diverged"] * gone.size)
+            book.abandon(gone)
+        ended = np.flatnonzero(learn & ~newly_diverged & (terminated | truncated))
+        if ended.size:
+            outcomes = episode_outcomes(info, terminated, ended)
+            recorder.close(ended, agent.run_ids, book.episode, outcomes)
+            book.close(ended, outcomes)
+            agent.begin_episode(ended)
+            if on_episode is not None:
+                for r in ended:
+                    on_episode(int(r), int(book.episode[r]) - 1)
+        # The sub-envs that ended now are reset by the next step: record their new first
+        # observation then (see ``resetting``).
+        if resetting.any():
+            starting = np.flatnonzero(resetting & book.running)
+            recorder.start(starting, book.episode, obs_tp1)
+        resetting = terminated | truncated
+        tiles, actions = tiles_tp1, actions_tp1
+
+    return TrainResult(
+        run_ids=np.asarray(agent.run_ids, dtype=np.intp),
+        steps=book.steps,
+        returns=book.returns,
+        outcomes=book.outcomes,
+        diverged=agent.diverged.copy(),
+        diverged_episode=book.diverged_episode,
+        trajectories=tuple(sorted(recorder.done, key=lambda t: (t.run, t.episode))),
+        q_track=None if recorder.q is None else tuple(np.asarray(q) for q in recorder.q),
+    )

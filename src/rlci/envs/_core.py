@@ -1,0 +1,355 @@
+"""One engine for the single and the vector form of every rlci task.
+
+A task is written once, as a :class:`BatchTask`: the state of ``B`` copies of the task as
+arrays with the batch axis first, and its dynamics as pure numpy functions of that state,
+the actions and a block of uniform random numbers per copy. The task owns no randomness:
+:class:`TaskEnv` (a ``gymnasium.Env``, ``B = 1``) and :class:`TaskVectorEnv` (a
+``gymnasium.vector.VectorEnv``, ``B = num_envs``) draw the uniforms, each copy from its own
+Generator, with :func:`draw_uniforms`, in the same order. So sub-environment ``i`` of a
+vector env seeded with ``seed`` behaves exactly like a single env seeded with ``seed + i``,
+step for step and across automatic resets (what Gymnasium's ``SyncVectorEnv`` does), and
+the dynamics cannot drift apart between the two forms.
+"""
+
+from __future__ import annotations
+
+import abc
+from collections.abc import Sequence
+from typing import Any, ClassVar, SupportsFloat
+
+import gymnasium as gym
+import numpy as np
+import numpy.typing as npt
+from gymnasium import error, spaces
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from rlci._typing import BoolArray, FloatArray, IntArray
+
+UInt8Array = npt.NDArray[np.uint8]
+
+
+def draw_uniforms(rng: np.random.Generator, n: int) -> FloatArray:
+    """The ``n`` uniforms on [0, 1) one copy of a task consumes in one reset or step."""
+    if n == 0:
+        return np.empty(0, dtype=np.float64)
+    return rng.random(n)
+
+
+class BatchTask(abc.ABC):
+    """The state of ``batch_size`` copies of a task and its (pure, deterministic) dynamics.
+
+    Subclasses keep their state in arrays with the batch axis first and change it only in
+    :meth:`reset_rows` and :meth:`step`, from the uniforms they are given.
+    """
+
+    n_reset_uniforms: ClassVar[int]
+    """Uniforms one copy consumes per reset."""
+    n_step_uniforms: ClassVar[int]
+    """Uniforms one copy consumes per step."""
+
+    def __init__(self, batch_size: int) -> None:
+        self.batch_size = batch_size
+
+    @abc.abstractmethod
+    def reset_rows(self, rows: BoolArray, u: FloatArray, restarted: BoolArray) -> None:
+        """Start a new episode in the copies ``rows``; ``u`` (B, n_reset_uniforms).
+
+        ``restarted`` marks the copies reset with an explicit seed (a new experiment).
+        """
+
+    @abc.abstractmethod
+    def step(self, actions: IntArray, u: FloatArray) -> tuple[FloatArray, BoolArray]:
+        """Advance every copy by one step; returns (reward, terminated), each (B,)."""
+
+    @abc.abstractmethod
+    def observation(self) -> FloatArray:
+        """The current observations, (B, obs_dim); a view the caller must copy."""
+
+    @abc.abstractmethod
+    def info(self) -> dict[str, npt.NDArray[Any]]:
+        """Every info key with its per-copy values, arrays of shape (B,)."""
+
+    def render_row(self, row: int, trajectory: FloatArray | None) -> UInt8Array:
+        """An RGB image (H, W, 3) of copy ``row``; tasks without rendering raise."""
+        raise NotImplementedError(f"{type(self).__name__} has no rendering")
+
+
+def render_mode_iv(render_mode: str | None, render_modes: Sequence[str]) -> str | None:
+    """Check ``render_mode`` against the modes an environment declares."""
+    if render_mode is not None and render_mode not in render_modes:
+        raise ValueError(
+            f"render_mode must be None or one of {list(render_modes)}; got {render_mode!r}"
+        )
+    return render_mode
+
+
+def _single_action_iv(action: object, n_actions: int) -> int:
+    """Validate one discrete action (an int, numpy integer or 0-d integer array)."""
+    array = np.asarray(action)
+    if array.shape != () or not np.issubdtype(array.dtype, np.integer):
+        raise TypeError(f"action must be an integer in [0, {n_actions}); got {action!r}")
+    value = int(array)
+    if not 0 <= value < n_actions:
+        raise ValueError(f"action must be in [0, {n_actions}); got {action!r}")
+    return value
+
+
+def _vector_actions_iv(actions: object, num_envs: int, n_actions: int) -> IntArray:
+    """Validate a batch of discrete actions, shape (num_envs,)."""
+    array = np.asarray(actions)
+    if not np.issubdtype(array.dtype, np.integer):
+        raise TypeError(f"actions must be an integer array; got dtype {array.dtype} {actions!r}")
+    if array.shape != (num_envs,):
+        raise ValueError(f"actions must have shape ({num_envs},); got shape {array.shape}")
+    if array.min() < 0 or array.max() >= n_actions:
+        raise ValueError(f"actions must be in [0, {n_actions}); got {actions!r}")
+    return array.astype(np.intp, copy=False)
+
+
+def vector_iv(num_envs: object, max_episode_steps: object) -> tuple[int, int | None]:
+    """Validate the batch size and time limit of a vector env."""
+    if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
+        raise TypeError(f"num_envs must be an int; got {num_envs!r}")
+    if num_envs < 1:
+        raise ValueError(f"num_envs must be >= 1; got {num_envs!r}")
+    if max_episode_steps is None:
+        return int(num_envs), None
+    if isinstance(max_episode_steps, bool) or not isinstance(max_episode_steps, (int, np.integer)):
+        raise TypeError(f"max_episode_steps must be an int or None; got {max_episode_steps!r}")
+    if max_episode_steps < 1:
+        raise ValueError(f"max_episode_steps must be >= 1 or None; got {max_episode_steps!r}")
+    return int(num_envs), int(max_episode_steps)
+
+
+class TaskEnv(gym.Env[FloatArray, np.int64]):
+    """A single copy of a :class:`BatchTask` as a ``gymnasium.Env`` (batch of one).
+
+    Time limits are not applied here: they come from the registry (``max_episode_steps``,
+    Gymnasium's ``TimeLimit`` wrapper), so ``truncated`` is always False at this level.
+    """
+
+    metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012 - Gymnasium's convention
+
+    def __init__(
+        self,
+        task: BatchTask,
+        *,
+        observation_space: spaces.Box,
+        n_actions: int,
+        render_mode: str | None,
+        extra_metadata: dict[str, Any],
+    ) -> None:
+        self._task = task
+        # A float64 Box holds float64 arrays; Gymnasium's Box type is wider than that.
+        self.observation_space = observation_space  # type: ignore[assignment]
+        self.action_space = spaces.Discrete(n_actions)
+        self.render_mode = render_mode_iv(render_mode, self.metadata["render_modes"])
+        self.metadata = {**type(self).metadata, **extra_metadata}
+        self._n_actions = n_actions
+        self._one = np.ones(1, dtype=np.bool_)
+        self._needs_reset = True
+        self._trajectory: list[FloatArray] = []
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[FloatArray, dict[str, Any]]:
+        """Start an episode; a seed re-creates ``self.np_random`` (and restarts the task)."""
+        super().reset(seed=seed)
+        u = draw_uniforms(self.np_random, self._task.n_reset_uniforms)
+        self._task.reset_rows(self._one, u[None, :], np.array([seed is not None]))
+        self._needs_reset = False
+        observation = self._task.observation()[0].copy()
+        self._trajectory = [observation] if self.render_mode is not None else []
+        return observation, self._single_info()
+
+    def step(
+        self, action: np.int64 | int
+    ) -> tuple[FloatArray, SupportsFloat, bool, bool, dict[str, Any]]:
+        """One step of the task (see the class docstring for the dynamics)."""
+        if self._needs_reset:
+            raise error.ResetNeeded("Cannot call step() before reset()")
+        a = _single_action_iv(action, self._n_actions)
+        u = draw_uniforms(self.np_random, self._task.n_step_uniforms)
+        reward, terminated = self._task.step(np.array([a], dtype=np.intp), u[None, :])
+        observation = self._task.observation()[0].copy()
+        if self.render_mode is not None:
+            self._trajectory.append(observation)
+        return observation, float(reward[0]), bool(terminated[0]), False, self._single_info()
+
+    def render(self) -> UInt8Array | None:
+        """The room with the goals, this episode's path and the agent, as an RGB array."""
+        if self.render_mode is None:
+            gym.logger.warn("render() called with render_mode=None; pass render_mode='rgb_array'")
+            return None
+        path = np.asarray(self._trajectory, dtype=np.float64) if self._trajectory else None
+        return self._task.render_row(0, path)
+
+    def _single_info(self) -> dict[str, Any]:
+        """The task's info for the one copy, as plain Python values."""
+        return {key: values.tolist()[0] for key, values in self._task.info().items()}
+
+
+def _vector_seeds_iv(seed: int | Sequence[int | None] | None, num_envs: int) -> list[int | None]:
+    """Per-sub-env seeds, as ``SyncVectorEnv`` builds them (an int ``s`` gives s, s+1, ...)."""
+    if seed is None:
+        return [None] * num_envs
+    if isinstance(seed, (int, np.integer)) and not isinstance(seed, (bool, np.bool_)):
+        if seed < 0:
+            raise ValueError(f"seed must be a non-negative integer; got {seed!r}")
+        return [int(seed) + i for i in range(num_envs)]
+    if isinstance(seed, (str, bytes)) or not isinstance(seed, Sequence):
+        raise TypeError(f"seed must be None, an int or a list of ints; got {seed!r}")
+    if len(seed) != num_envs:
+        raise ValueError(f"seed must have length num_envs={num_envs}; got length {len(seed)}")
+    seeds: list[int | None] = []
+    for s in seed:
+        if s is None:
+            seeds.append(None)
+        elif isinstance(s, (int, np.integer)) and not isinstance(s, (bool, np.bool_)) and s >= 0:
+            seeds.append(int(s))  # numpy integers too (e.g. SeedSequence.generate_state)
+        else:
+            raise ValueError(f"seed must hold non-negative ints or None; got {seed!r}")
+    return seeds
+
+
+def _reset_mask_iv(options: dict[str, Any] | None, num_envs: int) -> BoolArray:
+    """The sub-envs to reset: all, or ``options["reset_mask"]`` as in ``SyncVectorEnv``."""
+    if options is None or "reset_mask" not in options:
+        return np.ones(num_envs, dtype=np.bool_)
+    mask = options["reset_mask"]
+    if not isinstance(mask, np.ndarray) or mask.dtype != np.bool_:
+        raise TypeError(f"options['reset_mask'] must be a numpy bool array; got {mask!r}")
+    if mask.shape != (num_envs,):
+        raise ValueError(f"options['reset_mask'] must have shape ({num_envs},); got {mask.shape}")
+    if not mask.any():
+        raise ValueError(f"options['reset_mask'] must select at least one sub-env; got {mask!r}")
+    return mask.copy()
+
+
+class TaskVectorEnv(VectorEnv[FloatArray, IntArray, npt.NDArray[Any]]):
+    """``num_envs`` copies of a :class:`BatchTask` stepped in one numpy call.
+
+    Gymnasium 1.x semantics: next-step autoreset (the ``step`` after a sub-env terminates or
+    truncates resets it, ignores its action and returns reward 0 and both flags False);
+    the time limit is applied here (``max_episode_steps``, truncated=True once a sub-env has
+    taken that many steps, as ``TimeLimit`` would); info is a dict of arrays with
+    ``"_key"`` masks. Sub-env ``i`` owns its Generator: ``reset(seed=s)`` seeds it with
+    ``s + i``, a list of seeds seeds each, ``None`` keeps the current ones.
+    """
+
+    metadata: dict[str, Any] = {  # noqa: RUF012 - Gymnasium's convention
+        "render_modes": [],
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+    }
+
+    def __init__(
+        self,
+        task: BatchTask,
+        *,
+        num_envs: int,
+        max_episode_steps: int | None,
+        observation_space: spaces.Box,
+        n_actions: int,
+        render_mode: str | None,
+        extra_metadata: dict[str, Any],
+    ) -> None:
+        self._task = task
+        self.num_envs = num_envs
+        self.max_episode_steps = max_episode_steps
+        self.single_observation_space = observation_space
+        self.observation_space = batch_space(observation_space, num_envs)
+        self.single_action_space = spaces.Discrete(n_actions)
+        self.action_space = batch_space(self.single_action_space, num_envs)
+        self.render_mode = render_mode_iv(render_mode, self.metadata["render_modes"])
+        self.metadata = {**type(self).metadata, **extra_metadata}
+        self._n_actions = n_actions
+        self._rngs: list[np.random.Generator | None] = [None] * num_envs
+        self._elapsed = np.zeros(num_envs, dtype=np.int64)
+        self._autoreset = np.zeros(num_envs, dtype=np.bool_)
+        self._all = np.ones(num_envs, dtype=np.bool_)
+        self._needs_reset = True
+
+    @property
+    def sub_env_rngs(self) -> tuple[np.random.Generator, ...]:
+        """The Generator of each sub-env (after the first reset)."""
+        if self._needs_reset:
+            raise error.ResetNeeded("The sub-env generators exist after the first reset()")
+        return tuple(rng for rng in self._rngs if rng is not None)
+
+    def reset(
+        self,
+        *,
+        seed: int | Sequence[int | None] | None = None,
+        options: dict[str, Any] | None = None,
+    ) -> tuple[FloatArray, dict[str, Any]]:
+        """Reset all sub-envs (or ``options["reset_mask"]``), seeded like ``SyncVectorEnv``."""
+        seeds = _vector_seeds_iv(seed, self.num_envs)
+        rows = _reset_mask_iv(options, self.num_envs)
+        if self._needs_reset and not rows.all():
+            raise error.ResetNeeded("The first reset() must reset every sub-env")
+        if isinstance(seed, int):
+            super().reset(seed=seed)
+        restarted = np.zeros(self.num_envs, dtype=np.bool_)
+        for i in np.flatnonzero(rows):
+            if seeds[i] is not None or self._rngs[i] is None:
+                self._rngs[i], _ = seeding.np_random(seeds[i])
+                restarted[i] = seeds[i] is not None
+        u = self._draw(rows, self._task.n_reset_uniforms)
+        self._task.reset_rows(rows, u, restarted)
+        self._elapsed[rows] = 0
+        self._autoreset[rows] = False
+        self._needs_reset = False
+        return self._task.observation().copy(), self._vector_info(rows)
+
+    def step(
+        self, actions: IntArray
+    ) -> tuple[FloatArray, FloatArray, BoolArray, BoolArray, dict[str, Any]]:
+        """Step every sub-env; the ones that ended on the last step are reset instead."""
+        if self._needs_reset:
+            raise error.ResetNeeded("Cannot call step() before reset()")
+        a = _vector_actions_iv(actions, self.num_envs, self._n_actions)
+        resetting = self._autoreset
+        stepping = ~resetting
+        # Every copy is stepped (vectorised); the resetting ones are then overwritten by
+        # their reset, and drew no step uniforms, exactly like a single env that is reset.
+        reward, terminated = self._task.step(a, self._draw(stepping, self._task.n_step_uniforms))
+        if resetting.any():
+            u = self._draw(resetting, self._task.n_reset_uniforms)
+            self._task.reset_rows(resetting, u, np.zeros(self.num_envs, dtype=np.bool_))
+            reward[resetting] = 0.0
+            terminated[resetting] = False
+            self._elapsed[resetting] = 0
+        self._elapsed[stepping] += 1
+        truncated = np.zeros(self.num_envs, dtype=np.bool_)
+        if self.max_episode_steps is not None:
+            truncated = stepping & (self._elapsed >= self.max_episode_steps)
+        self._autoreset = terminated | truncated
+        info = self._vector_info(self._all)
+        return self._task.observation().copy(), reward, terminated, truncated, info
+
+    def render(self) -> tuple[UInt8Array, ...] | None:
+        """One RGB array per sub-env (the room, the goals and the agent)."""
+        if self.render_mode is None:
+            gym.logger.warn("render() called with render_mode=None; pass render_mode='rgb_array'")
+            return None
+        return tuple(self._task.render_row(i, None) for i in range(self.num_envs))
+
+    def _draw(self, rows: BoolArray, n: int) -> FloatArray:
+        """Uniforms (num_envs, n): row i from sub-env i's Generator where ``rows``, else 0."""
+        u = np.zeros((self.num_envs, n), dtype=np.float64)
+        if n > 0:
+            for i in np.flatnonzero(rows):
+                rng = self._rngs[i]
+                assert rng is not None  # every sub-env is seeded by the first reset
+                u[i] = draw_uniforms(rng, n)
+        return u
+
+    def _vector_info(self, rows: BoolArray) -> dict[str, Any]:
+        """Gymnasium's vector info: each key's per-sub-env values and its ``_key`` mask."""
+        info: dict[str, Any] = {}
+        for key, values in self._task.info().items():
+            info[key] = values
+            info[f"_{key}"] = rows.copy()
+        return info

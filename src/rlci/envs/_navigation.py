@@ -1,0 +1,203 @@
+"""Shared pieces of the two navigation tasks: the room, the moves, the goal regions.
+
+Pure numpy functions on batches (batch axis first), used by the single and the vector
+form of :mod:`rlci.envs.flashing_goal` and :mod:`rlci.envs.moving_goal` alike.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from gymnasium import spaces
+
+from rlci._typing import BoolArray, FloatArray, IntArray
+
+ACTION_NAMES: tuple[str, ...] = ("N", "S", "E", "W")
+"""The four actions, in order: 0 = north (+y), 1 = south (-y), 2 = east (+x), 3 = west (-x)."""
+
+ACTION_DIRECTIONS: FloatArray = np.array([[0.0, 1.0], [0.0, -1.0], [1.0, 0.0], [-1.0, 0.0]])
+"""Unit displacement of each action, (4, 2)."""
+
+N_MOVE_UNIFORMS = 3
+"""Uniforms one move consumes: one decides the perturbation, two give its (dx, dy)."""
+
+
+@dataclass(frozen=True)
+class Region:
+    """A circular region of the room (a goal), for drawing and for membership tests.
+
+    Attributes
+    ----------
+    name : str
+        What the region is ("small goal", "flashing goal", "old goal", "new goal").
+    center : tuple of float
+        Its centre (x, y), in room units.
+    radius : float
+        Its radius, in room units; a position is inside when its distance is <= radius.
+    color : tuple of int
+        RGB colour used by the drawing helpers.
+    """
+
+    name: str
+    center: tuple[float, float]
+    radius: float
+    color: tuple[int, int, int]
+
+
+@dataclass(frozen=True)
+class RoomLayout:
+    """What the drawing helpers need to know about a navigation task's room.
+
+    Attributes
+    ----------
+    low, high : tuple of float
+        Lower-left and upper-right corners of the room, in room units.
+    start : tuple of float
+        The start position (x, y).
+    regions : tuple of Region
+        The goal regions, drawn in order.
+    """
+
+    low: tuple[float, float]
+    high: tuple[float, float]
+    start: tuple[float, float]
+    regions: tuple[Region, ...]
+
+
+def move(
+    position: FloatArray,
+    actions: IntArray,
+    u: FloatArray,
+    *,
+    step_size: float,
+    noise_prob: float,
+    noise_scale: float,
+    low: FloatArray,
+    high: FloatArray,
+) -> FloatArray:
+    """One move of every agent: the action's step, perturbed with probability ``noise_prob``.
+
+    ``position`` (B, 2), ``actions`` (B,), ``u`` (B, 3) uniforms on [0, 1): the move is
+    perturbed when ``u[:, 0] < noise_prob``, by ``noise_scale * (2 u[:, 1:3] - 1)`` (uniform
+    on [-noise_scale, noise_scale] in x and y). The walls stop the agent: positions are
+    clipped to the room [low, high].
+    """
+    displacement = step_size * ACTION_DIRECTIONS[actions]
+    perturbed = u[:, :1] < noise_prob
+    displacement = displacement + perturbed * (noise_scale * (2.0 * u[:, 1:3] - 1.0))
+    return np.clip(position + displacement, low, high)
+
+
+def in_region(position: FloatArray, center: FloatArray, radius: float) -> BoolArray:
+    """Whether each position (B, 2) lies in the disc of ``radius`` around ``center``."""
+    offset = position - center
+    inside: BoolArray = np.einsum("bi,bi->b", offset, offset) <= radius * radius
+    return inside
+
+
+def point_iv(value: object, name: str) -> tuple[float, float]:
+    """Validate an (x, y) pair of finite floats."""
+    try:
+        point = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} must be a pair of floats (x, y); got {value!r}") from None
+    if point.shape != (2,):
+        raise ValueError(f"{name} must be a pair of floats (x, y); got {value!r}")
+    if not np.all(np.isfinite(point)):
+        raise ValueError(f"{name} must be finite; got {value!r}")
+    return (float(point[0]), float(point[1]))
+
+
+def real_iv(value: object, name: str) -> float:
+    """Validate a finite real number."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise TypeError(f"{name} must be a real number; got {value!r}")
+    result = float(value)
+    if not math.isfinite(result):
+        raise ValueError(f"{name} must be finite; got {value!r}")
+    return result
+
+
+def positive_iv(value: object, name: str) -> float:
+    """Validate a finite real number > 0."""
+    result = real_iv(value, name)
+    if result <= 0:
+        raise ValueError(f"{name} must be > 0; got {value!r}")
+    return result
+
+
+def probability_iv(value: object, name: str) -> float:
+    """Validate a probability in [0, 1]."""
+    result = real_iv(value, name)
+    if not 0.0 <= result <= 1.0:
+        raise ValueError(f"{name} must be in [0, 1]; got {value!r}")
+    return result
+
+
+def room_iv(
+    room_low: object, room_high: object, step_size: object
+) -> tuple[tuple[float, float], tuple[float, float], float]:
+    """Validate the room's corners and the step size (smaller than the room)."""
+    low = point_iv(room_low, "room_low")
+    high = point_iv(room_high, "room_high")
+    if not (low[0] < high[0] and low[1] < high[1]):
+        raise ValueError(f"room_high must exceed room_low in x and y; got {low!r} and {high!r}")
+    step = positive_iv(step_size, "step_size")
+    if step >= min(high[0] - low[0], high[1] - low[1]):
+        raise ValueError(f"step_size must be smaller than the room; got {step_size!r}")
+    return low, high, step
+
+
+def inside_iv(
+    point: tuple[float, float],
+    name: str,
+    low: tuple[float, float],
+    high: tuple[float, float],
+) -> None:
+    """Check that ``point`` lies in the room."""
+    if not (low[0] <= point[0] <= high[0] and low[1] <= point[1] <= high[1]):
+        raise ValueError(f"{name} must lie in the room [{low}, {high}]; got {point!r}")
+
+
+def disjoint_iv(regions: Sequence[tuple[str, tuple[float, float], float]]) -> None:
+    """Check that no two goal discs overlap (which goal ended an episode must be clear)."""
+    for i, (name_a, center_a, radius_a) in enumerate(regions):
+        for name_b, center_b, radius_b in regions[i + 1 :]:
+            if math.dist(center_a, center_b) <= radius_a + radius_b:
+                raise ValueError(
+                    f"the {name_a} and the {name_b} must not overlap; got centres "
+                    f"{center_a!r} and {center_b!r} with radii {radius_a!r} and {radius_b!r}"
+                )
+
+
+def start_outside_iv(
+    start: tuple[float, float],
+    start_noise: float,
+    regions: Sequence[tuple[str, tuple[float, float], float]],
+) -> None:
+    """Check that every start (``start`` +- ``start_noise``) is outside every goal region."""
+    reach = start_noise * math.sqrt(2.0)
+    for name, center, radius in regions:
+        if math.dist(start, center) <= radius + reach:
+            raise ValueError(
+                f"start (+- start_noise={start_noise!r}) must lie outside the {name}; "
+                f"got start={start!r}"
+            )
+
+
+def room_space(low: tuple[float, float], high: tuple[float, float]) -> spaces.Box:
+    """The observation space: the (x, y) position in the room, float64."""
+    return spaces.Box(
+        low=np.array(low, dtype=np.float64), high=np.array(high, dtype=np.float64), dtype=np.float64
+    )
+
+
+def start_positions(
+    u: FloatArray, start: tuple[float, float], start_noise: float, low: FloatArray, high: FloatArray
+) -> FloatArray:
+    """Start positions (B, 2): ``start`` plus uniform jitter of half-width ``start_noise``."""
+    jitter = start_noise * (2.0 * u - 1.0)
+    return np.clip(np.asarray(start) + jitter, low, high)

@@ -1,0 +1,106 @@
+"""Shared figure style: Agg backend, readable fonts, one colour per policy everywhere."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")  # no display; must precede pyplot
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+POLICY_COLOURS = {
+    "epsilon_greedy": "#7f7f7f",
+    "softmax": "#9467bd",
+    "optimistic": "#ff7f0e",
+    "normal_ucb": "#2ca02c",
+    "bootstrap_ucb": "#1f77b4",
+    "fixed": "#7f7f7f",
+    "bootstrap": "#1f77b4",
+    "normal": "#2ca02c",
+}
+"""Colour of each policy (and lambda rule); bootstrap is blue in every figure."""
+
+POLICY_LABELS = {
+    "epsilon_greedy": "ε-greedy",
+    "softmax": "softmax",
+    "optimistic": "optimistic init.",
+    "normal_ucb": "normal-interval UCB",
+    "bootstrap_ucb": "bootstrap UCB",
+    "fixed": "fixed λ",
+    "bootstrap": "bootstrap-tuned λ",
+    "normal": "normal-tuned λ",
+}
+"""Legend label of each policy."""
+
+STYLE: dict[str, Any] = {
+    "font.size": 11,
+    "axes.titlesize": 12,
+    "axes.labelsize": 11,
+    "legend.fontsize": 9,
+    "xtick.labelsize": 10,
+    "ytick.labelsize": 10,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "figure.dpi": 100,
+    "savefig.dpi": 150,
+    "savefig.bbox": "tight",
+}
+"""rcParams of every report figure."""
+
+
+def colour(group: str) -> str:
+    """The colour of a policy or rule (a neutral grey for unknown names)."""
+    return POLICY_COLOURS.get(group, "#333333")
+
+
+def label(group: str) -> str:
+    """The legend label of a policy or rule."""
+    return POLICY_LABELS.get(group, group)
+
+
+def figure(ncols: int = 1, *, width: float = 6.4, height: float = 4.0) -> tuple[Any, Any]:
+    """A new figure with ``ncols`` axes in the report style."""
+    with plt.rc_context(STYLE):  # type: ignore[arg-type]
+        fig, axes = plt.subplots(1, ncols, figsize=(width * ncols if ncols > 1 else width,
+                                                    height), squeeze=False)
+    for ax in axes.ravel():
+        _apply_style(ax)
+    return fig, axes.ravel() if ncols > 1 else axes[0, 0]
+
+
+def _apply_style(ax: Any) -> None:
+    """rcParams are read at creation; apply the grid/spines explicitly as well."""
+    ax.grid(True, alpha=0.3)
+    ax.spines["top"].set_visible(False)
+    ax.spines["right"].set_visible(False)
+
+
+def band(ax: Any, x: np.ndarray, mean: np.ndarray, low: np.ndarray, high: np.ndarray,
+         group: str, text: str | None = None, **kwargs: Any) -> None:
+    """A mean line with a shaded 95% band in the group's colour."""
+    ax.plot(x, mean, color=colour(group), label=text or label(group), lw=1.8, **kwargs)
+    ax.fill_between(x, low, high, color=colour(group), alpha=0.18, lw=0)
+
+
+def room_panel(ax: Any, first: bool) -> None:
+    """Finish a trajectory panel: axis labels (y on the first panel only), legend below."""
+    ax.title.set_fontsize(9)
+    ax.set_xlabel("x (room units)")
+    ax.set_ylabel("y (room units)" if first else "")
+    if ax.get_legend() is not None:
+        ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.24), frameon=False)
+
+
+def save(fig: Any, out_dir: Path, name: str) -> str:
+    """Save ``fig`` as ``out_dir/name`` (PNG) and close it; returns the file name."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with plt.rc_context(STYLE):  # type: ignore[arg-type]
+        fig.savefig(out_dir / name)
+    plt.close(fig)
+    return name

@@ -1,0 +1,405 @@
+"""The ``coverage`` experiment: jobs, records and the analysis for the report.
+
+Settings: one per (process, n), id ``coverage/<process>/n=<n>``, with the processes of
+:mod:`.processes` and :mod:`.traces` and n in (50, 100, 400, 1000). A run is one
+replication: one window and every method's interval for it. Jobs hold ``runs_per_job``
+replications of one setting.
+
+Seeding: replication ``r`` of a setting draws from
+``run_seed_sequence(setting_seed, r)`` with ``setting_seed`` a hash of the experiment
+seed and the setting id (so cells are independent and a setting's numbers do not change
+when other settings are added); its window comes from child 100 of that sequence (the
+Sarsa traces: from the agent's own children 0-2, see :mod:`rlci.agents`) and its
+bootstrap plans from child 101.
+
+Records (one row per replication, wide): ``run``, ``center`` (window mean), ``target``
+(NaN-free; 0.0 where the target is estimated in the analysis, see ``target_kind``) and
+``low_<method>``, ``high_<method>`` for every method of :data:`.methods.METHODS`.
+"""
+
+from __future__ import annotations
+
+import math
+import zlib
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from rlci._rng import run_seed_sequence
+from rlci._typing import FloatArray
+from rlci.experiments.coverage.methods import METHODS, RECOMMENDED, child_seed
+from rlci.experiments.coverage.processes import PROCESSES
+from rlci.experiments.coverage.traces import sarsa_traces
+from rlci.experiments.spec import (
+    Estimate,
+    Experiment,
+    ExperimentData,
+    Job,
+    JobResult,
+    Section,
+    Setting,
+)
+
+NAME = "coverage"
+
+WINDOW_LENGTHS: tuple[int, ...] = (50, 100, 400, 1000)
+"""Window lengths n of the study."""
+
+PROCESS_NAMES: tuple[str, ...] = (*PROCESSES, "sarsa")
+"""Processes in report order; ``sarsa`` are the real traces of :mod:`.traces`."""
+
+ESTIMATED_TARGET = ("sarsa",)
+"""Processes whose target the analysis estimates from the other replications."""
+
+_DATA_CHILD = 100
+_BOOT_CHILD = 101
+
+LEVEL_GOAL = 0.02
+"""The issue's goal: coverage within 2 points of 95% for n >= 400 ..."""
+
+GOAL_N100 = 0.90
+"""... and at least 90% at n = 100 for AR(1), phi = 0.7."""
+
+
+# --------------------------------------------------------------------------- jobs
+
+
+def setting_seed(seed: int, setting_id: str) -> int:
+    """The root seed of one setting: a stable hash of the experiment seed and the id."""
+    state = np.random.SeedSequence([seed, zlib.crc32(setting_id.encode())]).generate_state(1)
+    return int(state[0])
+
+
+def _windows(process: str, n: int, root: int, runs: tuple[int, ...]) -> tuple[FloatArray,
+                                                                               FloatArray]:
+    """Windows (R, n) and targets (R,) of ``runs`` of a process."""
+    if process == "sarsa":
+        return sarsa_traces(root, list(runs), n), np.zeros(len(runs))
+    draws = [PROCESSES[process](np.random.default_rng(child_seed(run_seed_sequence(root, r),
+                                                                  _DATA_CHILD)), 1, n)
+             for r in runs]
+    return (np.concatenate([d.samples for d in draws]),
+            np.concatenate([d.target for d in draws]))
+
+
+def run_coverage_job(job: Job) -> JobResult:
+    """Every method's interval for each replication of ``job`` (pure, seeded per run)."""
+    params = job.setting.as_dict()
+    process, n = str(params["process"]), int(params["n"])  # type: ignore[arg-type]
+    alpha, n_resamples = float(params["alpha"]), int(params["n_resamples"])  # type: ignore[arg-type]
+    root = setting_seed(job.seed, job.setting.id)
+    samples, target = _windows(process, n, root, job.runs)
+    boot = [child_seed(run_seed_sequence(root, r), _BOOT_CHILD) for r in job.runs]
+    columns: dict[str, FloatArray | np.ndarray] = {
+        "run": np.asarray(job.runs, dtype=np.int64),
+        "center": samples.mean(axis=-1),
+        "target": target,
+    }
+    for name, method in METHODS.items():
+        low, high = method(samples, boot, alpha, n_resamples)
+        columns[f"low_{name}"], columns[f"high_{name}"] = low, high
+    return JobResult.from_arrays(columns)
+
+
+def check_coverage_setting(setting: Setting) -> None:
+    """Reject settings the job cannot run (ValueError naming the parameter and value)."""
+    process, n = setting.param("process"), setting.param("n")
+    if process not in PROCESS_NAMES:
+        raise ValueError(f"process must be one of {PROCESS_NAMES!r}; got {process!r}")
+    if not isinstance(n, int) or n < 10:
+        raise ValueError(f"n must be an integer >= 10; got {n!r}")
+    alpha = setting.param("alpha")
+    if not isinstance(alpha, float) or not 0.0 < alpha < 0.5:
+        raise ValueError(f"alpha must be a float in (0, 0.5); got {alpha!r}")
+    n_resamples = setting.param("n_resamples")
+    if not isinstance(n_resamples, int) or n_resamples < 2 / alpha:
+        raise ValueError(f"n_resamples must be an integer >= 2 / alpha; got {n_resamples!r}")
+
+
+# --------------------------------------------------------------------------- analysis
+
+
+@dataclass(frozen=True)
+class CellResult:
+    """Coverage of one method in one (process, n) cell.
+
+    ``coverage``, ``miss_low`` (the interval lies above the target) and ``miss_high``
+    (below it) are fractions of ``replications``; ``*_se`` their Monte Carlo standard
+    errors ``sqrt(p (1 - p) / R)``; ``width`` the mean width; ``target_se`` the standard
+    error of an estimated target (0 for a known one).
+    """
+
+    process: str
+    n: int
+    method: str
+    replications: int
+    coverage: float
+    coverage_se: float
+    miss_low: float
+    miss_low_se: float
+    miss_high: float
+    miss_high_se: float
+    width: float
+    target_se: float
+
+
+def _targets(process: str, records: Mapping[str, np.ndarray]) -> tuple[FloatArray, float]:
+    """Each replication's target and the target's standard error."""
+    if process not in ESTIMATED_TARGET:
+        return np.asarray(records["target"], dtype=np.float64), 0.0
+    center = np.asarray(records["center"], dtype=np.float64)
+    r = center.size
+    loo = (center.sum() - center) / (r - 1)
+    return loo, float(center.std(ddof=1) / math.sqrt(r - 1))
+
+
+def _fraction(hits: np.ndarray) -> tuple[float, float]:
+    """Fraction and its binomial standard error."""
+    p = float(np.mean(hits))
+    return p, math.sqrt(p * (1.0 - p) / hits.size)
+
+
+def cell_results(process: str, n: int, records: Mapping[str, np.ndarray]) -> list[CellResult]:
+    """Coverage, tail misses and width of every method in one cell."""
+    target, target_se = _targets(process, records)
+    out = []
+    for method in METHODS:
+        low = np.asarray(records[f"low_{method}"], dtype=np.float64)
+        high = np.asarray(records[f"high_{method}"], dtype=np.float64)
+        cov, cov_se = _fraction((low <= target) & (target <= high))
+        mlo, mlo_se = _fraction(target < low)
+        mhi, mhi_se = _fraction(target > high)
+        width = float(np.mean(high - low)) if np.all(np.isfinite(high - low)) else math.inf
+        out.append(CellResult(process, n, method, int(target.size), cov, cov_se, mlo, mlo_se,
+                              mhi, mhi_se, width, target_se))
+    return out
+
+
+def all_results(data: ExperimentData) -> list[CellResult]:
+    """Cell results of every recorded setting."""
+    results = []
+    for setting_data in data.settings:
+        process = str(setting_data.setting.param("process"))
+        n = int(setting_data.setting.param("n"))  # type: ignore[arg-type]
+        results.extend(cell_results(process, n, setting_data.records))
+    return results
+
+
+def summary_estimates(results: list[CellResult]) -> dict[str, Estimate]:
+    """``coverage.<process>.<n>.<method>.{coverage,coverage_se,miss_low,miss_high,width}``.
+
+    Fractions carry a normal-approximation 95% Monte Carlo interval (+- 1.96 SE).
+    """
+    summary: dict[str, Estimate] = {}
+    for cell in results:
+        key = f"{NAME}.{cell.process}.{cell.n}.{cell.method}"
+        for field, value, se in (("coverage", cell.coverage, cell.coverage_se),
+                                 ("miss_low", cell.miss_low, cell.miss_low_se),
+                                 ("miss_high", cell.miss_high, cell.miss_high_se)):
+            summary[f"{key}.{field}"] = Estimate(value, value - 1.96 * se, value + 1.96 * se,
+                                                 cell.replications)
+        summary[f"{key}.coverage_se"] = Estimate(cell.coverage_se, cell.coverage_se,
+                                                 cell.coverage_se, cell.replications)
+        summary[f"{key}.width"] = Estimate(cell.width, cell.width, cell.width,
+                                           cell.replications)
+    return summary
+
+
+def goal_met(results: list[CellResult], method: str) -> tuple[bool, list[str]]:
+    """Whether ``method`` meets the issue's goal, and the cells where it does not."""
+    failures = []
+    for cell in results:
+        if cell.method != method:
+            continue
+        if cell.n >= 400 and abs(cell.coverage - 0.95) > LEVEL_GOAL:
+            failures.append(f"{cell.process} n={cell.n}: {100 * cell.coverage:.1f}%")
+        if cell.process == "ar1_0.7" and cell.n == 100 and cell.coverage < GOAL_N100:
+            failures.append(f"{cell.process} n={cell.n}: {100 * cell.coverage:.1f}%")
+    return not failures, failures
+
+
+# --------------------------------------------------------------------------- report
+
+METHOD_STYLE: dict[str, tuple[str, str, str, str]] = {
+    "normal": ("iid normal", "#7f7f7f", "-", "o"),
+    "hac": ("normal + HAC (Andrews)", "#2ca02c", "-", "s"),
+    "mbb_basic": ("MBB basic, l = n^1/3 (paper)", "#1f77b4", "-", "^"),
+    "mbb_percentile": ("MBB percentile, l = n^1/3", "#ff7f0e", "-", "v"),
+    "mbb_studentized": ("MBB studentized, l = n^1/3", "#9467bd", "-", "D"),
+    "mbb_basic_auto": ("MBB basic, l auto", "#1f77b4", "--", "^"),
+    "mbb_percentile_auto": ("MBB percentile, l auto", "#ff7f0e", "--", "v"),
+    "mbb_studentized_auto": ("MBB studentized, l auto", "#9467bd", "--", "D"),
+    "fixed_b": ("fixed-b HAC, b = 1 (recommended)", "#d62728", "-", "*"),
+}
+"""Legend label, colour, line style and marker of every method."""
+
+PROCESS_TITLES: dict[str, str] = {
+    "ar1_0.3": "AR(1), φ = 0.3",
+    "ar1_0.7": "AR(1), φ = 0.7",
+    "ar1_0.9": "AR(1), φ = 0.9",
+    "drift": "settling mean + AR(1) noise",
+    "sarsa": "Sarsa(λ) Q_t(s0, E), FlashingGoal",
+}
+"""Panel title of every process."""
+
+
+def coverage_figure(results: list[CellResult], out_dir: Path) -> str:
+    """Coverage against n per method, one panel per process, 95% MC error bars."""
+    from rlci.experiments import _plotting
+
+    processes = [p for p in PROCESS_NAMES if any(c.process == p for c in results)]
+    fig, axes = _plotting.figure(ncols=max(2, len(processes)), width=3.6, height=3.6)
+    for ax, process in zip(axes, processes, strict=False):
+        ax.axhspan(93.0, 97.0, color="#d62728", alpha=0.07, lw=0)
+        ax.axhline(95.0, color="black", lw=0.9, ls=":")
+        for offset, (method, (text, colour, style, marker)) in enumerate(METHOD_STYLE.items()):
+            cells = sorted((c for c in results if c.process == process and c.method == method),
+                           key=lambda c: c.n)
+            if not cells:
+                continue
+            shift = 1.0 + 0.018 * (offset - len(METHOD_STYLE) / 2)  # dodge the error bars
+            ax.errorbar([c.n * shift for c in cells], [100 * c.coverage for c in cells],
+                        yerr=[196 * c.coverage_se for c in cells], color=colour, ls=style,
+                        marker=marker, ms=6 if method == RECOMMENDED else 4,
+                        lw=2.2 if method == RECOMMENDED else 1.1, capsize=2, label=text)
+        ax.set_xscale("log")
+        ax.set_xticks(list(WINDOW_LENGTHS), [str(n) for n in WINDOW_LENGTHS])
+        ax.minorticks_off()
+        ax.set_title(PROCESS_TITLES.get(process, process))
+        ax.set_xlabel("window length n")
+    axes[0].set_ylabel("coverage of the target (%)")
+    for ax in axes[len(processes):]:
+        ax.set_visible(False)
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=5, frameon=False,
+               bbox_to_anchor=(0.5, -0.14))
+    fig.suptitle("Coverage of nominal 95% intervals (dotted: 95%; band: 93-97%; "
+                 "bars: 95% Monte Carlo intervals)", y=1.02)
+    return _plotting.save(fig, out_dir, "coverage.png")
+
+
+def _table(results: list[CellResult]) -> str:
+    """Markdown table: coverage (%) +- 1.96 SE per process, n and method."""
+    methods = list(METHODS)
+    header = "| process | n | " + " | ".join(methods) + " |"
+    rule = "|---|---:|" + "---:|" * len(methods)
+    rows = []
+    for process in PROCESS_NAMES:
+        for n in WINDOW_LENGTHS:
+            cells = {c.method: c for c in results if c.process == process and c.n == n}
+            if not cells:
+                continue
+            values = [f"{100 * cells[m].coverage:.1f} ± {196 * cells[m].coverage_se:.1f}"
+                      for m in methods]
+            rows.append(f"| {process} | {n} | " + " | ".join(values) + " |")
+    return "\n".join([header, rule, *rows])
+
+
+def _tails_table(results: list[CellResult], methods: tuple[str, ...]) -> str:
+    """Markdown table of each tail's miss rate (%) for ``methods``."""
+    header = "| process | n | " + " | ".join(f"{m}: below / above" for m in methods) + " |"
+    rule = "|---|---:|" + "---:|" * len(methods)
+    rows = []
+    for process in PROCESS_NAMES:
+        for n in WINDOW_LENGTHS:
+            cells = {c.method: c for c in results if c.process == process and c.n == n}
+            if not cells:
+                continue
+            values = [f"{100 * cells[m].miss_high:.1f} / {100 * cells[m].miss_low:.1f}"
+                      for m in methods]
+            rows.append(f"| {process} | {n} | " + " | ".join(values) + " |")
+    return "\n".join([header, rule, *rows])
+
+
+def _verdict(results: list[CellResult]) -> str:
+    """reproduced / partly / not reproduced: is the paper's MBB closer to 95% than normal?"""
+    better = []
+    for cell in results:
+        if cell.method != "mbb_basic":
+            continue
+        normal = next(c for c in results if c.process == cell.process and c.n == cell.n
+                      and c.method == "normal")
+        better.append(abs(cell.coverage - 0.95) < abs(normal.coverage - 0.95))
+    if not better:
+        return "inconclusive"
+    return "reproduced" if all(better) else "not reproduced" if not any(better) else "partly"
+
+
+def analyse_coverage(data: ExperimentData, out_dir: Path) -> Section:
+    """Coverage table, tails, figure and summary numbers of the coverage study."""
+    results = all_results(data)
+    figure = coverage_figure(results, out_dir) if results else None
+    met, failures = goal_met(results, RECOMMENDED)
+    paper = {(c.process, c.n): c for c in results if c.method == "mbb_basic"}
+    best = {(c.process, c.n): c for c in results if c.method == RECOMMENDED}
+    key = ("ar1_0.7", 100)
+    measured = (f"AR(1) φ=0.7, n=100: paper's MBB basic {100 * paper[key].coverage:.1f}%, "
+                f"fixed-b {100 * best[key].coverage:.1f}%" if key in paper and key in best
+                else "no AR(1) φ=0.7, n=100 cell recorded")
+    sarsa_se = sorted({(c.n, c.target_se) for c in results if c.process == "sarsa"})
+    target_note = "; ".join(f"n={n}: {se:.4g}" for n, se in sarsa_se) or "not run"
+    reps = sorted({c.replications for c in results})
+    markdown = "\n\n".join([
+        f"Replications per cell: {', '.join(map(str, reps))}; alpha = 0.05; B = 1000 "
+        "resamples for every bootstrap interval. Coverage in % with ± 1.96 Monte Carlo "
+        "standard errors.",
+        _table(results),
+        "Each tail's miss rate (%): *below* = the whole interval lies below the target, "
+        "*above* = it lies above it.",
+        _tails_table(results, ("normal", "mbb_basic", "mbb_studentized_auto", RECOMMENDED)),
+        f"Goal of the issue for the recommended method ({RECOMMENDED}): within 2 points of "
+        "95% for every n >= 400 and >= 90% at AR(1) φ = 0.7, n = 100: "
+        + ("**met**." if met else "**not met** in " + "; ".join(failures) + "."),
+        "Sarsa target: estimated per replication by the leave-one-out mean of the other "
+        f"replications' window means; its standard error ({target_note}) shifts a "
+        "calibrated two-sided 95% interval's coverage by about -0.11 / (R - 1), i.e. "
+        "below 0.01 points here.",
+    ])
+    return Section(
+        experiment=NAME,
+        title="Coverage of the intervals on dependent, skewed, nonstationary data",
+        claim="Block-bootstrap intervals have lower coverage error than normal intervals "
+              "for dependent, non-normal, nonstationary value estimates (sections 3.2, 4.1).",
+        verdict=_verdict(results),  # type: ignore[arg-type]
+        verdict_rule="reproduced if the paper's MBB basic interval is closer to 95% than the "
+                     "iid normal interval in every cell, not reproduced if in none, "
+                     "partly otherwise",
+        measured=measured,
+        markdown=markdown,
+        figures=(figure,) if figure else (),
+        summary=summary_estimates(results),
+    )
+
+
+# --------------------------------------------------------------------------- spec
+
+
+def _settings(processes: tuple[str, ...], lengths: tuple[int, ...]) -> tuple[Setting, ...]:
+    """One setting per (process, n)."""
+    return tuple(
+        Setting.make(NAME, process, {"process": process, "n": n, "alpha": 0.05,
+                                     "n_resamples": 1000}, sweep_keys=("n",))
+        for process in processes for n in lengths
+    )
+
+
+COVERAGE = Experiment(
+    name=NAME,
+    title="Coverage of the intervals on dependent, skewed, nonstationary data",
+    claim="Block-bootstrap intervals have lower coverage error than normal intervals for "
+          "dependent, non-normal, nonstationary value estimates (sections 3.2, 4.1).",
+    settings=_settings(PROCESS_NAMES, WINDOW_LENGTHS),
+    runs=2000,
+    episodes=1,
+    seed=2026,
+    runs_per_job=250,
+    job_fn=run_coverage_job,
+    analyse=analyse_coverage,
+    check_setting=check_coverage_setting,
+    notes="A run is one replication (one window and every method's interval); episodes "
+          "is unused. Targets: 0 for AR(1), closed form for the settling mean, "
+          "leave-one-out replication mean for the Sarsa traces.",
+).with_quick(runs=200, runs_per_job=100)
+"""The coverage study: 5 processes x 4 window lengths x 2000 replications (quick: 200)."""

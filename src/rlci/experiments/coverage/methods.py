@@ -1,0 +1,112 @@
+"""The intervals the coverage study compares, as one mapping of small functions.
+
+Every method maps a batch of windows (R, n) and one bootstrap SeedSequence per window to
+``(low, high)`` arrays of shape (R,). A window's interval depends only on that window
+and its own SeedSequence, so results do not depend on how replications are batched.
+
+Names (they appear in records, ``summary.json`` keys and the report):
+
+- ``normal``: the iid normal interval, the paper's baseline (:func:`rlci.stats.normal_interval`);
+- ``hac``: normal critical value with a Bartlett (Newey-West) long-run variance and the
+  Andrews (1991) AR(1) plug-in bandwidth (:func:`rlci.stats.hac_interval`);
+- ``mbb_basic``, ``mbb_percentile``, ``mbb_studentized``: the moving block bootstrap
+  with the paper's block length round(n^(1/3)) (:func:`rlci.stats.bootstrap_interval`;
+  ``mbb_basic`` is the paper's interval, Algorithm 1);
+- the same three with suffix ``_auto``: block length by Politis-White (2004) with the
+  Patton-Politis-White (2009) correction;
+- ``fixed_b``: the fixed-b HAC interval with b = 1 (Kiefer-Vogelsang-Bunzel; rlci's
+  recommendation, :func:`rlci.stats.fixed_b_interval`).
+
+The three MBB methods of one block-length rule share each window's resampling plan (the
+same SeedSequence draws the same plan), which is valid for each and saves nothing but
+time; B = ``n_resamples`` resamples (1000 by default, as in the paper).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from rlci._typing import FloatArray
+from rlci.stats import bootstrap_interval, normal_interval, optimal_block_length
+from rlci.stats._hac import fixed_b_interval, hac_interval
+
+Endpoints = tuple[FloatArray, FloatArray]
+Method = Callable[[FloatArray, Sequence[np.random.SeedSequence], float, int], Endpoints]
+"""``method(samples (R, n), seeds (R,), alpha, n_resamples) -> (low, high)``."""
+
+
+def _normal(samples: FloatArray, seeds: Sequence[np.random.SeedSequence], alpha: float,
+            n_resamples: int) -> Endpoints:
+    """iid normal interval (no randomness)."""
+    interval = normal_interval(samples, alpha=alpha)
+    return interval.low, interval.high
+
+
+def _hac(samples: FloatArray, seeds: Sequence[np.random.SeedSequence], alpha: float,
+         n_resamples: int) -> Endpoints:
+    """Normal interval with the Andrews-bandwidth Bartlett variance."""
+    interval = hac_interval(samples, alpha=alpha, bandwidth="andrews")
+    return interval.low, interval.high
+
+
+def _fixed_b(samples: FloatArray, seeds: Sequence[np.random.SeedSequence], alpha: float,
+             n_resamples: int) -> Endpoints:
+    """Fixed-b interval, b = 1."""
+    interval = fixed_b_interval(samples, alpha=alpha, b=1.0)
+    return interval.low, interval.high
+
+
+def auto_block_length(samples: FloatArray) -> FloatArray:
+    """The block length ``block_length="auto"`` uses: Politis-White, rounded, in [1, n]."""
+    n = samples.shape[-1]
+    return np.clip(np.rint(optimal_block_length(samples)), 1, n)
+
+
+def paper_block_length(samples: FloatArray) -> FloatArray:
+    """The paper's block length round(n^(1/3)), at least 1, for every window."""
+    n = samples.shape[-1]
+    return np.full(samples.shape[0], max(1, round(n ** (1.0 / 3.0))), dtype=np.float64)
+
+
+def child_seed(seed: np.random.SeedSequence, index: int) -> np.random.SeedSequence:
+    """Child ``index`` of ``seed``, as ``seed.spawn`` would give it, without mutating ``seed``."""
+    return np.random.SeedSequence(seed.entropy, spawn_key=(*seed.spawn_key, index),
+                                  pool_size=seed.pool_size)
+
+
+def _mbb(method: str, rule: Callable[[FloatArray], FloatArray], child: int) -> Method:
+    """MBB ``method`` with block lengths from ``rule``, one call per window."""
+
+    def endpoints(samples: FloatArray, seeds: Sequence[np.random.SeedSequence], alpha: float,
+                  n_resamples: int) -> Endpoints:
+        lengths = rule(samples)
+        low = np.empty(samples.shape[0])
+        high = np.empty(samples.shape[0])
+        for row, (window, seed) in enumerate(zip(samples, seeds, strict=True)):
+            rng = np.random.default_rng(child_seed(seed, child))
+            interval = bootstrap_interval(window, alpha=alpha, block_length=int(lengths[row]),
+                                          n_resamples=n_resamples, method=method,  # type: ignore[arg-type]
+                                          rng=rng)
+            low[row], high[row] = float(interval.low), float(interval.high)
+        return low, high
+
+    return endpoints
+
+
+METHODS: dict[str, Method] = {
+    "normal": _normal,
+    "hac": _hac,
+    "mbb_basic": _mbb("basic", paper_block_length, 0),
+    "mbb_percentile": _mbb("percentile", paper_block_length, 0),
+    "mbb_studentized": _mbb("studentized", paper_block_length, 0),
+    "mbb_basic_auto": _mbb("basic", auto_block_length, 1),
+    "mbb_percentile_auto": _mbb("percentile", auto_block_length, 1),
+    "mbb_studentized_auto": _mbb("studentized", auto_block_length, 1),
+    "fixed_b": _fixed_b,
+}
+"""Every compared interval by name, in report order."""
+
+RECOMMENDED = "fixed_b"
+"""The method rlci recommends (see the package docstring for the evidence)."""

@@ -1,0 +1,190 @@
+"""Executors behind one interface: ``submit(fn, arg) -> future`` and ``as_completed``.
+
+- :class:`SerialExecutor`: in this process, one job at a time, lazily (a job runs when
+  ``as_completed`` reaches it, so each result is stored before the next job starts).
+- :class:`ProcessExecutor`: a local ``concurrent.futures.ProcessPoolExecutor`` (the
+  default). Workers are started with the ``forkserver`` method where available (POSIX),
+  else ``spawn``: never plain ``fork``, which is unsafe once threads (BLAS, tqdm,
+  Dask) exist in the parent.
+- :class:`DaskExecutor`: a Dask distributed cluster at ``tcp://HOST:PORT`` (the
+  ``cluster`` extra, imported only when used). An unreachable scheduler raises
+  :class:`SchedulerUnreachable` after a short connection timeout.
+
+Job functions are pure and seeded per run, so every executor gives bitwise-identical
+results for the same experiment and seed.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import multiprocessing
+import os
+from collections.abc import Callable, Iterable, Iterator
+from typing import Any, Protocol, TypeVar
+
+T = TypeVar("T")
+
+DEFAULT_CONNECT_TIMEOUT = 3.0
+"""Seconds to wait for a Dask scheduler before giving up."""
+
+
+class SchedulerUnreachable(RuntimeError):
+    """The Dask scheduler could not be reached (or the ``cluster`` extra is missing)."""
+
+
+class FutureLike(Protocol):
+    """What the runner needs of a future (concurrent.futures and Dask futures both fit)."""
+
+    def result(self) -> Any: ...
+
+
+class Executor(Protocol):
+    """The executor interface used by the runner."""
+
+    name: str
+    n_workers: int
+
+    def submit(self, fn: Callable[[Any], Any], arg: Any) -> FutureLike: ...
+
+    def as_completed(self, futures: Iterable[FutureLike]) -> Iterator[FutureLike]: ...
+
+    def shutdown(self) -> None: ...
+
+
+class _Deferred(cf.Future):  # type: ignore[type-arg]
+    """A future that runs its call when first waited for (serial executor)."""
+
+    def __init__(self, fn: Callable[[Any], Any], arg: Any) -> None:
+        super().__init__()
+        self._call = (fn, arg)
+
+    def run(self) -> None:
+        """Run the call once and keep its result or exception."""
+        if self.done():
+            return
+        fn, arg = self._call
+        try:
+            self.set_result(fn(arg))
+        except BaseException as err:
+            self.set_exception(err)
+
+
+class SerialExecutor:
+    """Runs each submitted call in this process when ``as_completed`` reaches it."""
+
+    name = "serial"
+    n_workers = 1
+
+    def submit(self, fn: Callable[[Any], Any], arg: Any) -> FutureLike:
+        """Defer ``fn(arg)``."""
+        return _Deferred(fn, arg)
+
+    def as_completed(self, futures: Iterable[FutureLike]) -> Iterator[FutureLike]:
+        """Run the deferred calls in submission order, yielding each when done."""
+        for future in futures:
+            if isinstance(future, _Deferred):
+                future.run()
+            yield future
+
+    def shutdown(self) -> None:
+        """Nothing to release."""
+
+
+def _mp_context() -> multiprocessing.context.BaseContext:
+    """forkserver where the platform has it, else spawn (never fork)."""
+    methods = multiprocessing.get_all_start_methods()
+    if "forkserver" in methods:
+        context = multiprocessing.get_context("forkserver")
+        # Workers fork from a server that has already imported the job machinery.
+        context.set_forkserver_preload(["rlci.experiments.runner"])
+        return context
+    return multiprocessing.get_context("spawn")
+
+
+class ProcessExecutor:
+    """A local process pool of ``n_workers`` processes (default: the number of cores)."""
+
+    name = "process"
+
+    def __init__(self, n_workers: int | None = None) -> None:
+        self.n_workers = n_workers or default_workers()
+        self._pool = cf.ProcessPoolExecutor(max_workers=self.n_workers, mp_context=_mp_context())
+
+    def submit(self, fn: Callable[[Any], Any], arg: Any) -> FutureLike:
+        """Submit ``fn(arg)`` to the pool."""
+        return self._pool.submit(fn, arg)
+
+    def as_completed(self, futures: Iterable[FutureLike]) -> Iterator[FutureLike]:
+        """Futures in completion order."""
+        return cf.as_completed(list(futures))  # type: ignore[arg-type]
+
+    def shutdown(self) -> None:
+        """Stop the pool (pending calls are cancelled)."""
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+class DaskExecutor:
+    """Jobs on a Dask distributed cluster reached at ``address`` (``tcp://HOST:PORT``)."""
+
+    name = "dask"
+
+    def __init__(self, address: str, *, timeout: float | None = None) -> None:
+        timeout = DEFAULT_CONNECT_TIMEOUT if timeout is None else timeout
+        try:
+            import distributed
+        except ImportError:  # pragma: no cover - depends on the installation
+            raise SchedulerUnreachable(
+                "--scheduler needs Dask distributed: pip install 'rlci[cluster]'") from None
+        self._distributed = distributed
+        try:
+            self._client = distributed.Client(  # type: ignore[no-untyped-call]
+                address, timeout=timeout, set_as_default=False)
+        except (OSError, TimeoutError, ValueError) as err:
+            reason = str(err).splitlines()[0] if str(err) else type(err).__name__
+            raise SchedulerUnreachable(
+                f"cannot reach the Dask scheduler at {address!r} within {timeout:g} s: {reason}"
+            ) from None
+        workers = self._client.scheduler_info().get("workers", {})
+        self.n_workers = max(1, sum(w.get("nthreads", 1) for w in workers.values()))
+
+    def submit(self, fn: Callable[[Any], Any], arg: Any) -> FutureLike:
+        """Submit ``fn(arg)`` (``pure=False``: every submission runs)."""
+        future: FutureLike = self._client.submit(fn, arg, pure=False)
+        return future
+
+    def as_completed(self, futures: Iterable[FutureLike]) -> Iterator[FutureLike]:
+        """Futures in completion order."""
+        completed: Iterator[FutureLike] = iter(
+            self._distributed.as_completed(  # type: ignore[no-untyped-call]
+                list(futures), loop=self._client.loop))
+        return completed
+
+    def shutdown(self) -> None:
+        """Close the client (the cluster keeps running)."""
+        self._client.close()  # type: ignore[no-untyped-call]
+
+
+def default_workers() -> int:
+    """Number of cores available to this process."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def make_executor(*, workers: int | None = None, scheduler: str | None = None) -> Executor:
+    """The executor for the CLI flags: Dask if ``scheduler``, serial if ``workers == 1``,
+    else a process pool of ``workers`` (default: the number of cores).
+
+    ``--workers 1`` runs in-process rather than in a one-process pool: the numbers are
+    the same, start-up is faster and a debugger or traceback sees the job directly.
+    """
+    if workers is not None and (not isinstance(workers, int) or workers < 1):
+        raise ValueError(f"workers must be a positive integer; got {workers!r}")
+    if scheduler is not None:
+        if workers is not None:
+            raise ValueError("give either workers or scheduler, not both")
+        return DaskExecutor(scheduler)
+    if workers == 1:
+        return SerialExecutor()
+    return ProcessExecutor(workers)

@@ -1,0 +1,125 @@
+"""The report: ``report.md``, PNG figures and ``summary.json``, from the store only.
+
+``write_report(out_dir)`` opens ``out_dir/results.sqlite``, and for every experiment
+with a recorded session (in registry order) loads the data of its latest configuration
+and calls the experiment's analysis, which returns a
+:class:`~rlci.experiments.spec.Section`. Nothing is rerun.
+
+``summary.json`` is one flat JSON object: each headline number under its stable dotted
+key (``exploration.bootstrap_ucb.flashing_goal_fraction``, ...) as
+``{"value", "low", "high", "n"}`` (a 95% interval and the number of runs), plus
+``<experiment>.verdict``, ``<experiment>.seconds`` and a ``meta`` object.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from rlci import __version__
+from rlci.experiments.registry import EXPERIMENTS
+from rlci.experiments.spec import ExperimentData, Section
+from rlci.experiments.store import ResultsStore, db_path
+
+REPORT_NAME = "report.md"
+SUMMARY_NAME = "summary.json"
+
+
+@dataclass(frozen=True)
+class Report:
+    """What :func:`write_report` wrote."""
+
+    path: Path
+    summary_path: Path
+    sections: tuple[Section, ...]
+    figures: tuple[str, ...]
+    seconds: dict[str, float]
+
+
+def _format_seconds(seconds: float) -> str:
+    """``83.2 s`` or ``4 min 12 s``."""
+    if seconds < 120:
+        return f"{seconds:.1f} s"
+    minutes, rest = divmod(round(seconds), 60)
+    return f"{minutes} min {rest:02d} s"
+
+
+def _config_line(data: ExperimentData) -> str:
+    """Runs, episodes, seed and variant of the analysed configuration."""
+    config = data.config
+    variant = "quick" if config.get("quick") else "full"
+    return (f"{variant} variant: {len(config['settings'])} settings x {config['runs']} runs x "
+            f"{config['episodes']} episodes, seed {config['seed']}, "
+            f"{len(config['jobs'])} jobs")
+
+
+def _section_markdown(section: Section, data: ExperimentData) -> str:
+    """One experiment's part of report.md."""
+    lines = [f"## {section.title}", "",
+             f"**Paper's claim.** {section.claim}", "",
+             f"**Measured.** {section.measured}", "",
+             f"**Verdict: {section.verdict}.** Rule: {section.verdict_rule}.", "",
+             f"*{_config_line(data)}; took {_format_seconds(data.elapsed_seconds)}.*", ""]
+    if data.failed_jobs or data.missing_jobs:
+        lines += [f"> Warning: {len(data.failed_jobs)} job(s) failed or diverged and "
+                  f"{len(data.missing_jobs)} are missing; the numbers use the finished jobs "
+                  "only. Rerun the same `rlci run` command to resume.", ""]
+    lines += [f"![{name}]({name})\n" for name in section.figures]
+    lines += [section.markdown, ""]
+    return "\n".join(lines)
+
+
+def _overview(sections: list[tuple[Section, ExperimentData]]) -> str:
+    """The table at the top: claim, measured, verdict and time per experiment."""
+    rows = ["| experiment | paper's claim | measured | verdict | time |",
+            "|---|---|---|---|---:|"]
+    for section, data in sections:
+        rows.append(f"| {section.experiment} | {section.claim} | {section.measured} | "
+                    f"**{section.verdict}** | {_format_seconds(data.elapsed_seconds)} |")
+    return "\n".join(rows)
+
+
+def write_report(out_dir: str | os.PathLike[str]) -> Report:
+    """Write ``report.md``, figures and ``summary.json`` into ``out_dir`` from its store.
+
+    Raises FileNotFoundError if ``out_dir`` holds no results database.
+    """
+    out = Path(out_dir)
+    analysed: list[tuple[Section, ExperimentData]] = []
+    with ResultsStore.open_existing(out) as store:
+        recorded = store.experiments()
+        names = [n for n in EXPERIMENTS if n in recorded]
+        for name in names:
+            data = store.load(name)
+            if data is None or not data.settings:
+                continue
+            analysed.append((EXPERIMENTS[name].analyse(data, out), data))
+    summary: dict[str, Any] = {
+        "meta": {"rlci_version": __version__, "database": str(db_path(out)),
+                 "generated_at": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+                 "interval": "95%; Student-t across runs for means, Wilson for fractions"},
+    }
+    for section, data in analysed:
+        summary[f"{section.experiment}.verdict"] = section.verdict
+        summary[f"{section.experiment}.seconds"] = round(data.elapsed_seconds, 3)
+        summary[f"{section.experiment}.quick"] = bool(data.config.get("quick"))
+        summary.update({key: est.to_json() for key, est in section.summary.items()})
+    text = ["# rlci reproduction report", "",
+            "White & White, *Interval Estimation for Reinforcement-Learning Algorithms in "
+            "Continuous-State Domains*, section 6, reproduced with rlci "
+            f"{__version__}. Every number comes from `{db_path(out).name}`; every interval "
+            "is a 95% interval across independent runs (Student-t for means, Wilson for "
+            "fractions). Verdicts are computed from the numbers by the rule printed with them.",
+            "", _overview(analysed), ""]
+    text += [_section_markdown(section, data) for section, data in analysed]
+    report_path = out / REPORT_NAME
+    report_path.write_text("\n".join(text))
+    summary_path = out / SUMMARY_NAME
+    summary_path.write_text(json.dumps(summary, indent=2, sort_keys=False) + "\n")
+    figures = tuple(name for section, _ in analysed for name in section.figures)
+    seconds = {section.experiment: data.elapsed_seconds for section, data in analysed}
+    return Report(report_path, summary_path, tuple(s for s, _ in analysed), figures, seconds)

@@ -1,0 +1,379 @@
+"""The results store: one SQLite database, ``results.sqlite``, in the output folder.
+
+Tables (WAL journal, so a reader such as ``rlci report`` never blocks the runner):
+
+``configs``
+    One row per distinct experiment configuration (``config_id`` is a digest of it):
+    the full configuration as JSON, recorded before the first job runs (CleanRL's
+    habit), with the rlci, Python and numpy versions.
+``sessions``
+    One row per ``rlci run`` invocation: its configuration, executor, command line,
+    start and end time and how many jobs it finished or lost.
+``jobs``
+    One row per finished job: its content ``key`` (unique; see
+    :attr:`rlci.experiments.spec.Job.key`), experiment, setting id and setting as JSON,
+    the run indices and seed, episodes, ``status`` (``done``, ``diverged`` or
+    ``failed``), start time, seconds, worker, rlci version, traceback of a failure and
+    the diverged runs.
+``records``
+    The jobs' record tables in long ("tidy") form: one row per (job, row, column) with
+    the value in SQLite's dynamic typing; for RL experiments a row of a job's table is
+    one episode of one run. Example::
+
+        SELECT r.value FROM records r JOIN jobs j USING (job_id)
+        WHERE j.setting_id = 'exploration/bootstrap_ucb/window=100' AND r.name = 'steps';
+``trajectories``
+    A few trajectories per job: run, episode, outcome and the positions as JSON.
+
+Each finished job (its ``jobs`` row, records and trajectories) is written in ONE
+transaction, so a run killed at any moment, SIGKILL included, loses only the jobs that
+were in flight; resuming skips every job whose key has status ``done`` or ``diverged``
+(both are deterministic; a ``failed`` job is retried).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import socket
+import sqlite3
+import time
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rlci import __version__
+from rlci.experiments.spec import (
+    Experiment,
+    ExperimentData,
+    JobResult,
+    Setting,
+    SettingData,
+    Trajectory,
+)
+
+DB_NAME = "results.sqlite"
+"""File name of the database inside the output folder."""
+
+SCHEMA_VERSION = 1
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS configs (
+    config_id    TEXT PRIMARY KEY,
+    experiment   TEXT NOT NULL,
+    config       TEXT NOT NULL,
+    rlci_version TEXT NOT NULL,
+    python       TEXT NOT NULL,
+    numpy        TEXT NOT NULL,
+    created_at   REAL NOT NULL
+);
+CREATE TABLE IF NOT EXISTS sessions (
+    session_id  INTEGER PRIMARY KEY AUTOINCREMENT,
+    config_id   TEXT NOT NULL REFERENCES configs(config_id),
+    experiment  TEXT NOT NULL,
+    executor    TEXT NOT NULL,
+    argv        TEXT NOT NULL,
+    host        TEXT NOT NULL,
+    started_at  REAL NOT NULL,
+    finished_at REAL,
+    n_done      INTEGER NOT NULL DEFAULT 0,
+    n_failed    INTEGER NOT NULL DEFAULT 0
+);
+CREATE TABLE IF NOT EXISTS jobs (
+    job_id       INTEGER PRIMARY KEY AUTOINCREMENT,
+    key          TEXT NOT NULL UNIQUE,
+    experiment   TEXT NOT NULL,
+    setting_id   TEXT NOT NULL,
+    setting      TEXT NOT NULL,
+    runs         TEXT NOT NULL,
+    seed         INTEGER NOT NULL,
+    episodes     INTEGER NOT NULL,
+    status       TEXT NOT NULL CHECK (status IN ('done', 'diverged', 'failed')),
+    started_at   REAL NOT NULL,
+    seconds      REAL NOT NULL,
+    worker       TEXT NOT NULL,
+    rlci_version TEXT NOT NULL,
+    traceback    TEXT,
+    diverged     TEXT NOT NULL DEFAULT '[]',
+    session_id   INTEGER REFERENCES sessions(session_id)
+);
+CREATE INDEX IF NOT EXISTS jobs_by_experiment ON jobs (experiment, status);
+CREATE TABLE IF NOT EXISTS records (
+    job_id INTEGER NOT NULL REFERENCES jobs(job_id) ON DELETE CASCADE,
+    name   TEXT NOT NULL,
+    row    INTEGER NOT NULL,
+    value,
+    PRIMARY KEY (job_id, name, row)
+) WITHOUT ROWID;
+CREATE TABLE IF NOT EXISTS trajectories (
+    job_id    INTEGER NOT NULL REFERENCES jobs(job_id) ON DELETE CASCADE,
+    run       INTEGER NOT NULL,
+    episode   INTEGER NOT NULL,
+    outcome   TEXT NOT NULL,
+    positions TEXT NOT NULL
+);
+"""
+
+DONE_STATUSES = ("done", "diverged")
+"""Statuses of jobs that are not run again on resume."""
+
+
+@dataclass(frozen=True)
+class JobRecord:
+    """What a finished (or failed) job's row holds, as the runner hands it to the store."""
+
+    key: str
+    experiment: str
+    setting: Setting
+    runs: tuple[int, ...]
+    seed: int
+    episodes: int
+    status: str
+    started_at: float
+    seconds: float
+    worker: str
+    traceback: str | None
+    result: JobResult | None
+
+
+def db_path(out_dir: str | os.PathLike[str]) -> Path:
+    """Path of the database in ``out_dir``."""
+    return Path(out_dir) / DB_NAME
+
+
+class ResultsStore:
+    """The SQLite results store of one output folder (see the module docstring).
+
+    Open with :meth:`open` (creates the folder and schema) or :meth:`open_existing`
+    (for the report: FileNotFoundError if there is no database). Use as a context
+    manager, or call :meth:`close`.
+    """
+
+    def __init__(self, connection: sqlite3.Connection, path: Path) -> None:
+        self._db = connection
+        self.path = path
+
+    @classmethod
+    def open(cls, out_dir: str | os.PathLike[str]) -> ResultsStore:
+        """Open (creating if needed) ``out_dir/results.sqlite``."""
+        path = db_path(out_dir)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        store = cls(_connect(path), path)
+        store._db.executescript(_SCHEMA)  # idempotent: CREATE ... IF NOT EXISTS
+        with store._transaction():
+            store._db.execute("INSERT OR IGNORE INTO meta VALUES ('schema_version', ?)",
+                              (str(SCHEMA_VERSION),))
+        return store
+
+    @classmethod
+    def open_existing(cls, out_dir: str | os.PathLike[str]) -> ResultsStore:
+        """Open an existing database (FileNotFoundError naming the path otherwise)."""
+        path = db_path(out_dir)
+        if not path.is_file():
+            raise FileNotFoundError(f"no results database at {str(path)!r}; run an experiment "
+                                    "first (rlci run EXPERIMENT --out DIR)")
+        return cls(_connect(path), path)
+
+    def close(self) -> None:
+        """Close the connection."""
+        self._db.close()
+
+    def __enter__(self) -> ResultsStore:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    @contextmanager
+    def _transaction(self) -> Iterator[sqlite3.Connection]:
+        """BEGIN IMMEDIATE ... COMMIT (ROLLBACK on error)."""
+        self._db.execute("BEGIN IMMEDIATE")
+        try:
+            yield self._db
+        except BaseException:
+            self._db.execute("ROLLBACK")
+            raise
+        self._db.execute("COMMIT")
+
+    # ------------------------------------------------------------------ writing
+
+    def record_config(self, experiment: Experiment, *, executor: str,
+                      argv: Sequence[str]) -> tuple[str, int]:
+        """Record the configuration (once) and open a session; returns (config_id, session)."""
+        config_id = experiment.config_id()
+        now = time.time()
+        with self._transaction() as db:
+            db.execute(
+                "INSERT OR IGNORE INTO configs VALUES (?, ?, ?, ?, ?, ?, ?)",
+                (config_id, experiment.name, json.dumps(experiment.config(), sort_keys=True),
+                 __version__, platform.python_version(), np.__version__, now),
+            )
+            cursor = db.execute(
+                "INSERT INTO sessions (config_id, experiment, executor, argv, host, started_at)"
+                " VALUES (?, ?, ?, ?, ?, ?)",
+                (config_id, experiment.name, executor, json.dumps(list(argv)),
+                 socket.gethostname(), now),
+            )
+        assert cursor.lastrowid is not None  # sqlite always sets it after an INSERT
+        return config_id, cursor.lastrowid
+
+    def finish_session(self, session_id: int, *, n_done: int, n_failed: int) -> None:
+        """Close a session with its end time and counts."""
+        with self._transaction() as db:
+            db.execute("UPDATE sessions SET finished_at = ?, n_done = ?, n_failed = ? "
+                       "WHERE session_id = ?", (time.time(), n_done, n_failed, session_id))
+
+    def done_keys(self, keys: Sequence[str]) -> set[str]:
+        """The keys among ``keys`` whose job is done or diverged (skipped on resume)."""
+        done = {row[0] for row in self._db.execute(
+            "SELECT key FROM jobs WHERE status IN ('done', 'diverged')")}
+        return done.intersection(keys)
+
+    def write_job(self, record: JobRecord, *, session_id: int | None = None) -> None:
+        """Write one job's row, records and trajectories in ONE transaction."""
+        result = record.result
+        diverged = list(result.diverged) if result is not None else []
+        with self._transaction() as db:
+            db.execute("DELETE FROM jobs WHERE key = ?", (record.key,))
+            cursor = db.execute(
+                "INSERT INTO jobs (key, experiment, setting_id, setting, runs, seed, episodes,"
+                " status, started_at, seconds, worker, rlci_version, traceback, diverged,"
+                " session_id) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                (record.key, record.experiment, record.setting.id,
+                 json.dumps(record.setting.to_json(), sort_keys=True),
+                 json.dumps(list(record.runs)), record.seed, record.episodes, record.status,
+                 record.started_at, record.seconds, record.worker, __version__,
+                 record.traceback, json.dumps(diverged), session_id),
+            )
+            job_id = cursor.lastrowid
+            if result is None:
+                return
+            for name, values in result.records.items():
+                db.executemany(
+                    "INSERT INTO records (job_id, name, row, value) VALUES (?, ?, ?, ?)",
+                    ((job_id, name, row, value) for row, value in enumerate(values.tolist())),
+                )
+            db.executemany(
+                "INSERT INTO trajectories VALUES (?, ?, ?, ?, ?)",
+                ((job_id, t.run, t.episode, t.outcome,
+                  json.dumps(np.asarray(t.positions, dtype=np.float64).tolist()))
+                 for t in result.trajectories),
+            )
+
+    # ------------------------------------------------------------------ reading
+
+    def experiments(self) -> list[str]:
+        """Experiments with a recorded session, in order of first appearance."""
+        rows = self._db.execute(
+            "SELECT experiment, MIN(started_at) FROM sessions GROUP BY experiment "
+            "ORDER BY MIN(started_at)")
+        return [row[0] for row in rows]
+
+    def latest_config(self, experiment: str) -> tuple[str, dict[str, Any]] | None:
+        """(config_id, config) of the experiment's most recent session, or None."""
+        row = self._db.execute(
+            "SELECT c.config_id, c.config FROM sessions s JOIN configs c USING (config_id)"
+            " WHERE s.experiment = ? ORDER BY s.started_at DESC, s.session_id DESC LIMIT 1",
+            (experiment,)).fetchone()
+        return None if row is None else (row[0], json.loads(row[1]))
+
+    def elapsed_seconds(self, config_id: str) -> float:
+        """Wall time of the sessions of one configuration (unfinished ones up to their last job)."""
+        total = 0.0
+        for session_id, started, finished in self._db.execute(
+                "SELECT session_id, started_at, finished_at FROM sessions WHERE config_id = ?",
+                (config_id,)).fetchall():
+            if finished is None:
+                last = self._db.execute(
+                    "SELECT MAX(started_at + seconds) FROM jobs WHERE session_id = ?",
+                    (session_id,)).fetchone()[0]
+                finished = last if last is not None else started
+            total += max(0.0, finished - started)
+        return total
+
+    def job_rows(self, experiment: str | None = None) -> list[dict[str, Any]]:
+        """Every job row (optionally of one experiment) as dicts, in job_id order."""
+        query = "SELECT * FROM jobs" + (" WHERE experiment = ?" if experiment else "")
+        cursor = self._db.execute(query + " ORDER BY job_id", (experiment,) if experiment else ())
+        names = [d[0] for d in cursor.description]
+        return [dict(zip(names, row, strict=True)) for row in cursor]
+
+    def job_records(self, job_id: int) -> dict[str, np.ndarray]:
+        """One job's records table as columns."""
+        columns: dict[str, list[Any]] = {}
+        for name, value in self._db.execute(
+                "SELECT name, value FROM records WHERE job_id = ? ORDER BY name, row",
+                (job_id,)):
+            columns.setdefault(name, []).append(value)
+        return {name: np.asarray(values) for name, values in columns.items()}
+
+    def job_trajectories(self, job_id: int) -> tuple[Trajectory, ...]:
+        """One job's stored trajectories."""
+        return tuple(
+            Trajectory(run, episode, np.asarray(json.loads(positions), dtype=np.float64), outcome)
+            for run, episode, outcome, positions in self._db.execute(
+                "SELECT run, episode, outcome, positions FROM trajectories WHERE job_id = ?"
+                " ORDER BY rowid", (job_id,)))
+
+    def load(self, experiment: str) -> ExperimentData | None:
+        """The data of the experiment's latest configuration (None if never run)."""
+        latest = self.latest_config(experiment)
+        if latest is None:
+            return None
+        config_id, config = latest
+        wanted = list(config["jobs"])
+        rows = {row["key"]: row for row in self.job_rows(experiment) if row["key"] in wanted}
+        by_setting: dict[str, list[dict[str, Any]]] = {}
+        for key in wanted:
+            if key in rows and rows[key]["status"] in DONE_STATUSES:
+                by_setting.setdefault(rows[key]["setting_id"], []).append(rows[key])
+        settings = []
+        for setting_json in config["settings"]:
+            jobs = by_setting.get(setting_json["id"], [])
+            if jobs:
+                settings.append(self._setting_data(Setting.from_json(setting_json), jobs))
+        failed = tuple(rows[k]["key"] for k in wanted if k in rows and rows[k]["status"] != "done")
+        missing = tuple(k for k in wanted if k not in rows)
+        return ExperimentData(experiment, config, tuple(settings),
+                              self.elapsed_seconds(config_id), failed, missing)
+
+    def _setting_data(self, setting: Setting, jobs: list[dict[str, Any]]) -> SettingData:
+        """Concatenate the records of a setting's jobs (in run order)."""
+        jobs = sorted(jobs, key=lambda row: json.loads(row["runs"])[0])
+        parts = [self.job_records(row["job_id"]) for row in jobs]
+        names = list(parts[0]) if parts else []
+        records = {name: np.concatenate([part[name] for part in parts]) for name in names}
+        trajectories = tuple(t for row in jobs for t in self.job_trajectories(row["job_id"]))
+        n_runs = sum(len(json.loads(row["runs"])) for row in jobs)
+        diverged = tuple(r for row in jobs for r in json.loads(row["diverged"]))
+        return SettingData(setting, records, trajectories, n_runs, diverged)
+
+
+def _connect(path: Path) -> sqlite3.Connection:
+    """A connection in autocommit mode (explicit transactions), WAL, foreign keys on."""
+    db = sqlite3.connect(path, isolation_level=None, timeout=30.0)
+    db.execute("PRAGMA journal_mode=WAL")
+    # NORMAL is durable against a killed process (only an OS crash can lose the last commit).
+    db.execute("PRAGMA synchronous=NORMAL")
+    db.execute("PRAGMA foreign_keys=ON")
+    return db
+
+
+def worker_name() -> str:
+    """``host:pid`` of the current process (recorded per job)."""
+    return f"{socket.gethostname()}:{os.getpid()}"
+
+
+def summarise_rows(rows: Sequence[Mapping[str, Any]]) -> dict[str, int]:
+    """Count job rows by status."""
+    counts: dict[str, int] = {}
+    for row in rows:
+        counts[row["status"]] = counts.get(row["status"], 0) + 1
+    return counts
+

@@ -1,0 +1,274 @@
+"""Sutton's hashing tile coder (tiles3), vectorised over a batch of observations.
+
+The algorithm is the one of Sutton's ``tiles3.py`` (http://incompleteideas.net/tiles/tiles3.html),
+used by Sutton and Barto (2018, section 9.5.4) and by the paper's experiments (section 6):
+
+- an observation is first scaled so that one unit is one tile width: dimension ``k`` maps
+  ``[low_k, high_k]`` onto ``[0, tiles_per_dim_k]``;
+- tiling ``t`` of ``num_tilings`` is displaced by ``t * (1, 3, 5, ...)`` in units of
+  ``1 / num_tilings`` of a tile (the asymmetric offsets of tiles3: dimension ``k`` moves by
+  ``t * (2k + 1) / num_tilings`` tiles), so the integer coordinate of dimension ``k`` in tiling
+  ``t`` is ``(floor(x_k * num_tilings) + t * (2k + 1)) // num_tilings``;
+- a wrapped (angular) dimension uses tiles3's ``tileswrap``: the offset is taken modulo
+  ``num_tilings`` and the coordinate modulo ``tiles_per_dim_k``, so the tiling is periodic with
+  period ``high_k - low_k``;
+- the tuple ``(t, coordinates...)`` is mapped to one of ``table_size`` indices.
+
+The last step is where this coder departs from tiles3 on purpose. tiles3's index hash table
+(``IHT``) numbers tuples in the order they are first seen and, once full, falls back to
+``hash(tuple) % size``. That numbering depends on the order observations arrive, so a table
+shared by a batch of runs would make run ``r``'s features depend on every other run (and a
+table per run would make them depend on the run's history). Here the mapping is a pure
+function of the tuple, never of the order of visits:
+
+- **exact mode** (the whole grid fits, ``num_tilings * prod(grid_k) <= table_size``, where
+  ``grid_k`` is ``tiles_per_dim_k + 1`` for a clipped dimension, since offsets push a tiling
+  up to one tile beyond ``high``, and ``tiles_per_dim_k`` for a wrapped one): the index is the
+  mixed-radix number of ``(t, coordinates...)``; no two distinct tiles ever share an index. This
+  is what an IHT that never fills gives, up to a renumbering, and :attr:`TileCoder.num_features`
+  is the grid size (which may be smaller than ``table_size``);
+- **hashed mode** (the grid does not fit): the index is a fixed 64-bit mix (SplitMix64's
+  finaliser over the coordinates) modulo ``table_size``, like tiles3 called with an integer
+  size instead of an IHT; distinct tiles collide with probability about ``1 / table_size`` per
+  pair, and :attr:`TileCoder.num_features` is ``table_size``. Colliding tiles of one state
+  simply share a weight (the feature then counts twice in ``theta . phi``).
+
+Observations outside ``[low, high]`` are clipped onto the boundary (a clipped dimension) and
+wrapped into the period (a wrapped dimension); NaN observations raise.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from rlci._typing import BoolArray, FloatArray, IntArray
+
+__all__ = ["TileCoder", "tile_coder_for", "tiling_bounds"]
+
+U64Array = np.ndarray[Any, np.dtype[np.uint64]]
+
+_MIX_1 = np.uint64(0xBF58476D1CE4E5B9)
+_MIX_2 = np.uint64(0x94D049BB133111EB)
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+
+
+def _splitmix64(z: U64Array) -> U64Array:
+    """SplitMix64's finaliser (Steele, Lea and Flood 2014), elementwise on uint64 arrays."""
+    z = (z ^ (z >> np.uint64(30))) * _MIX_1
+    z = (z ^ (z >> np.uint64(27))) * _MIX_2
+    return z ^ (z >> np.uint64(31))
+
+
+
+def _per_dim_iv(value: int | Sequence[int], n_dims: int, name: str) -> tuple[int, ...]:
+    """An int or one int per dimension, each >= 1."""
+    values = [value] * n_dims if isinstance(value, (int, np.integer)) else list(value)
+    if len(values) != n_dims:
+        raise ValueError(f"{name} must be an int or have one entry per dimension "
+                         f"({n_dims}); got {value!r}")
+    for v in values:
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
+            raise TypeError(f"{name} must hold integers; got {value!r}")
+        if v < 1:
+            raise ValueError(f"{name} must be >= 1; got {value!r}")
+    return tuple(int(v) for v in values)
+
+
+def _tile_coder_iv(
+    low: Any, high: Any, num_tilings: Any, tiles_per_dim: Any, table_size: Any, wrap: Any
+) -> tuple[FloatArray, FloatArray, int, tuple[int, ...], int, tuple[bool, ...]]:
+    """Validate and normalise the arguments of :class:`TileCoder`."""
+    low_a = np.atleast_1d(np.asarray(low, dtype=np.float64))
+    high_a = np.atleast_1d(np.asarray(high, dtype=np.float64))
+    if low_a.ndim != 1 or low_a.shape != high_a.shape:
+        raise ValueError(f"low and high must be 1-D of equal length; got low={low!r}, "
+                         f"high={high!r}")
+    if not (np.all(np.isfinite(low_a)) and np.all(np.isfinite(high_a))):
+        raise ValueError(f"low and high must be finite; got low={low!r}, high={high!r}")
+    if not np.all(high_a > low_a):
+        raise ValueError(f"high must exceed low in every dimension; got low={low!r}, "
+                         f"high={high!r}")
+    n_dims = low_a.size
+    for name, v in (("num_tilings", num_tilings), ("table_size", table_size)):
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
+            raise TypeError(f"{name} must be an int; got {v!r}")
+        if v < 1:
+            raise ValueError(f"{name} must be >= 1; got {v!r}")
+    tiles = _per_dim_iv(tiles_per_dim, n_dims, "tiles_per_dim")
+    if wrap is None:
+        wrap_t = (False,) * n_dims
+    else:
+        wrap_t = tuple(bool(w) for w in wrap)
+        if len(wrap_t) != n_dims:
+            raise ValueError(f"wrap must have one entry per dimension ({n_dims}); got {wrap!r}")
+    return low_a, high_a, int(num_tilings), tiles, int(table_size), wrap_t
+
+
+class TileCoder:
+    """Sutton's tiles3 tile coder over a box, vectorised: observations (R, D) -> indices (R, T).
+
+    Parameters
+    ----------
+    low, high : array_like, shape (D,)
+        The box the tilings cover (finite). Dimension ``k`` is cut into ``tiles_per_dim[k]``
+        tiles of width ``(high[k] - low[k]) / tiles_per_dim[k]``.
+    num_tilings : int, default 8
+        Number of tilings ``T``; each observation activates exactly ``T`` tiles. tiles3
+        recommends a power of two at least ``4 * D``.
+    tiles_per_dim : int or sequence of int, default 8
+        Tiles per dimension (one value for all dimensions, or one per dimension).
+    table_size : int, default 4096
+        Size of the index table. If the full grid fits, indices are exact (collision-free)
+        and :attr:`num_features` is the grid size; otherwise they are hashed into
+        ``table_size`` (see the module docstring for the exact rule).
+    wrap : sequence of bool, optional
+        Which dimensions are periodic (angles), with period ``high - low`` (tiles3's
+        ``tileswrap`` with wrap width ``tiles_per_dim``). Default: none.
+
+    Notes
+    -----
+    The offsets are tiles3's: tiling ``t`` is displaced by ``t * (2k + 1) / T`` tiles in dimension
+    ``k``. Two points closer than ``1/T`` of a tile in every dimension share most of their
+    tiles, and along one axis the number of tilings in which two points fall in the same tile
+    decreases by one for every ``1/T`` of a tile between them (for ``D = 1``).
+    Clipped dimensions clip observations into ``[low, high]`` first.
+    """
+
+    def __init__(
+        self,
+        low: Any,
+        high: Any,
+        *,
+        num_tilings: int = 8,
+        tiles_per_dim: int | Sequence[int] = 8,
+        table_size: int = 4096,
+        wrap: Sequence[bool] | None = None,
+    ) -> None:
+        low_a, high_a, t, tiles, size, wrap_t = _tile_coder_iv(
+            low, high, num_tilings, tiles_per_dim, table_size, wrap
+        )
+        self.low: FloatArray = low_a
+        self.high: FloatArray = high_a
+        self.num_tilings: int = t
+        self.tiles_per_dim: tuple[int, ...] = tiles
+        self.table_size: int = size
+        self.wrap: tuple[bool, ...] = wrap_t
+        self._scale = np.asarray(tiles, dtype=np.float64) / (high_a - low_a)
+        self._wrap_mask: BoolArray = np.asarray(wrap_t, dtype=bool)
+        self._tiles_arr = np.asarray(tiles, dtype=np.int64)
+        dims = np.arange(low_a.size, dtype=np.int64)
+        tilings = np.arange(t, dtype=np.int64)[:, None]
+        offsets = tilings * (2 * dims + 1)  # (T, D), in units of 1/T tile
+        # Non-wrapped: tiles3 adds b = t(2k+1) whole; its integer part q // T only shifts the
+        # coordinate by a constant per (t, k), removed here so coordinates start at 0 (a
+        # renumbering, invisible to which points share a tile). Wrapped: tileswrap adds b % T.
+        self._offset_rem = offsets % t
+        grid = np.where(self._wrap_mask, self._tiles_arr, self._tiles_arr + 1)
+        self.grid_shape: tuple[int, ...] = tuple(int(g) for g in grid)
+        grid_cells = int(np.prod(grid.astype(object)))  # exact, no int64 overflow
+        self.hashed: bool = t * grid_cells > size
+        """Whether indices are hashed (the grid does not fit in ``table_size``)."""
+        self.num_features: int = size if self.hashed else t * grid_cells
+        """Number of distinct indices, the length of a weight vector for one action."""
+        if not self.hashed:  # mixed-radix strides of (t, c_0, ..., c_{D-1})
+            strides = [int(np.prod(grid[k + 1:])) for k in range(grid.size)]
+            self._strides = np.asarray(strides, dtype=np.int64)
+            self._tiling_base = np.arange(t, dtype=np.int64) * grid_cells
+        else:
+            self._strides = np.zeros(grid.size, dtype=np.int64)
+            self._tiling_base = np.arange(t, dtype=np.int64)
+
+    def __repr__(self) -> str:
+        return (f"TileCoder(low={self.low.tolist()}, high={self.high.tolist()}, "
+                f"num_tilings={self.num_tilings}, tiles_per_dim={list(self.tiles_per_dim)}, "
+                f"table_size={self.table_size}, wrap={list(self.wrap)})")
+
+    def _obs_iv(self, obs: Any) -> FloatArray:
+        """Observations as float64 (R, D)."""
+        obs_a = np.asarray(obs, dtype=np.float64)
+        if obs_a.ndim == 1:
+            obs_a = obs_a[None, :]
+        if obs_a.ndim != 2 or obs_a.shape[1] != self.low.size:
+            raise ValueError(f"obs must have shape (R, {self.low.size}); got shape {obs_a.shape}")
+        if np.isnan(obs_a).any():
+            raise ValueError(f"obs must not contain NaN; got {obs_a!r}")
+        return obs_a
+
+    def coordinates(self, obs: Any) -> IntArray:
+        """Integer tile coordinates of every tiling, shape (R, T, D) (tiles3 without hashing).
+
+        Entry ``[r, t, k]`` equals tiles3's coordinate ``(floor(x_k T) + t(2k+1)) // T`` minus
+        the constant ``t(2k+1) // T`` for a clipped dimension, and tileswrap's coordinate for
+        a wrapped one; it lies in ``[0, grid_shape[k])``.
+        """
+        return self._coordinates(self._obs_iv(obs))
+
+    def _coordinates(self, obs: FloatArray) -> IntArray:
+        """Coordinates of validated observations (R, D) -> (R, T, D)."""
+        x = (obs - self.low) * self._scale
+        x = np.where(self._wrap_mask, np.mod(x, self._tiles_arr), np.clip(x, 0.0, self._tiles_arr))
+        q = np.floor(x * self.num_tilings).astype(np.int64)  # (R, D)
+        coords = (q[:, None, :] + self._offset_rem) // self.num_tilings
+        coords = np.where(self._wrap_mask, coords % self._tiles_arr, coords)
+        return coords.astype(np.intp)
+
+    def indices(self, obs: Any) -> IntArray:
+        """Active tile indices, shape (R, T), each in ``[0, num_features)``.
+
+        ``obs`` has shape (R, D) (or (D,), treated as R = 1). Column ``t`` is tiling ``t``'s tile.
+        """
+        return self._indices(self._obs_iv(obs))
+
+    def _indices(self, obs: FloatArray) -> IntArray:
+        """Indices of validated observations, without re-validating (the agents' hot path)."""
+        coords = self._coordinates(obs)
+        if not self.hashed:
+            flat = coords @ self._strides + self._tiling_base
+            return flat.astype(np.intp)
+        h = np.broadcast_to(self._tiling_base.astype(np.uint64), coords.shape[:-1])
+        h = _splitmix64(h + _GOLDEN)
+        for k in range(coords.shape[-1]):
+            h = _splitmix64(h ^ (coords[..., k].astype(np.uint64) + _GOLDEN))
+        return (h % np.uint64(self.table_size)).astype(np.intp)
+
+
+def tiling_bounds(env: Any) -> tuple[FloatArray, FloatArray]:
+    """The box a tile coder should cover for ``env`` (an Env, a VectorEnv or a Box space).
+
+    ``env.metadata["tiling_bounds"]`` when present (rlci's tasks set it), otherwise the
+    (single-)observation space's ``low`` and ``high``, which must then be finite.
+    """
+    metadata = getattr(env, "metadata", None) or {}
+    if "tiling_bounds" in metadata:
+        low, high = metadata["tiling_bounds"]
+        return np.asarray(low, dtype=np.float64), np.asarray(high, dtype=np.float64)
+    space = getattr(env, "single_observation_space", None) or getattr(
+        env, "observation_space", env
+    )
+    if not (hasattr(space, "low") and hasattr(space, "high")):
+        raise TypeError(f"env must be a Gymnasium env or Box space with an observation Box; "
+                        f"got {env!r}")
+    low_a = np.asarray(space.low, dtype=np.float64).ravel()
+    high_a = np.asarray(space.high, dtype=np.float64).ravel()
+    if not (np.all(np.isfinite(low_a)) and np.all(np.isfinite(high_a))):
+        raise ValueError(f"env's observation bounds are not finite (low={low_a.tolist()}, "
+                         f"high={high_a.tolist()}) and it has no metadata['tiling_bounds']; "
+                         f"build TileCoder(low, high, ...) with explicit bounds")
+    return low_a, high_a
+
+
+def tile_coder_for(
+    env: Any,
+    *,
+    num_tilings: int = 8,
+    tiles_per_dim: int | Sequence[int] = 8,
+    table_size: int = 4096,
+    wrap: Sequence[bool] | None = None,
+) -> TileCoder:
+    """A :class:`TileCoder` over :func:`tiling_bounds` of ``env``; other arguments as TileCoder."""
+    low, high = tiling_bounds(env)
+    return TileCoder(low, high, num_tilings=num_tilings, tiles_per_dim=tiles_per_dim,
+                     table_size=table_size, wrap=wrap)

@@ -1,0 +1,102 @@
+"""Block-length rules: the paper's n^(1/3) and Politis-White's automatic selection.
+
+References
+----------
+.. [PW04] D. N. Politis and H. White (2004), "Automatic block-length selection for the
+   dependent bootstrap", Econometric Reviews 23(1), 53-70.
+.. [PPW09] A. Patton, D. N. Politis and H. White (2009), "Correction to 'Automatic
+   block-length selection for the dependent bootstrap'", Econometric Reviews 28(4), 372-375.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from rlci._typing import FloatArray, IntArray
+
+
+def paper_block_length(n: int) -> int:
+    """The paper's rule (section 3.2.1, after Hall et al. 1995): round(n^(1/3)), at least 1."""
+    return max(1, round(n ** (1.0 / 3.0)))
+
+
+def _autocovariances(centred: FloatArray, max_lag: int) -> FloatArray:
+    """gamma_k = n^-1 sum_t e_t e_{t+k} for k = 0..max_lag, per row of (K, n) centred data."""
+    n = centred.shape[-1]
+    gammas = np.empty((centred.shape[0], max_lag + 1))
+    for lag in range(max_lag + 1):
+        gammas[:, lag] = np.einsum("ij,ij->i", centred[:, lag:], centred[:, : n - lag]) / n
+    return gammas
+
+
+def _first_quiet_lag(abs_rho: FloatArray, critical: float, kn: int) -> IntArray:
+    """PW04's m-hat: the first lag L >= 1 with rho_L..rho_{L+kn-1} all below ``critical``.
+
+    0 where there is none. As in arch (and Patton's code), the last lag m_max is computed
+    but never starts or ends a window: windows end at lag m_max - 1.
+    """
+    quiet = (abs_rho < critical).astype(np.intp)
+    run_sums = np.cumsum(quiet, axis=-1)  # run_sums[:, k] = quiet lags among 0..k
+    padded = np.concatenate([np.zeros((quiet.shape[0], 1), np.intp), run_sums], axis=-1)
+    max_lag = abs_rho.shape[-1] - 1
+    firsts = np.arange(1, max_lag - kn + 1)  # windows [L, L + kn - 1], L + kn - 1 <= m_max - 1
+    if firsts.size == 0:
+        return np.zeros(quiet.shape[0], np.intp)
+    window = padded[:, firsts + kn] - padded[:, firsts]
+    full = window == kn
+    found = full.any(axis=-1)
+    return np.where(found, firsts[np.argmax(full, axis=-1)], 0)
+
+
+def _flat_top(t: FloatArray) -> FloatArray:
+    """PW04's trapezoidal flat-top lag window: 1 on |t| <= 1/2, 2(1 - |t|) up to 1, else 0."""
+    return np.clip(2.0 * (1.0 - np.abs(t)), 0.0, 1.0)
+
+
+def optimal_block_length(samples: FloatArray) -> FloatArray:
+    """Politis-White (2004) optimal block length of the circular/moving block bootstrap.
+
+    With the Patton-Politis-White (2009) correction, per row of ``samples`` (K, n):
+
+    .. math::
+
+        b_{opt} = \\left(\\frac{2 G^2}{D}\\right)^{1/3} n^{1/3}, \\quad
+        G = \\sum_{|k| \\le M} \\lambda(k/M) |k| \\hat\\gamma_k, \\quad
+        D = \\tfrac{4}{3} \\Big(\\sum_{|k| \\le M} \\lambda(k/M) \\hat\\gamma_k\\Big)^2,
+
+    with lambda the flat-top window, M = min(2 max(m-hat, 1), m_max) where m-hat is the first
+    lag after which K_n = max(5, floor(log10 n)) consecutive autocorrelations lie inside
+    +-2 sqrt(log10(n)/n), m_max = ceil(sqrt(n)) + K_n (m_max itself when there is no such
+    lag), and b_opt capped at ceil(min(3 sqrt(n), n/3)). D = (4/3) sigma^4 is the corrected
+    constant of [PPW09] for the circular bootstrap, which the moving block bootstrap shares.
+    The tuning constants follow Patton's code as arch does; autocorrelations are
+    gamma_k / gamma_0 (arch normalises slightly differently, so the two can pick a different
+    M on rare series). Returns the real-valued b_opt (K,); a constant series gives 0.
+    """
+    n = samples.shape[-1]
+    centred = samples - samples.mean(axis=-1, keepdims=True)
+    kn = max(5, int(math.log10(n)))
+    max_lag = min(math.ceil(math.sqrt(n)) + kn, n - 1)
+    gammas = _autocovariances(centred, max_lag)
+    gamma0 = gammas[:, :1]
+    safe0 = np.where(gamma0 > 0.0, gamma0, 1.0)
+    abs_rho = np.abs(gammas) / safe0
+    quiet_lag = _first_quiet_lag(abs_rho, 2.0 * math.sqrt(math.log10(n) / n), kn)
+    bandwidth = np.where(quiet_lag > 0, 2 * np.maximum(quiet_lag, 1), max_lag)
+    bandwidth = np.minimum(bandwidth, max_lag)
+    lags = np.arange(1, max_lag + 1)
+    weights = _flat_top(lags[None, :] / bandwidth[:, None])
+    g = 2.0 * np.sum(weights * lags * gammas[:, 1:], axis=-1)
+    long_run = gammas[:, 0] + 2.0 * np.sum(weights * gammas[:, 1:], axis=-1)
+    d = 4.0 / 3.0 * long_run**2
+    safe_d = np.where(d > 0.0, d, 1.0)
+    b_opt = np.where(d > 0.0, (2.0 * g**2 / safe_d) ** (1.0 / 3.0) * n ** (1.0 / 3.0), 0.0)
+    return np.minimum(b_opt, math.ceil(min(3.0 * math.sqrt(n), n / 3.0)))
+
+
+def auto_block_lengths(samples: FloatArray) -> IntArray:
+    """Integer block lengths from :func:`optimal_block_length`: rounded, clipped to [1, n]."""
+    n = samples.shape[-1]
+    return np.clip(np.rint(optimal_block_length(samples)), 1, n).astype(np.intp)

@@ -1,0 +1,412 @@
+"""HAC intervals for the mean of a window of dependent samples (pure numpy/scipy).
+
+Two intervals for the mean of each series of ``samples`` (shape (..., n), time last),
+both of the form ``mean +- c * sqrt(omega_hat / n)`` with ``omega_hat`` a Bartlett-kernel
+(Newey-West) estimate of the long-run variance ``omega = sum_j gamma_j``:
+
+- :func:`hac_interval`: the textbook HAC interval, a data-dependent bandwidth
+  (Andrews 1991 or Newey-West 1994) and the normal critical value ``z_{1-alpha/2}``;
+- :func:`fixed_b_interval`: the bandwidth is a fixed fraction ``b`` of the window
+  (``b = 1`` by default: every lag is used) and the critical value comes from the
+  fixed-b distribution of the studentized mean (Kiefer & Vogelsang 2005), computed
+  exactly here for the window length at hand. This is the interval rlci recommends for
+  short, strongly dependent windows (see :mod:`rlci.experiments.coverage`).
+
+Why fixed-b. With a bandwidth ``M`` the Bartlett estimator is biased by about
+``-2 sum_j j gamma_j / M`` (the lags it truncates or down-weights) and, because the
+series is centred at its own mean, by a further ``O(M / n)`` term. Data-dependent rules
+keep ``M / n`` small, so the first bias dominates for persistent series (an AR(1) with
+phi = 0.9 has ``sum_j j gamma_j / omega ~ 4.7``): the normal interval then covers far
+less than promised. Fixed-b theory (Kiefer, Vogelsang & Bunzel 2000; Kiefer & Vogelsang
+2002, 2005) keeps ``b = M / n`` fixed as n grows: the truncation bias falls to
+``O(1 / n)`` and the centring bias and the randomness of ``omega_hat`` are accounted for
+by the critical value, the quantile of a ratio of a normal to a random quadratic form in
+a Brownian bridge. That ratio's distribution does not depend on the data's correlation.
+
+Critical values. Under iid Gaussian samples of length ``n`` the statistic
+``t = sqrt(n) (mean - mu) / sqrt(omega_hat)`` satisfies
+``P(|t| > c) = P(Z_0^2 - (c^2 / n) sum_j lambda_j Z_j^2 > 0)`` where ``lambda_j`` are the
+eigenvalues of ``C K C`` (``C`` the centring matrix, ``K`` the Bartlett weight matrix
+``K_st = max(0, 1 - |s - t| / M)``) and the ``Z`` iid standard normal. The probability is
+an Imhof (1961) integral; :func:`fixed_b_critical_value` solves it for ``c``. This is the
+exact finite-sample critical value for Gaussian white noise and converges to the
+Kiefer-Vogelsang fixed-b critical value as n grows; for ``n > 1000`` the eigenvalues of a
+1000-point grid with the same ``b`` are used (the limit, to about three digits).
+
+References
+----------
+Andrews, D. W. K. (1991). Heteroskedasticity and autocorrelation consistent covariance
+    matrix estimation. Econometrica 59(3), 817-858. (Bandwidth: eq. 6.2 and 6.4.)
+Newey, W. K. & West, K. D. (1994). Automatic lag selection in covariance matrix
+    estimation. Review of Economic Studies 61(4), 631-653.
+Kiefer, N. M., Vogelsang, T. J. & Bunzel, H. (2000). Simple robust testing of
+    regression hypotheses. Econometrica 68(3), 695-714.
+Kiefer, N. M. & Vogelsang, T. J. (2005). A new asymptotic theory for
+    heteroskedasticity-autocorrelation robust tests. Econometric Theory 21, 1130-1164.
+Imhof, J. P. (1961). Computing the distribution of quadratic forms in normal variables.
+    Biometrika 48(3/4), 419-426.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Callable
+from typing import Literal, TypeAlias
+
+import numpy as np
+import numpy.typing as npt
+from scipy import integrate, optimize
+from scipy import stats as _sps
+
+from rlci._typing import FloatArray
+from rlci.stats._interval import Interval, _alpha_iv, _samples_iv
+
+BandwidthRule: TypeAlias = Literal["andrews", "newey-west"]
+
+BANDWIDTH_RULES: tuple[str, ...] = ("andrews", "newey-west")
+"""Names of the data-dependent bandwidth rules of :func:`hac_interval`."""
+
+_MAX_EXACT_N = 1000
+"""Largest window whose fixed-b critical value uses its own n x n eigenproblem."""
+
+_RHO_LIMIT = 0.97
+"""Andrews' AR(1) coefficient is clipped to [-0.97, 0.97] so the bandwidth stays finite."""
+
+
+# --------------------------------------------------------------------------- estimators
+
+
+def _autocovariances(centred: FloatArray) -> FloatArray:
+    """``gamma_j = n^-1 sum_t e_t e_{t+j}`` for j = 0..n-1 along the last axis (by FFT)."""
+    n = centred.shape[-1]
+    size = 1 << (2 * n - 1).bit_length()
+    spectrum = np.fft.rfft(centred, n=size, axis=-1)
+    power = spectrum.real**2 + spectrum.imag**2
+    return np.asarray(np.fft.irfft(power, n=size, axis=-1)[..., :n] / n, dtype=np.float64)
+
+
+def _centre(x: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Window means and centred windows; a constant window is centred exactly (zero width)."""
+    constant = (x == x[..., :1]).all(axis=-1)
+    center = np.where(constant, x[..., 0], x.mean(axis=-1))
+    centred = np.where(constant[..., None], 0.0, x - center[..., None])
+    return center, centred
+
+
+def _bartlett_weights(bandwidth: FloatArray, n: int) -> FloatArray:
+    """Bartlett kernel ``k(j / M) = max(0, 1 - j / M)`` at lags 0..n-1, per bandwidth."""
+    lags = np.arange(n, dtype=np.float64)
+    return np.asarray(np.clip(1.0 - lags / bandwidth[..., None], 0.0, None), dtype=np.float64)
+
+
+def _bartlett_omega(gammas: FloatArray, bandwidth: FloatArray) -> FloatArray:
+    """``omega_hat = gamma_0 + 2 sum_{j>=1} k(j / M) gamma_j`` (clipped at 0 for rounding)."""
+    weights = _bartlett_weights(bandwidth, gammas.shape[-1])
+    omega = 2.0 * np.sum(weights * gammas, axis=-1) - gammas[..., 0]
+    return np.asarray(np.maximum(omega, 0.0), dtype=np.float64)
+
+
+def _andrews_bandwidth(centred: FloatArray, gammas: FloatArray) -> FloatArray:
+    """Andrews (1991) AR(1) plug-in for Bartlett: ``M = 1.1447 (alpha(1) n)^(1/3)``.
+
+    ``alpha(1) = 4 rho^2 / ((1 - rho)^2 (1 + rho)^2)`` (eq. 6.4, one series), with rho the
+    least-squares AR(1) coefficient of the centred series, clipped to +-0.97.
+    """
+    n = centred.shape[-1]
+    lagged = np.sum(centred[..., :-1] ** 2, axis=-1)
+    cross = gammas[..., 1] * n
+    rho = np.divide(cross, lagged, out=np.zeros_like(cross), where=lagged > 0)
+    rho = np.clip(rho, -_RHO_LIMIT, _RHO_LIMIT)
+    alpha1 = 4.0 * rho**2 / ((1.0 - rho) ** 2 * (1.0 + rho) ** 2)
+    return np.asarray(1.1447 * np.cbrt(alpha1 * n), dtype=np.float64)
+
+
+def _newey_west_bandwidth(centred: FloatArray, gammas: FloatArray) -> FloatArray:
+    """Newey-West (1994) nonparametric rule for Bartlett (their section 3, ``n = 4``).
+
+    Pilot lag ``L = floor(4 (n / 100)^(2/9))``, ``s0 = gamma_0 + 2 sum_{j<=L} gamma_j``,
+    ``s1 = 2 sum_{j<=L} j gamma_j``, ``m = floor(1.1447 ((s1 / s0)^2 n)^(1/3))`` lags with
+    weights ``1 - j / (m + 1)``, i.e. bandwidth ``M = m + 1``.
+    """
+    n = centred.shape[-1]
+    pilot = max(1, min(n - 1, math.floor(4.0 * (n / 100.0) ** (2.0 / 9.0))))
+    lags = np.arange(1, pilot + 1, dtype=np.float64)
+    s0 = gammas[..., 0] + 2.0 * np.sum(gammas[..., 1 : pilot + 1], axis=-1)
+    s1 = 2.0 * np.sum(lags * gammas[..., 1 : pilot + 1], axis=-1)
+    ratio = np.divide(s1, s0, out=np.zeros_like(s1), where=s0 > 0)
+    lags_used = np.floor(1.1447 * np.cbrt(ratio**2 * n))
+    return np.asarray(lags_used + 1.0, dtype=np.float64)
+
+
+_BANDWIDTH_RULES: dict[str, Callable[[FloatArray, FloatArray], FloatArray]] = {
+    "andrews": _andrews_bandwidth,
+    "newey-west": _newey_west_bandwidth,
+}
+
+
+def _bandwidths(
+    centred: FloatArray, gammas: FloatArray, bandwidth: BandwidthRule | float
+) -> FloatArray:
+    """The Bartlett bandwidth of every series, clipped to [1, n]."""
+    n = centred.shape[-1]
+    if isinstance(bandwidth, str):
+        values = _BANDWIDTH_RULES[bandwidth](centred, gammas)
+    else:
+        values = np.full(centred.shape[:-1], float(bandwidth))
+    return np.clip(values, 1.0, float(n))
+
+
+# --------------------------------------------------------------------------- validation
+
+
+def _b_iv(b: object) -> float:
+    """``b`` as a float in (0, 1]."""
+    if isinstance(b, bool) or not isinstance(b, (int, float, np.floating, np.integer)):
+        raise TypeError(f"b must be a real number; got {type(b).__name__} {b!r}")
+    if not 0.0 < float(b) <= 1.0:
+        raise ValueError(f"b must be in (0, 1]; got {b!r}")
+    return float(b)
+
+
+def _bandwidth_iv(bandwidth: object) -> BandwidthRule | float:
+    """A bandwidth rule name or a number >= 1."""
+    if isinstance(bandwidth, str):
+        if bandwidth not in _BANDWIDTH_RULES:
+            raise ValueError(f"bandwidth must be one of {BANDWIDTH_RULES!r} or a number >= 1; "
+                             f"got {bandwidth!r}")
+        return bandwidth  # type: ignore[return-value]
+    if isinstance(bandwidth, bool) or not isinstance(
+        bandwidth, (int, float, np.floating, np.integer)
+    ):
+        raise TypeError(f"bandwidth must be a rule name or a number; got "
+                        f"{type(bandwidth).__name__} {bandwidth!r}")
+    if not float(bandwidth) >= 1.0 or not math.isfinite(float(bandwidth)):
+        raise ValueError(f"bandwidth must be a finite number >= 1; got {bandwidth!r}")
+    return float(bandwidth)
+
+
+# --------------------------------------------------------------------------- public API
+
+
+def _long_run_variance_iv(
+    samples: npt.ArrayLike, bandwidth: object
+) -> tuple[FloatArray, BandwidthRule | float]:
+    """Validate the arguments of :func:`long_run_variance`."""
+    return _samples_iv(samples), _bandwidth_iv(bandwidth)
+
+
+def long_run_variance(
+    samples: npt.ArrayLike, *, bandwidth: BandwidthRule | float = "andrews"
+) -> FloatArray:
+    """Bartlett-kernel (Newey-West) estimate of the long-run variance of each series.
+
+    ``omega_hat = gamma_0 + 2 sum_{j=1}^{n-1} max(0, 1 - j / M) gamma_j`` with
+    ``gamma_j = n^-1 sum_t (x_t - mean)(x_{t+j} - mean)``; ``n * Var(mean)`` tends to
+    ``omega = sum_j gamma_j`` for a stationary series.
+
+    Parameters
+    ----------
+    samples : array_like, shape (..., n)
+        Time on the last axis, n >= 2; every leading index is its own series.
+    bandwidth : {"andrews", "newey-west"} or float
+        The Bartlett bandwidth ``M`` (weights ``1 - j / M``; ``M = L + 1`` for the
+        Newey-West (1987) estimator with L lags). A rule name picks M per series:
+        Andrews (1991) AR(1) plug-in, ``1.1447 (alpha(1) n)^(1/3)``, or the Newey-West
+        (1994) nonparametric rule. Values are clipped to [1, n].
+
+    Returns
+    -------
+    ndarray, shape samples.shape[:-1]
+        The estimates (float64, >= 0).
+    """
+    x, rule = _long_run_variance_iv(samples, bandwidth)
+    _, centred = _centre(x)
+    gammas = _autocovariances(centred)
+    return _bartlett_omega(gammas, _bandwidths(centred, gammas, rule))
+
+
+def _hac_interval_iv(
+    samples: npt.ArrayLike, alpha: float, bandwidth: object
+) -> tuple[FloatArray, float, BandwidthRule | float]:
+    """Validate the arguments of :func:`hac_interval`."""
+    return _samples_iv(samples), _alpha_iv(alpha), _bandwidth_iv(bandwidth)
+
+
+def hac_interval(
+    samples: npt.ArrayLike,
+    *,
+    alpha: float = 0.05,
+    bandwidth: BandwidthRule | float = "andrews",
+) -> Interval:
+    """Normal interval with a HAC (Bartlett / Newey-West) variance for each series' mean.
+
+    ``mean +- z_{1-alpha/2} sqrt(omega_hat / n)`` with ``omega_hat`` from
+    :func:`long_run_variance`. First-order valid for stationary, weakly dependent series;
+    it under-covers for short or persistent windows (see the module docstring).
+
+    Parameters
+    ----------
+    samples : array_like, shape (..., n)
+        Time on the last axis, n >= 2.
+    alpha : float
+        One minus the confidence level, in (0, 1).
+    bandwidth : {"andrews", "newey-west"} or float
+        See :func:`long_run_variance`; "andrews" by default.
+
+    Returns
+    -------
+    Interval
+        ``low``, ``high`` and ``center`` (the window mean), float64 of shape
+        samples.shape[:-1].
+    """
+    x, level, rule = _hac_interval_iv(samples, alpha, bandwidth)
+    n = x.shape[-1]
+    center, centred = _centre(x)
+    gammas = _autocovariances(centred)
+    omega = _bartlett_omega(gammas, _bandwidths(centred, gammas, rule))
+    half = float(_sps.norm.ppf(1.0 - level / 2.0)) * np.sqrt(omega / n)
+    return Interval(np.asarray(center - half), np.asarray(center + half), np.asarray(center))
+
+
+def _fixed_b_interval_iv(
+    samples: npt.ArrayLike, alpha: float, b: object
+) -> tuple[FloatArray, float, float]:
+    """Validate the arguments of :func:`fixed_b_interval`."""
+    return _samples_iv(samples), _alpha_iv(alpha), _b_iv(b)
+
+
+def fixed_b_interval(
+    samples: npt.ArrayLike, *, alpha: float = 0.05, b: float = 1.0
+) -> Interval:
+    """Fixed-b HAC interval for each series' mean (Kiefer & Vogelsang 2005).
+
+    ``mean +- c_{n,b}(alpha) sqrt(omega_hat / n)`` where ``omega_hat`` is the Bartlett
+    long-run variance with bandwidth ``M = b n`` and ``c_{n,b}(alpha)`` is
+    :func:`fixed_b_critical_value`, exact for Gaussian white noise of length n and equal
+    to the fixed-b asymptotic critical value for large n. With the default ``b = 1``
+    this is the Kiefer-Vogelsang-Bunzel (2000) statistic (Kiefer & Vogelsang 2002 show
+    Bartlett with M = n is KVB's).
+
+    Decision (not from the paper): ``b = 1`` is the default because, for the short and
+    persistent windows of Q values, the truncation bias of smaller bandwidths (about
+    ``-2 sum_j j gamma_j / (b n)``) is what breaks coverage; ``b = 1`` keeps it smallest.
+    The price is width: the critical value is about 4.8 instead of 1.96 at alpha = 0.05
+    (the interval is on average about 1.4 times as wide as the normal interval with the
+    true variance).
+
+    Parameters
+    ----------
+    samples : array_like, shape (..., n)
+        Time on the last axis, n >= 2; every leading index is its own series, all are
+        computed in one vectorised pass (one FFT per series, O(n log n)).
+    alpha : float
+        One minus the confidence level, in (0, 1).
+    b : float
+        Bandwidth as a fraction of the window, in (0, 1].
+
+    Returns
+    -------
+    Interval
+        ``low``, ``high`` and ``center`` (the window mean), float64 of shape
+        samples.shape[:-1]; a constant window has zero width.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rlci.stats import fixed_b_interval
+    >>> q = np.random.default_rng(0).standard_normal((3, 100))  # three windows
+    >>> fixed_b_interval(q).high.shape
+    (3,)
+    """
+    x, level, fraction = _fixed_b_interval_iv(samples, alpha, b)
+    n = x.shape[-1]
+    center, centred = _centre(x)
+    gammas = _autocovariances(centred)
+    omega = _bartlett_omega(gammas, np.full(center.shape, max(1.0, fraction * n)))
+    half = _fixed_b_critical(n, fraction, level) * np.sqrt(omega / n)
+    return Interval(np.asarray(center - half), np.asarray(center + half), np.asarray(center))
+
+
+# --------------------------------------------------------------------------- critical values
+
+
+def _fixed_b_critical_value_iv(n: object, b: object, alpha: float) -> tuple[int, float, float]:
+    """Validate the arguments of :func:`fixed_b_critical_value`."""
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
+        raise TypeError(f"n must be an integer; got {type(n).__name__} {n!r}")
+    if n < 2:
+        raise ValueError(f"n must be >= 2; got {n!r}")
+    return int(n), _b_iv(b), _alpha_iv(alpha)
+
+
+def fixed_b_critical_value(n: int, *, b: float = 1.0, alpha: float = 0.05) -> float:
+    """Two-sided fixed-b critical value of the Bartlett-studentized mean.
+
+    The ``c`` with ``P(|t| > c) = alpha`` for ``t = sqrt(n) mean / sqrt(omega_hat)``,
+    ``omega_hat`` Bartlett with bandwidth ``max(1, b n)``, under iid N(0, 1) samples of
+    length n: the Imhof (1961) integral of the quadratic form
+    ``Z_0^2 - (c^2 / n) sum_j lambda_j Z_j^2`` (module docstring). For ``n > 1000`` the
+    1000-point version with the same b is used (the fixed-b limit of Kiefer & Vogelsang
+    2005). Results are cached per (n, b, alpha).
+
+    Parameters
+    ----------
+    n : int
+        Window length, >= 2.
+    b : float
+        Bandwidth fraction in (0, 1].
+    alpha : float
+        Two-sided level in (0, 1).
+
+    Returns
+    -------
+    float
+    """
+    return _fixed_b_critical(*_fixed_b_critical_value_iv(n, b, alpha))
+
+
+@functools.lru_cache(maxsize=256)
+def _fixed_b_critical(n: int, b: float, alpha: float) -> float:
+    """Cached solve of ``P(|t| > c) = alpha`` (see :func:`fixed_b_critical_value`)."""
+    lambdas = _centred_bartlett_eigenvalues(min(n, _MAX_EXACT_N), b)
+    size = lambdas.size + 1
+
+    def excess(c: float) -> float:
+        weights = np.concatenate(([1.0], -(c * c / size) * lambdas))
+        return _imhof_exceedance(weights) - alpha
+
+    low = float(_sps.norm.ppf(1.0 - alpha / 2.0)) * 0.5
+    high = 2.0 * low
+    while excess(high) > 0.0:
+        high *= 2.0
+    return float(optimize.brentq(excess, low, high, xtol=1e-10, rtol=1e-12))
+
+
+@functools.lru_cache(maxsize=32)
+def _centred_bartlett_eigenvalues(n: int, b: float) -> FloatArray:
+    """Non-zero eigenvalues of ``C K C`` (centring ``C``, Bartlett ``K`` with M = max(1, b n))."""
+    lags = np.abs(np.subtract.outer(np.arange(n), np.arange(n))).astype(np.float64)
+    kernel = np.clip(1.0 - lags / max(1.0, b * n), 0.0, None)
+    centring = np.eye(n) - 1.0 / n
+    eigenvalues = np.linalg.eigvalsh(centring @ kernel @ centring)
+    return np.asarray(eigenvalues[np.abs(eigenvalues) > 1e-12 * n], dtype=np.float64)
+
+
+def _imhof_exceedance(weights: FloatArray) -> float:
+    """``P(sum_j w_j Z_j^2 > 0)`` for iid standard normal Z_j (Imhof 1961, eq. 3.2, x = 0).
+
+    ``1/2 + (1/pi) int_0^inf sin(theta(u)) / (u rho(u)) du`` with
+    ``theta(u) = 1/2 sum_j arctan(w_j u)`` and ``rho(u) = prod_j (1 + w_j^2 u^2)^(1/4)``.
+    """
+    def integrand(u: float) -> float:
+        if u == 0.0:
+            return 0.5 * float(np.sum(weights))
+        wu = weights * u
+        theta = 0.5 * float(np.sum(np.arctan(wu)))
+        log_rho = 0.25 * float(np.sum(np.log1p(wu * wu)))
+        return math.sin(theta) / (u * math.exp(log_rho))
+
+    head, _ = integrate.quad(integrand, 0.0, 1.0, limit=200)
+    tail, _ = integrate.quad(integrand, 1.0, np.inf, limit=400)
+    return 0.5 + float(head + tail) / math.pi

@@ -1,0 +1,664 @@
+"""Online interval estimators for learning agents (paper section 4), batched over runs.
+
+Both estimators hold R independent runs on a leading axis. Run r's bounds depend only on run
+r's own data and run r's own Generator: plans are drawn per run, lazily, in an order fixed by
+that run's data alone, so a run's trajectory does not depend on how many runs share the object.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal, TypeAlias
+
+import numpy as np
+import numpy.typing as npt
+
+from rlci._rng import as_seed_sequence
+from rlci._typing import FloatArray, IntArray, RNGLike
+from rlci.stats._block_length import auto_block_lengths, paper_block_length
+from rlci.stats._interval import (
+    BOOTSTRAP_METHODS,
+    Interval,
+    Resampler,
+    _alpha_iv,
+    _is_int,
+    _n_resamples_iv,
+    interval_with_plan,
+    interval_with_resampler,
+    normal_endpoints,
+)
+from rlci.stats._plan import ResamplingPlan, draw_plan
+from rlci.stats._quantile import quantile_rule
+
+EstimatorMethod: TypeAlias = Literal["basic", "percentile", "studentized", "normal"]
+Unvisited: TypeAlias = "float | Literal['inf', 'value']"
+RunRNGs: TypeAlias = "RNGLike | Sequence[np.random.Generator]"
+
+ESTIMATOR_METHODS: tuple[str, ...] = (*BOOTSTRAP_METHODS, "normal")
+"""Methods of the online estimators: the bootstrap methods and the iid normal interval."""
+
+
+# --------------------------------------------------------------------------- shared parts
+
+
+def _run_generators(rng: RunRNGs, n_runs: int) -> list[np.random.Generator]:
+    """One Generator per run: spawned from a seed/SeedSequence/Generator, or given as R."""
+    if isinstance(rng, np.random.Generator):
+        return list(rng.spawn(n_runs))
+    if isinstance(rng, Sequence) and not isinstance(rng, str):
+        generators = list(rng)
+        if len(generators) != n_runs or not all(
+            isinstance(g, np.random.Generator) for g in generators
+        ):
+            raise ValueError(
+                f"rng as a sequence must hold n_runs={n_runs} numpy Generators; got {rng!r}"
+            )
+        return generators
+    seed = as_seed_sequence(rng, name="rng")  # type: ignore[arg-type]
+    return [np.random.default_rng(child) for child in seed.spawn(n_runs)]
+
+
+def _positive_int_iv(value: object, name: str, minimum: int = 1) -> int:
+    if not _is_int(value):
+        raise TypeError(f"{name} must be an integer; got {value!r}")
+    if int(value) < minimum:  # type: ignore[call-overload]
+        raise ValueError(f"{name} must be at least {minimum}; got {value!r}")
+    return int(value)  # type: ignore[call-overload]
+
+
+def _unvisited_iv(unvisited: object) -> float:
+    """The half-width given to a weight with too little history: "inf", "value" or c >= 0."""
+    if unvisited == "inf":
+        return math.inf
+    if unvisited == "value":
+        return 0.0
+    if isinstance(unvisited, numbers.Real) and not isinstance(unvisited, bool):
+        if float(unvisited) >= 0.0:  # rejects NaN
+            return float(unvisited)
+    raise ValueError(f"unvisited must be 'inf', 'value' or a float >= 0; got {unvisited!r}")
+
+
+@dataclass(frozen=True)
+class _Settings:
+    """Validated settings shared by both estimators."""
+
+    n_runs: int
+    n_weights: int
+    window: int
+    alpha: float
+    block_length: int | Literal["auto"] | None
+    n_resamples: int
+    method: str
+    min_history: int
+    half_width: float
+    plan_refresh: int
+
+
+def _settings_iv(
+    n_runs: object,
+    n_weights: object,
+    window: object,
+    alpha: float,
+    block_length: object,
+    n_resamples: object,
+    method: object,
+    min_history: object,
+    unvisited: object,
+    plan_refresh: object,
+) -> _Settings:
+    n_runs = _positive_int_iv(n_runs, "n_runs")
+    n_weights = _positive_int_iv(n_weights, "n_weights")
+    window = _positive_int_iv(window, "window", 2)
+    alpha = _alpha_iv(alpha)
+    if method not in ESTIMATOR_METHODS:
+        raise ValueError(f"method must be one of {ESTIMATOR_METHODS}; got {method!r}")
+    n_resamples = _n_resamples_iv(n_resamples, alpha)
+    min_history = _positive_int_iv(min_history, "min_history", 2)
+    if min_history > window:
+        raise ValueError(f"min_history must be in [2, window={window}]; got {min_history!r}")
+    if block_length is not None and block_length != "auto":
+        if not _is_int(block_length) or not 1 <= int(block_length) <= min_history:  # type: ignore[call-overload]
+            raise ValueError(
+                f"block_length must be None, 'auto' or an integer in [1, min_history="
+                f"{min_history}] (every bootstrapped history has at least min_history values); "
+                f"got {block_length!r}"
+            )
+        block_length = int(block_length)  # type: ignore[call-overload]
+    return _Settings(
+        n_runs,
+        n_weights,
+        window,
+        alpha,
+        block_length,  # type: ignore[arg-type]
+        n_resamples,
+        str(method),
+        min_history,
+        _unvisited_iv(unvisited),
+        _positive_int_iv(plan_refresh, "plan_refresh"),
+    )
+
+
+class _PlanCache:
+    """Per-run resampling plans: full-window plans reused for ``refresh`` query calls.
+
+    Full-window plans of the fixed block-length rule are also kept as one stacked count
+    matrix (R, B, w - l + 1), updated in place per run, so that the windows of all runs are
+    resampled by one batched matmul. Plans for shorter (partially filled) windows are drawn
+    afresh each time: keeping one per history length would cost up to (window - min_history)
+    count matrices per run.
+    """
+
+    def __init__(self, generators: list[np.random.Generator], settings: _Settings) -> None:
+        self._generators = generators
+        self._settings = settings
+        self._plans: dict[tuple[int, int], tuple[ResamplingPlan, int]] = {}
+        self._stacked: FloatArray | None = None
+        self._stacked_length = 0
+        self._stacked_drawn = np.full(settings.n_runs, -(2**62), dtype=np.int64)
+
+    def get(self, run: int, n: int, block_length: int, call: int) -> ResamplingPlan:
+        """The plan of ``run`` for windows of n with block length l on query call ``call``."""
+        key = (run, block_length)
+        if n == self._settings.window and key in self._plans:
+            plan, drawn = self._plans[key]
+            if call - drawn < self._settings.plan_refresh:
+                return plan
+        plan = draw_plan(n, block_length, self._settings.n_resamples, rng=self._generators[run])
+        if n == self._settings.window:
+            self._plans[key] = (plan, call)
+        return plan
+
+    def stacked(self, runs: IntArray, block_length: int, call: int) -> FloatArray:
+        """Count matrices (R, B, w - l + 1) whose rows ``runs`` are fresh on call ``call``."""
+        s = self._settings
+        n_starts = s.window - block_length + 1
+        if self._stacked is None or self._stacked_length != block_length:
+            self._stacked = np.zeros((s.n_runs, s.n_resamples, n_starts))
+            self._stacked_length = block_length
+            self._stacked_drawn[:] = -(2**62)
+        stale = runs[call - self._stacked_drawn[runs] >= s.plan_refresh]
+        for run in stale:  # ascending run order; each draw uses only that run's stream
+            plan = draw_plan(s.window, block_length, s.n_resamples, rng=self._generators[run])
+            self._stacked[run] = plan.counts
+            self._stacked_drawn[run] = call
+        return self._stacked
+
+
+def _stacked_resampler(counts: FloatArray, runs: IntArray) -> Resampler:
+    """Resample row k with run ``runs[k]``'s plan: rows padded per run, one batched matmul."""
+    starts = np.flatnonzero(np.r_[True, runs[1:] != runs[:-1]])  # runs sorted ascending
+    sizes = np.diff(np.r_[starts, runs.size])
+    positions = np.arange(runs.size) - np.repeat(starts, sizes)
+    k_max = int(sizes.max())
+    counts_t = counts.transpose(0, 2, 1)
+
+    def resample(block_values: FloatArray) -> FloatArray:
+        padded = np.zeros((counts.shape[0], k_max, block_values.shape[-1]))
+        padded[runs, positions] = block_values
+        return np.matmul(padded, counts_t)[runs, positions]
+
+    return resample
+
+
+def _block_lengths_for(rows: FloatArray, block_length: int | str | None) -> IntArray:
+    """The block length of each window (K, n) under the estimator's rule."""
+    n = rows.shape[-1]
+    if block_length == "auto":
+        return auto_block_lengths(rows)
+    length = paper_block_length(n) if block_length is None else int(block_length)
+    return np.full(rows.shape[0], length, dtype=np.intp)
+
+
+def _run_intervals(
+    rows: FloatArray, run: int, settings: _Settings, plans: _PlanCache, call: int
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """low, high, center of one run's windows (K, n), grouped by block length."""
+    lengths = _block_lengths_for(rows, settings.block_length)
+    low, high, center = (np.empty(rows.shape[0]) for _ in range(3))
+    for length in np.unique(lengths):  # ascending: a reproducible order of draws
+        members = lengths == length
+        plan = plans.get(run, rows.shape[-1], int(length), call)
+        low[members], high[members], center[members] = interval_with_plan(
+            rows[members], plan, settings.alpha, settings.method
+        )
+    return low, high, center
+
+
+def _windows_intervals(
+    rows: FloatArray, runs: IntArray, settings: _Settings, plans: _PlanCache, call: int
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """low, high, center of windows (K, n) of one length, row k belonging to run ``runs[k]``.
+
+    ``runs`` must be sorted. Full windows under a fixed block-length rule take the fast path
+    (all runs in one batched matmul); partial windows and "auto" go run by run.
+    """
+    if settings.method == "normal":
+        return normal_endpoints(rows, settings.alpha)
+    n = rows.shape[-1]
+    if n == settings.window and settings.block_length != "auto":
+        length = paper_block_length(n) if settings.block_length is None else settings.block_length
+        counts = plans.stacked(np.unique(runs), int(length), call)
+        rule = quantile_rule(settings.n_resamples, settings.alpha)
+        resample = _stacked_resampler(counts, runs)
+        return interval_with_resampler(
+            rows, int(length), n // int(length), resample, rule, settings.method, chunk_rows=None
+        )
+    low, high, center = (np.empty(rows.shape[0]) for _ in range(3))
+    edges = np.flatnonzero(np.diff(runs)) + 1
+    for part in np.split(np.arange(runs.size), edges):
+        low[part], high[part], center[part] = _run_intervals(
+            rows[part], int(runs[part[0]]), settings, plans, call
+        )
+    return low, high, center
+
+
+# --------------------------------------------------------------------------- section 4.1
+
+
+class GlobalWindowEstimator:
+    """Intervals on Q(s, a) = theta . phi(s, a) from the last ``window`` weight vectors (4.1).
+
+    A ring buffer holds the last w weight vectors of each run; ``push`` writes one (O(d), no
+    copying of the window). For feature vectors phi (R, K, d), the windows of Q values are
+    ``phi @ buffer`` in time order (R, K, n) and each run's K windows get one bootstrap call
+    with that run's plan: ``interval(phi)`` is Algorithm 1 for every (run, query) at once.
+
+    Parameters
+    ----------
+    n_runs, n_weights : int
+        R independent runs and d weights per run.
+    window : int
+        w, the number of most recent weight vectors kept (the paper's window, 100).
+    alpha, block_length, n_resamples, method
+        As in :func:`rlci.stats.bootstrap_interval`; ``method`` may also be "normal" (the
+        iid normal interval). ``block_length`` None applies the paper's rule to the current
+        window length n = min(pushes, w); an int must be in [1, min_history].
+    min_history : int
+        Before this many pushes, a query returns the ``unvisited`` interval around the mean
+        of the Q values so far (0 before any push). Default 10 (two blocks of the paper's
+        l = 5 at w = 100, and enough values for a block bootstrap to mean something).
+    unvisited : "inf", "value" or float >= 0
+        Half-width of that interval: "inf" (default) gives (-inf, +inf), maximally
+        uncertain, so a UCB policy tries it; "value" gives zero width; c gives +-c.
+    plan_refresh : int
+        A run's full-window plan is reused for this many query calls before it is redrawn
+        (default 1: a fresh plan every call, as in Algorithm 1).
+    rng : None, int, SeedSequence, Generator or sequence of R Generators
+        Per-run streams are spawned from a seed (child r is the same whatever R is), or given.
+
+    Notes
+    -----
+    Memory: the buffer is R * w * d float64 (8 R w d bytes: 30 runs, w = 100, d = 1000 is
+    24 MB), plus one count matrix of B * (w - l + 1) float64 per run while a plan is cached.
+    """
+
+    def __init__(
+        self,
+        n_runs: int,
+        n_weights: int,
+        *,
+        window: int = 100,
+        alpha: float = 0.05,
+        block_length: int | Literal["auto"] | None = None,
+        n_resamples: int = 1000,
+        method: EstimatorMethod = "basic",
+        min_history: int = 10,
+        unvisited: Unvisited = "inf",
+        plan_refresh: int = 1,
+        rng: RunRNGs = None,
+    ) -> None:
+        self.settings = _settings_iv(
+            n_runs, n_weights, window, alpha, block_length, n_resamples, method,
+            min_history, unvisited, plan_refresh,
+        )  # fmt: skip
+        s = self.settings
+        self._buffer = np.zeros((s.n_runs, s.window, s.n_weights))
+        self._pushes = 0
+        self._calls = 0
+        self._plans = _PlanCache(_run_generators(rng, s.n_runs), s)
+
+    @property
+    def n_samples(self) -> int:
+        """n = min(pushes, window), the current window length."""
+        return min(self._pushes, self.settings.window)
+
+    def push(self, theta: npt.ArrayLike) -> None:
+        """Append the weight vectors theta (R, d) of this step, overwriting the oldest."""
+        s = self.settings
+        array = np.asarray(theta, dtype=np.float64)
+        if array.shape != (s.n_runs, s.n_weights):
+            raise ValueError(
+                f"theta must have shape (n_runs, n_weights)=({s.n_runs}, {s.n_weights}); "
+                f"got {array.shape}"
+            )
+        if not np.isfinite(array).all():
+            raise ValueError("theta must be finite; got non-finite weights (a diverged run?)")
+        self._buffer[:, self._pushes % s.window, :] = array
+        self._pushes += 1
+
+    def _windows(self, phi: FloatArray) -> FloatArray:
+        """Q windows (R, K, n) in time order: phi @ buffer, oldest sample first."""
+        s = self.settings
+        n = self.n_samples
+        values = np.matmul(phi, self._buffer.transpose(0, 2, 1))  # (R, K, w), ring order
+        if self._pushes <= s.window:
+            return values[..., :n]
+        order = (self._pushes + np.arange(s.window)) % s.window
+        return values[..., order]
+
+    def _phi_iv(self, phi: npt.ArrayLike) -> FloatArray:
+        s = self.settings
+        array = np.asarray(phi, dtype=np.float64)
+        if array.ndim != 3 or array.shape[0] != s.n_runs or array.shape[2] != s.n_weights:
+            raise ValueError(
+                f"phi must have shape (n_runs={s.n_runs}, K, n_weights={s.n_weights}); "
+                f"got {array.shape}"
+            )
+        if not np.isfinite(array).all():
+            raise ValueError("phi must be finite")
+        return array
+
+    def interval(self, phi: npt.ArrayLike) -> Interval:
+        """Interval on the window mean of Q = theta . phi for each run and query, (R, K)."""
+        s = self.settings
+        phi_ = self._phi_iv(phi)
+        self._calls += 1
+        if self._pushes == 0:
+            center = np.zeros(phi_.shape[:2])
+            return Interval(center - s.half_width, center + s.half_width, center)
+        windows = self._windows(phi_)
+        if self.n_samples < s.min_history:
+            center = windows.mean(axis=-1)
+            return Interval(center - s.half_width, center + s.half_width, center)
+        n_runs, k = windows.shape[:2]
+        runs = np.repeat(np.arange(n_runs), k)
+        low, high, center = _windows_intervals(
+            windows.reshape(n_runs * k, -1), runs, s, self._plans, self._calls
+        )
+        return Interval(low.reshape(n_runs, k), high.reshape(n_runs, k), center.reshape(n_runs, k))
+
+    def upper(self, phi: npt.ArrayLike) -> FloatArray:
+        """Upper bounds (R, K): ``interval(phi).high``, Algorithm 1's GetUpperConfidence."""
+        return self.interval(phi).high
+
+
+# --------------------------------------------------------------------------- section 4.2
+
+
+class SparseWeightEstimator:
+    """Per-weight intervals from the last ``window`` values each weight took when it changed.
+
+    For sparse features (tile coding), section 4.2 treats the weights independently: weight
+    i's interval comes from its own history, and the agent combines upper bounds as
+    ``ucb(s, a) = sum_i ucb_i phi_i(s, a)`` (summing ``upper`` over the active tiles).
+
+    Parameters
+    ----------
+    n_runs, n_weights : int
+        R independent runs, each with ``n_weights`` weights (e.g. actions * table size).
+    window : int
+        w: the most recent values kept per weight.
+    alpha, block_length, n_resamples
+        As in :func:`rlci.stats.bootstrap_interval`. ``block_length`` None applies the
+        paper's rule round(n^(1/3)) to each history's own length n; an int must be in
+        [1, min_history]; "auto" selects it per weight and history.
+    method : {"basic", "percentile", "studentized", "normal"}
+        "normal" is the iid normal interval of each history (for the normal-UCB policy).
+    min_history : int
+        A weight is bootstrapped once its history holds at least this many values (default
+        10); histories of min_history <= n < w values are bootstrapped as windows of length
+        n, grouped by n, with the block length of the rule for that n.
+    unvisited : "inf", "value" or float >= 0
+        What a weight with fewer than ``min_history`` recorded changes gets: the interval
+        ``current value +- c``. "inf" (default): (-inf, +inf), maximally uncertain, so a
+        greedy-UCB agent tries actions whose tiles it has barely updated, as optimism
+        would (ties among infinite bounds are the agent's to break at random). "value":
+        zero width at the current value (no bonus); a float c: a fixed bonus of c.
+        The paper is silent here; "inf" is the choice that makes its exploration rule
+        explore: a weight that never changed has no evidence of being small.
+    initial : float or array_like broadcastable to (R, n_weights)
+        The weights' initial values (their "current value" until their first change), e.g.
+        the optimistic initial value of the agent. Default 0.
+    plan_refresh : int
+        Each run's full-window plan is reused for this many query calls and then redrawn
+        (default 100). Reuse correlates the resampling noise of bounds computed within
+        those calls; each bound is still a moving-block-bootstrap bound of its own history.
+        Plans for partial histories are drawn per call.
+    rng : None, int, SeedSequence, Generator or sequence of R Generators
+        Per-run streams (child r of a seed is the same whatever R is).
+
+    Notes
+    -----
+    Query path: a weight's bounds are cached and recomputed only when the weight has
+    changed since (``record`` marks it dirty). A query call computes all dirty queried
+    weights of a run in one vectorised bootstrap call per history length; the others
+    are looked up. A recomputed bound uses the plan current at that call and is kept,
+    not recomputed, when the plan is refreshed. The bootstrap is deterministic given the
+    run's data and call sequence.
+
+    Memory: histories are stored only for weights that have changed at least once, in a
+    pool of float64 rows of length w that grows by doubling (8 w bytes per changed
+    weight: 30 runs * 4 actions * ~1000 touched tiles at w = 100 is ~100 MB at worst,
+    versus 390 MB for a dense (R, n_weights, w) buffer with n_weights = 16384), plus 37
+    bytes per (run, weight) for the current value, the cached bounds and the slot index
+    (18 MB for R = 30, n_weights = 16384), plus one count matrix of B (w - l + 1) float64
+    (0.8 MB for w = 100, B = 1000) per run.
+    """
+
+    def __init__(
+        self,
+        n_runs: int,
+        n_weights: int,
+        *,
+        window: int = 100,
+        alpha: float = 0.05,
+        block_length: int | Literal["auto"] | None = None,
+        n_resamples: int = 1000,
+        method: EstimatorMethod = "basic",
+        min_history: int = 10,
+        unvisited: Unvisited = "inf",
+        initial: npt.ArrayLike = 0.0,
+        plan_refresh: int = 100,
+        rng: RunRNGs = None,
+    ) -> None:
+        self.settings = _settings_iv(
+            n_runs, n_weights, window, alpha, block_length, n_resamples, method,
+            min_history, unvisited, plan_refresh,
+        )  # fmt: skip
+        s = self.settings
+        shape = (s.n_runs, s.n_weights)
+        try:
+            current = np.broadcast_to(np.asarray(initial, dtype=np.float64), shape).copy()
+        except ValueError as err:
+            raise ValueError(f"initial must broadcast to {shape}; got {initial!r}") from err
+        if not np.isfinite(current).all():
+            raise ValueError(f"initial must be finite; got {initial!r}")
+        self._current = current
+        self._slot = np.full(shape, -1, dtype=np.int64)
+        self._history = np.zeros((64, s.window))
+        self._filled = np.zeros(64, dtype=np.int64)
+        self._n_slots = 0
+        self._low = np.empty(shape)
+        self._high = np.empty(shape)
+        self._center = np.empty(shape)
+        self._fresh = np.zeros(shape, dtype=np.bool_)
+        self._calls = 0
+        self._plans = _PlanCache(_run_generators(rng, s.n_runs), s)
+
+    # ----------------------------------------------------------------- recording
+
+    def history_length(self, run_idx: npt.ArrayLike, weight_idx: npt.ArrayLike) -> IntArray:
+        """n, the number of values held for each (run, weight): min(changes, window)."""
+        slots = self._slot[np.asarray(run_idx), np.asarray(weight_idx)]
+        filled = np.where(slots >= 0, self._filled[np.maximum(slots, 0)], 0)
+        return np.minimum(filled, self.settings.window)
+
+    def _record_iv(
+        self, run_idx: npt.ArrayLike, weight_idx: npt.ArrayLike, values: npt.ArrayLike
+    ) -> tuple[IntArray, IntArray, FloatArray]:
+        s = self.settings
+        runs = np.asarray(run_idx)
+        weights = np.asarray(weight_idx)
+        vals = np.asarray(values, dtype=np.float64)
+        if not (runs.ndim == weights.ndim == vals.ndim == 1) or not (
+            runs.shape == weights.shape == vals.shape
+        ):
+            raise ValueError(
+                "run_idx, weight_idx and values must be 1-D of equal length; got shapes "
+                f"{runs.shape}, {weights.shape}, {vals.shape}"
+            )
+        for name, idx, size in (("run_idx", runs, s.n_runs), ("weight_idx", weights, s.n_weights)):
+            if idx.size and idx.dtype.kind not in "iu":
+                raise TypeError(f"{name} must be an integer array; got dtype {idx.dtype}")
+            if idx.size and (idx.min() < 0 or idx.max() >= size):
+                raise ValueError(f"{name} must be in [0, {size}); got values {idx.min()}..{idx.max()}")
+        if not np.isfinite(vals).all():
+            raise ValueError(
+                "values must be finite; got non-finite weight values (stop recording a "
+                "diverged run)"
+            )
+        return runs.astype(np.intp), weights.astype(np.intp), vals
+
+    def record(
+        self, run_idx: npt.ArrayLike, weight_idx: npt.ArrayLike, values: npt.ArrayLike
+    ) -> None:
+        """Record new values of the weights that changed: flat (m,) run, weight, value arrays.
+
+        An entry equal to the weight's current value is no change and is skipped. A (run,
+        weight) listed more than once is recorded in the given order.
+        """
+        runs, weights, vals = self._record_iv(run_idx, weight_idx, values)
+        changed = vals != self._current[runs, weights]
+        runs, weights, vals = runs[changed], weights[changed], vals[changed]
+        if runs.size == 0:
+            return
+        keys = runs * self.settings.n_weights + weights
+        rank = _occurrence_rank(keys)
+        if not rank.any():
+            self._append(runs, weights, vals)
+            return
+        for k in range(int(rank.max()) + 1):
+            at = rank == k
+            self._append(runs[at], weights[at], vals[at])
+
+    def _append(self, runs: IntArray, weights: IntArray, vals: FloatArray) -> None:
+        """Append one value to each (distinct) (run, weight)'s history."""
+        slots = self._slot[runs, weights]
+        new = slots < 0
+        if new.any():
+            slots[new] = self._allocate(int(new.sum()))
+            self._slot[runs[new], weights[new]] = slots[new]
+        self._history[slots, self._filled[slots] % self.settings.window] = vals
+        self._filled[slots] += 1
+        self._current[runs, weights] = vals
+        self._fresh[runs, weights] = False
+
+    def _allocate(self, count: int) -> IntArray:
+        """``count`` new history rows, growing the pool by doubling."""
+        needed = self._n_slots + count
+        if needed > self._history.shape[0]:
+            capacity = max(needed, 2 * self._history.shape[0])
+            grown = np.zeros((capacity, self.settings.window))
+            grown[: self._n_slots] = self._history[: self._n_slots]
+            filled = np.zeros(capacity, dtype=np.int64)
+            filled[: self._n_slots] = self._filled[: self._n_slots]
+            self._history, self._filled = grown, filled
+        slots = np.arange(self._n_slots, needed, dtype=np.int64)
+        self._n_slots = needed
+        return slots
+
+    # ----------------------------------------------------------------- queries
+
+    def _query_iv(self, weight_idx: npt.ArrayLike) -> IntArray:
+        s = self.settings
+        idx = np.asarray(weight_idx)
+        if idx.dtype.kind not in "iu":
+            raise TypeError(f"weight_idx must be an integer array; got dtype {idx.dtype}")
+        if idx.ndim == 0 or idx.shape[0] != s.n_runs:
+            raise ValueError(
+                f"weight_idx must have shape (n_runs={s.n_runs}, ...); got {idx.shape}"
+            )
+        if idx.size and (idx.min() < 0 or idx.max() >= s.n_weights):
+            raise ValueError(
+                f"weight_idx must be in [0, {s.n_weights}); got values {idx.min()}..{idx.max()}"
+            )
+        return idx.astype(np.intp, copy=False)
+
+    def _refresh(self, idx: IntArray) -> tuple[IntArray, IntArray]:
+        """Recompute the cached bounds of the dirty queried weights; return flat (run, weight)."""
+        s = self.settings
+        self._calls += 1
+        runs = np.repeat(np.arange(s.n_runs), idx[0].size if idx.ndim > 1 else 1)
+        runs = runs.reshape(idx.shape)
+        stale = ~self._fresh[runs, idx]
+        if stale.any():
+            keys = np.unique(runs[stale] * s.n_weights + idx[stale])  # sorted: run-major
+            self._compute(keys // s.n_weights, keys % s.n_weights)
+        return runs, idx
+
+    def _compute(self, runs: IntArray, weights: IntArray) -> None:
+        """Bounds of the given distinct (run, weight) pairs into the cache."""
+        s = self.settings
+        slots = self._slot[runs, weights]
+        filled = np.where(slots >= 0, self._filled[np.maximum(slots, 0)], 0)
+        n = np.minimum(filled, s.window)
+        short = n < s.min_history
+        if short.any():
+            value = self._current[runs[short], weights[short]]
+            self._low[runs[short], weights[short]] = value - s.half_width
+            self._high[runs[short], weights[short]] = value + s.half_width
+            self._center[runs[short], weights[short]] = value
+        enough = ~short
+        if enough.any():
+            self._bootstrap(runs[enough], weights[enough], slots[enough], filled[enough])
+        self._fresh[runs, weights] = True
+
+    def _bootstrap(
+        self, runs: IntArray, weights: IntArray, slots: IntArray, filled: IntArray
+    ) -> None:
+        """Bounds from histories, grouped by run and history length (sorted, reproducible)."""
+        s = self.settings
+        n = np.minimum(filled, s.window)
+        for length in np.unique(n):
+            group = n == length
+            time = np.arange(int(length))
+            # chronological: the oldest kept value sits at (filled - n) mod w
+            columns = (filled[group, None] - length + time[None, :]) % s.window
+            windows = self._history[slots[group, None], columns]
+            g_runs = runs[group]
+            bounds = _windows_intervals(windows, g_runs, s, self._plans, self._calls)
+            self._low[g_runs, weights[group]] = bounds[0]
+            self._high[g_runs, weights[group]] = bounds[1]
+            self._center[g_runs, weights[group]] = bounds[2]
+
+    def upper(self, weight_idx: npt.ArrayLike) -> FloatArray:
+        """Upper bounds ucb_i of the weights ``weight_idx`` (R, ...), of the same shape."""
+        runs, idx = self._refresh(self._query_iv(weight_idx))
+        return self._high[runs, idx]
+
+    def interval(self, weight_idx: npt.ArrayLike) -> Interval:
+        """Intervals of the weights ``weight_idx`` (R, ...), each field of the same shape."""
+        runs, idx = self._refresh(self._query_iv(weight_idx))
+        return Interval(self._low[runs, idx], self._high[runs, idx], self._center[runs, idx])
+
+
+def _occurrence_rank(keys: IntArray) -> IntArray:
+    """For each entry, how many earlier entries have the same key (0 for the first)."""
+    order = np.argsort(keys, kind="stable")
+    sorted_keys = keys[order]
+    starts = np.r_[True, sorted_keys[1:] != sorted_keys[:-1]]
+    group_start = np.maximum.accumulate(np.where(starts, np.arange(keys.size), 0))
+    rank = np.empty_like(order)
+    rank[order] = np.arange(keys.size) - group_start
+    return rank
+
+
+__all__ = [
+    "ESTIMATOR_METHODS",
+    "GlobalWindowEstimator",
+    "SparseWeightEstimator",
+]
+

@@ -1,0 +1,110 @@
+"""Resampling plans of the moving block bootstrap: which blocks each resample concatenates.
+
+A plan fixes, for B resamples, the start indices of the M = floor(n/l) overlapping blocks
+of length l that each resample concatenates (Algorithm 1 lines 2-5; Kuensch 1989). Because
+the resample mean of a window is a linear function of its block sums, one plan serves any
+number of windows of the same length at once: with S the (K, n - l + 1) block sums and
+C the (B, n - l + 1) count matrix of the plan (how often each block is picked by each
+resample), the B resample means of every window are ``S @ C.T / (M l)``, one BLAS matmul.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+import numpy.typing as npt
+
+from rlci._typing import FloatArray
+
+
+@dataclass(frozen=True)
+class ResamplingPlan:
+    """The block picks of B moving-block resamples of windows of length ``n``.
+
+    Attributes
+    ----------
+    n : int
+        Window length the plan is for.
+    block_length : int
+        Block length l, in [1, n].
+    starts : ndarray of int, shape (..., B, M)
+        0-based start index of each picked block, in [0, n - l]; M = floor(n / l). A leading
+        axis (R, B, M) holds one plan per leading row of the samples (one per run in the
+        online estimators), so row r of the samples is resampled by ``starts[r]`` only.
+
+    Notes
+    -----
+    Plans are drawn by :func:`draw_plan`; the count matrix is derived once, lazily, and
+    cached on the plan (so a plan reused for several calls pays for it once).
+    """
+
+    n: int
+    block_length: int
+    starts: npt.NDArray[np.integer]
+
+    @property
+    def n_resamples(self) -> int:
+        """B, the number of resamples."""
+        return int(self.starts.shape[-2])
+
+    @property
+    def n_blocks(self) -> int:
+        """M = floor(n / l), the blocks concatenated per resample."""
+        return int(self.starts.shape[-1])
+
+    @property
+    def n_starts(self) -> int:
+        """n - l + 1, the number of overlapping blocks to pick from."""
+        return self.n - self.block_length + 1
+
+    @cached_property
+    def counts(self) -> FloatArray:
+        """Count matrix (..., B, n - l + 1): how often resample b picks block k."""
+        lead = self.starts.shape[:-1]  # (..., B)
+        n_rows = int(np.prod(lead))
+        offsets = np.arange(n_rows, dtype=np.intp)[:, None] * self.n_starts
+        flat = (self.starts.reshape(n_rows, -1).astype(np.intp) + offsets).ravel()
+        counts = np.bincount(flat, minlength=n_rows * self.n_starts)
+        return counts.reshape(*lead, self.n_starts).astype(np.float64)
+
+
+def _integer_dtype(high: int) -> type[np.unsignedinteger]:
+    """The narrowest unsigned dtype numpy's bounded integer draw supports for [0, high)."""
+    return np.uint16 if high <= np.iinfo(np.uint16).max else np.uint32
+
+
+def draw_plan(
+    n: int,
+    block_length: int,
+    n_resamples: int,
+    *,
+    rng: np.random.Generator,
+    n_plans: int | None = None,
+) -> ResamplingPlan:
+    """Draw a moving-block resampling plan: B x M block starts, uniform on [0, n - l].
+
+    Parameters
+    ----------
+    n, block_length, n_resamples : int
+        Window length n, block length l (1 <= l <= n) and number of resamples B.
+    rng : numpy.random.Generator
+        Source of the picks; nothing else is drawn from it.
+    n_plans : int, optional
+        If given, draw ``n_plans`` independent plans stacked as starts (n_plans, B, M).
+
+    Notes
+    -----
+    The starts are drawn as uint16 (uint32 for n > 65535) by numpy's unbiased bounded
+    integer sampler (Lemire's method), about a third cheaper than int64 draws; a plan of
+    B = 1000, M = 20 costs some 30 microseconds. Callers validate the arguments.
+    """
+    # Drawn as (..., M, B) and returned as a (..., B, M) view: summing the M picks of every
+    # resample is then M vector additions of length B (the single-window gather path).
+    shape: tuple[int, ...] = (n // block_length, n_resamples)
+    if n_plans is not None:
+        shape = (n_plans, *shape)
+    high = n - block_length + 1
+    starts = rng.integers(0, high, size=shape, dtype=_integer_dtype(high))
+    return ResamplingPlan(n=n, block_length=block_length, starts=starts.swapaxes(-1, -2))

@@ -1,0 +1,117 @@
+"""The continuous sample quantile of Algorithm 1 (lines 8-10) from two order statistics.
+
+Algorithm 1 line 9 writes, for the lower quantile level beta = alpha/2,
+
+    j = floor(B*alpha/2 + (alpha+2)/6),   r = B*alpha/2 + (alpha+2)/6 - j,
+    T*_beta = (1 - r) T*_(j) + r T*_(j+1)      (1-based order statistics, line 10)
+
+and (alpha+2)/6 = (beta+1)/3 = m, the "m = (beta+1)/3" of section 3.2. So the position of the
+beta-quantile among the sorted resample statistics is the real number ``x = B*beta + m``,
+``j = floor(x)`` and ``r = x - j``: Hyndman and Fan's (1996) type 8 ("median-unbiased",
+``numpy.quantile(..., method="median_unbiased")``). Section 3.2 prints the same rule with the
+``+ m`` misplaced (``j = floor(n beta) + m``, which is not an integer); we implement the
+consistent form of Algorithm 1 and use the same rule, with its own m = (p+1)/3, for the
+upper level p = 1 - beta. The two positions are symmetric: x(beta) + x(1 - beta) = B + 1.
+
+Edges. The quantile exists only if both order statistics do: j >= 1 requires
+``B*beta + (beta+1)/3 >= 1`` (equivalently ``B >= (2 - beta) / (3 beta)``, 27 for alpha = 0.05);
+by the symmetry this also gives x(1 - beta) <= B. If x(1 - beta) == B exactly, then r = 0 and
+T*_(B) alone is used (we take j = B - 1, r = 1, the same value). Nothing is clipped silently:
+too few resamples is a ValueError raised by the callers' validators.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from rlci._typing import FloatArray
+
+
+@dataclass(frozen=True)
+class QuantileRule:
+    """0-based order-statistic indices and weights of the beta and 1 - beta quantiles."""
+
+    lower_index: int
+    lower_weight: float
+    upper_index: int
+    upper_weight: float
+
+
+def quantile_position(n_resamples: int, probability: float) -> float:
+    """1-based position ``B p + (p + 1)/3`` of the p-quantile (Algorithm 1 line 9)."""
+    return n_resamples * probability + (probability + 1.0) / 3.0
+
+
+def min_resamples(alpha: float) -> int:
+    """The smallest B for which the alpha/2 and 1 - alpha/2 quantiles exist (j >= 1)."""
+    beta = alpha / 2.0
+    n_resamples = max(1, math.ceil((2.0 - beta) / (3.0 * beta)) - 1)
+    while quantile_position(n_resamples, beta) < 1.0:
+        n_resamples += 1
+    return n_resamples
+
+
+def _index_and_weight(position: float, n_resamples: int) -> tuple[int, float]:
+    """0-based index i and weight r so that the quantile is (1 - r) T[i] + r T[i + 1]."""
+    j = math.floor(position)
+    if j >= n_resamples:  # position == B exactly: T_(B) alone
+        return n_resamples - 2, 1.0
+    return j - 1, position - j
+
+
+def quantile_rule(n_resamples: int, alpha: float) -> QuantileRule:
+    """The type-8 rule of Algorithm 1 for the alpha/2 and 1 - alpha/2 quantiles of B values."""
+    beta = alpha / 2.0
+    lower = _index_and_weight(quantile_position(n_resamples, beta), n_resamples)
+    upper = _index_and_weight(quantile_position(n_resamples, 1.0 - beta), n_resamples)
+    return QuantileRule(lower[0], lower[1], upper[0], upper[1])
+
+
+def _lerp(below: FloatArray, above: FloatArray, weight: float) -> FloatArray:
+    """(1 - r) a + r b, exact at r = 0 and r = 1 and NaN-free for infinite a, b."""
+    if weight == 0.0:
+        return below
+    if weight == 1.0:
+        return above
+    same = below == above  # inf == inf: avoid inf - inf
+    return np.where(same, below, (1.0 - weight) * below + weight * above)
+
+
+def _select_generic(values: FloatArray, rule: QuantileRule) -> tuple[FloatArray, FloatArray]:
+    """Quantiles by one multi-kth partition (used when the two index pairs overlap)."""
+    kth = sorted({rule.lower_index, rule.lower_index + 1, rule.upper_index, rule.upper_index + 1})
+    part = np.partition(values, kth, axis=-1)
+    low = _lerp(part[:, rule.lower_index], part[:, rule.lower_index + 1], rule.lower_weight)
+    high = _lerp(part[:, rule.upper_index], part[:, rule.upper_index + 1], rule.upper_weight)
+    return low, high
+
+
+def select_quantiles(
+    values: npt.NDArray[np.floating], rule: QuantileRule
+) -> tuple[FloatArray, FloatArray]:
+    """The beta and 1 - beta quantiles of each row of ``values`` (K, B), which it reorders.
+
+    Only four order statistics are needed, so the rows are partitioned in place, never
+    sorted: once at the upper index (the next value up is the minimum of the ~B*beta values
+    above it), then the part below it at the lower index + 1 (the value below is the maximum
+    of the ~B*beta values below). Two single-kth partitions are several times faster in
+    numpy than one partition with four kth values.
+    """
+    lo, hi = rule.lower_index, rule.upper_index
+    if hi - lo < 2 or hi + 1 >= values.shape[-1]:
+        return _select_generic(values.astype(np.float64), rule)
+    values.partition(hi, axis=-1)
+    upper_a = values[:, hi].astype(np.float64)
+    upper_b = values[:, hi + 1 :].min(axis=-1).astype(np.float64)
+    below = values[:, :hi]
+    below.partition(lo + 1, axis=-1)
+    lower_b = below[:, lo + 1].astype(np.float64)
+    lower_a = below[:, : lo + 1].max(axis=-1).astype(np.float64)
+    return (
+        _lerp(lower_a, lower_b, rule.lower_weight),
+        _lerp(upper_a, upper_b, rule.upper_weight),
+    )

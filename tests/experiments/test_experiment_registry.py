@@ -1,0 +1,57 @@
+"""The registry is immutable and every setting of every experiment builds."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import pickle
+
+import pytest
+
+from rlci.experiments import EXPERIMENTS, get_experiment, reproduced_experiments
+from rlci.experiments.spec import Experiment
+
+
+def test_the_registry_cannot_be_changed():
+    with pytest.raises(TypeError):
+        EXPERIMENTS["mine"] = EXPERIMENTS["reference"]  # type: ignore[index]
+    with pytest.raises(TypeError):
+        del EXPERIMENTS["reference"]  # type: ignore[attr-defined]
+    experiment = EXPERIMENTS["reference"]
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        experiment.runs = 1  # type: ignore[misc]
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        experiment.settings[0].group = "other"  # type: ignore[misc]
+    assert isinstance(experiment.settings, tuple)
+    assert isinstance(experiment.settings[0].params, tuple)
+
+
+def test_unknown_names_are_refused_with_the_known_ones():
+    with pytest.raises(ValueError, match=r"unknown experiment 'nope'; known: .*reference"):
+        get_experiment("nope")
+
+
+@pytest.mark.parametrize("name", list(EXPERIMENTS))
+@pytest.mark.parametrize("quick", [False, True])
+def test_every_setting_of_every_experiment_builds(name, quick):
+    experiment = get_experiment(name).variant(quick=quick)
+    assert isinstance(experiment, Experiment)
+    assert experiment.is_quick == (quick and get_experiment(name).quick is not None)
+    jobs = experiment.jobs()
+    assert len({job.key for job in jobs}) == len(jobs)
+    for setting in experiment.settings:
+        assert setting.id.startswith(f"{name}/")
+        experiment.check_setting(setting)
+        runs = sorted(r for job in jobs if job.setting == setting for r in job.runs)
+        assert runs == list(range(experiment.runs))
+    json.dumps(experiment.config())
+    pickle.loads(pickle.dumps(jobs[0]))  # jobs travel to processes and Dask workers
+
+
+def test_the_paper_experiments_are_registered_with_30_runs():
+    names = [e.name for e in reproduced_experiments()]
+    for name in ("exploration", "lambda", "tracking"):
+        if name in EXPERIMENTS:
+            assert name in names
+            assert EXPERIMENTS[name].runs == 30
+    assert "reference" not in names

@@ -1,0 +1,106 @@
+"""The runner on every executor: identical results, failures recorded, resume."""
+
+from __future__ import annotations
+
+import sqlite3
+
+import pytest
+
+from rlci.experiments.executors import (
+    DaskExecutor,
+    ProcessExecutor,
+    SchedulerUnreachable,
+    SerialExecutor,
+    make_executor,
+)
+from rlci.experiments.reference import REFERENCE
+from rlci.experiments.runner import run_experiment
+
+SMALL = REFERENCE.with_overrides({"episodes": "30", "runs_per_job": "2"}, runs=6)
+"""2 settings x 3 jobs of 2 runs x 30 episodes: well under a second of work."""
+
+
+def test_serial_process_and_dask_runs_are_bitwise_identical(tmp_path, dump):
+    distributed = pytest.importorskip("distributed")
+    serial = run_experiment(SMALL, tmp_path / "serial", executor=SerialExecutor(), quiet=True)
+    pool = ProcessExecutor(2)
+    try:
+        process = run_experiment(SMALL, tmp_path / "process", executor=pool, quiet=True)
+    finally:
+        pool.shutdown()
+    with distributed.LocalCluster(host="127.0.0.1", n_workers=1, threads_per_worker=2,
+                                  processes=True, dashboard_address=None) as cluster:
+        dask = DaskExecutor(cluster.scheduler_address)
+        try:
+            assert dask.n_workers == 2
+            on_dask = run_experiment(SMALL, tmp_path / "dask", executor=dask, quiet=True)
+        finally:
+            dask.shutdown()
+    for outcome in (serial, process, on_dask):
+        assert outcome.ok and outcome.n_done == 6
+    reference = dump(tmp_path / "serial")
+    assert len(reference["records"]) == 2 * 6 * 30 * 4  # settings x runs x episodes x columns
+    assert dump(tmp_path / "process") == reference
+    assert dump(tmp_path / "dask") == reference
+
+
+def test_a_failing_job_is_recorded_and_does_not_stop_the_others(tmp_path):
+    experiment = SMALL.with_overrides({"fail_run": "3"})
+    outcome = run_experiment(experiment, tmp_path, quiet=True)
+    assert not outcome.ok
+    assert outcome.n_done == 4
+    assert [(f.job_id, f.status) for f in outcome.failures] == [
+        ("reference/walk/barrier=3/runs=2-3", "failed"),
+        ("reference/walk/barrier=5/runs=2-3", "failed")]
+    assert outcome.failures[0].message == "RuntimeError: reference job asked to fail on run 3"
+    db = sqlite3.connect(tmp_path / "results.sqlite")
+    rows = db.execute("SELECT status, traceback FROM jobs ORDER BY job_id").fetchall()
+    assert [status for status, _ in rows].count("failed") == 2
+    assert all("Traceback" in tb and "run_reference_job" in tb
+               for status, tb in rows if status == "failed")
+    assert db.execute("SELECT COUNT(*) FROM records r JOIN jobs j USING (job_id) "
+                      "WHERE j.status = 'failed'").fetchone() == (0,)
+    db.close()
+
+
+def test_failed_jobs_are_retried_and_done_jobs_skipped(tmp_path):
+    run_experiment(SMALL.with_overrides({"fail_run": "0"}), tmp_path, quiet=True)
+    first = run_experiment(SMALL, tmp_path, quiet=True)
+    assert (first.n_skipped, first.n_done) == (0, 6)  # fail_run changes the key: new jobs
+    again = run_experiment(SMALL, tmp_path, quiet=True)
+    assert (again.n_skipped, again.n_done, again.ok) == (6, 0, True)
+
+
+def test_diverged_runs_are_a_failure_with_their_records_kept(tmp_path):
+    outcome = run_experiment(SMALL.with_overrides({"diverge_run": "5"}), tmp_path, quiet=True)
+    assert [(f.job_id, f.status) for f in outcome.failures] == [
+        ("reference/walk/barrier=3/runs=4-5", "diverged"),
+        ("reference/walk/barrier=5/runs=4-5", "diverged")]
+    assert "runs [5] diverged" in outcome.failures[0].message
+    db = sqlite3.connect(tmp_path / "results.sqlite")
+    counts = db.execute("SELECT j.diverged, COUNT(*) FROM records r JOIN jobs j USING (job_id)"
+                        " WHERE j.status = 'diverged' GROUP BY j.job_id").fetchall()
+    db.close()
+    assert counts == [("[5]", 2 * 30 * 4)] * 2
+    # Diverged jobs are deterministic: a rerun does not repeat them.
+    again = run_experiment(SMALL.with_overrides({"diverge_run": "5"}), tmp_path, quiet=True)
+    assert again.n_skipped == 6
+
+
+def test_make_executor_follows_the_flags():
+    assert isinstance(make_executor(workers=1), SerialExecutor)
+    pool = make_executor(workers=2)
+    try:
+        assert isinstance(pool, ProcessExecutor) and pool.n_workers == 2
+    finally:
+        pool.shutdown()
+    with pytest.raises(ValueError, match="workers must be a positive integer; got 0"):
+        make_executor(workers=0)
+    with pytest.raises(ValueError, match="not both"):
+        make_executor(workers=2, scheduler="tcp://127.0.0.1:1")
+
+
+def test_an_unreachable_scheduler_is_one_clear_error():
+    with pytest.raises(SchedulerUnreachable, match=r"cannot reach the Dask scheduler at "
+                                                   r"'tcp://127.0.0.1:9' within 0.5 s"):
+        DaskExecutor("tcp://127.0.0.1:9", timeout=0.5)

@@ -1,0 +1,47 @@
+import numpy as np
+import pytest
+from stats_oracles import ar1, politis_white
+
+from rlci.stats import optimal_block_length, paper_block_length
+from rlci.stats._block_length import auto_block_lengths
+
+
+@pytest.mark.parametrize(
+    ("n", "expected"), [(2, 1), (3, 1), (10, 2), (50, 4), (100, 5), (400, 7), (1000, 10)]
+)
+def test_paper_rule_is_round_cube_root(n, expected):
+    assert paper_block_length(n) == expected
+
+
+@pytest.mark.parametrize("phi", [0.0, 0.5, 0.9])
+@pytest.mark.parametrize("n", [20, 100, 400])
+def test_optimal_block_length_matches_loop_transcription(phi, n):
+    x = ar1(np.random.default_rng(int(phi * 10) + n), 6, n, phi)
+    expected = [politis_white(row) for row in x]
+    np.testing.assert_allclose(optimal_block_length(x), expected, rtol=1e-10)
+
+
+def test_optimal_block_length_grows_with_dependence_and_is_capped():
+    rng = np.random.default_rng(0)
+    lengths = [np.median(optimal_block_length(ar1(rng, 50, 200, phi))) for phi in (0.0, 0.5, 0.9)]
+    assert lengths[0] < lengths[1] < lengths[2]
+    walk = np.cumsum(rng.standard_normal((5, 200)), axis=-1)
+    assert (optimal_block_length(walk) <= np.ceil(min(3 * np.sqrt(200), 200 / 3))).all()
+
+
+def test_constant_series_gets_block_length_1():
+    assert optimal_block_length(np.ones((2, 50))).tolist() == [0.0, 0.0]
+    assert auto_block_lengths(np.ones((2, 50))).tolist() == [1, 1]
+
+
+@pytest.mark.parametrize("phi", [0.0, 0.5])
+def test_agrees_with_arch_on_most_series(phi):
+    arch_bootstrap = pytest.importorskip("arch.bootstrap")
+    x = ar1(np.random.default_rng(1), 200, 100, phi)
+    theirs = arch_bootstrap.optimal_block_length(x.T)["circular"].to_numpy()
+    ours = optimal_block_length(x)
+    # arch normalises the autocorrelations used to pick M slightly differently (see the
+    # docstring), so on a few series it picks another M; where it picks the same, equal.
+    same = np.isclose(ours, theirs, rtol=1e-10)
+    assert same.mean() >= 0.9
+    assert (np.rint(ours) == np.rint(theirs)).mean() >= 0.9

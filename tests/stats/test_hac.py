@@ -1,0 +1,211 @@
+"""Tests of rlci.stats._hac: HAC and fixed-b intervals for the mean of dependent windows."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy import signal
+from scipy import stats as sps
+
+from rlci.stats._hac import (
+    _imhof_exceedance,
+    fixed_b_critical_value,
+    fixed_b_interval,
+    hac_interval,
+    long_run_variance,
+)
+
+
+def _ar1(rng: np.random.Generator, shape: tuple[int, int], phi: float) -> np.ndarray:
+    """Stationary Gaussian AR(1) windows (burn-in of 300 steps)."""
+    e = rng.standard_normal((shape[0], shape[1] + 300))
+    return signal.lfilter([1.0], [1.0, -phi], e, axis=-1)[:, 300:]
+
+
+def _exact_gaussian_ar1_coverage(n: int, phi: float, b: float, alpha: float) -> float:
+    """Coverage of fixed_b_interval for Gaussian AR(1) data, by Imhof (an independent route).
+
+    P(|t| <= c) with t^2 = n xbar^2 / omega_hat = x'Ax / x'Bx and x ~ N(0, Sigma): the
+    quadratic form x'(A - c^2 B)x, rotated by the Cholesky factor of Sigma.
+    """
+    c = fixed_b_critical_value(n, b=b, alpha=alpha)
+    lags = np.abs(np.subtract.outer(np.arange(n), np.arange(n)))
+    sigma = phi**lags / (1.0 - phi**2)
+    kernel = np.clip(1.0 - lags / (b * n), 0.0, None)
+    centring = np.eye(n) - 1.0 / n
+    form = np.ones((n, n)) / n - (c * c / n) * centring @ kernel @ centring
+    factor = np.linalg.cholesky(sigma)
+    weights = np.linalg.eigvalsh(factor.T @ form @ factor)
+    weights = weights[np.abs(weights) > 1e-12 * np.abs(weights).max()]
+    return 1.0 - _imhof_exceedance(weights)
+
+
+# --------------------------------------------------------------------------- validation
+
+
+@pytest.mark.parametrize(
+    ("call", "error", "match"),
+    [
+        (lambda: fixed_b_interval(np.array([1.0, np.nan, 2.0])), ValueError, "finite"),
+        (lambda: fixed_b_interval(np.array([1.0])), ValueError, "at least 2"),
+        (lambda: fixed_b_interval(np.array(["a", "b"])), TypeError, "real numbers"),
+        (lambda: fixed_b_interval(np.ones(5), alpha=1.5), ValueError, r"alpha must be in \(0, 1\); got 1.5"),
+        (lambda: fixed_b_interval(np.ones(5), alpha=math.nan), ValueError, "alpha must be in"),
+        (lambda: fixed_b_interval(np.ones(5), alpha="0.05"), TypeError, "alpha"),  # type: ignore[arg-type]
+        (lambda: fixed_b_interval(np.ones(5), b=0.0), ValueError, r"b must be in \(0, 1\]; got 0.0"),
+        (lambda: fixed_b_interval(np.ones(5), b=1.5), ValueError, "got 1.5"),
+        (lambda: fixed_b_interval(np.ones(5), b=True), TypeError, "b must be a real number"),  # type: ignore[arg-type]
+        (lambda: hac_interval(np.ones(5), bandwidth="silverman"), ValueError, "'silverman'"),  # type: ignore[arg-type]
+        (lambda: hac_interval(np.ones(5), bandwidth=0.5), ValueError, "got 0.5"),
+        (lambda: hac_interval(np.ones(5), bandwidth=math.inf), ValueError, "finite number"),
+        (lambda: hac_interval(np.ones(5), bandwidth=[3]), TypeError, "bandwidth"),  # type: ignore[arg-type]
+        (lambda: long_run_variance(np.ones((2, 1))), ValueError, r"shape \(2, 1\)"),
+        (lambda: fixed_b_critical_value(1), ValueError, "n must be >= 2; got 1"),
+        (lambda: fixed_b_critical_value(10.0), TypeError, "n must be an integer"),  # type: ignore[arg-type]
+        (lambda: fixed_b_critical_value(10, alpha=0.0), ValueError, "alpha"),
+    ],
+)
+def test_validation_names_parameter_and_value(call, error, match) -> None:  # type: ignore[no-untyped-def]
+    with pytest.raises(error, match=match):
+        call()
+
+
+# --------------------------------------------------------------------------- estimators
+
+
+@pytest.mark.parametrize("lags", [0, 1, 7, 30])
+def test_long_run_variance_matches_statsmodels_newey_west(lags: int) -> None:
+    sandwich = pytest.importorskip("statsmodels.stats.sandwich_covariance")
+    x = _ar1(np.random.default_rng(lags), (1, 200), 0.6)[0] + 3.0
+    expected = sandwich.S_hac_simple((x - x.mean())[:, None], nlags=lags)[0, 0] / x.size
+    # Newey-West with L lags (weights 1 - j/(L+1)) is Bartlett with bandwidth M = L + 1.
+    assert long_run_variance(x, bandwidth=lags + 1) == pytest.approx(expected, rel=1e-10)
+
+
+def test_long_run_variance_is_direct_sum_for_every_row() -> None:
+    x = np.random.default_rng(3).standard_normal((4, 3, 40))
+    got = long_run_variance(x, bandwidth=6.5)
+    e = x - x.mean(axis=-1, keepdims=True)
+    want = np.zeros(x.shape[:-1])
+    for j in range(40):
+        gamma = np.sum(e[..., j:] * e[..., : 40 - j], axis=-1) / 40
+        want += (1.0 if j == 0 else 2.0) * max(0.0, 1.0 - j / 6.5) * gamma
+    np.testing.assert_allclose(got, want, rtol=1e-10)
+
+
+def test_bartlett_b1_is_kvb_partial_sum_form() -> None:
+    # Kiefer & Vogelsang (2002): Bartlett with M = n equals 2 n^-2 sum_t S_t^2.
+    x = np.random.default_rng(4).standard_normal((5, 57))
+    s = np.cumsum(x - x.mean(axis=-1, keepdims=True), axis=-1)
+    np.testing.assert_allclose(long_run_variance(x, bandwidth=57),
+                               2.0 * np.sum(s**2, axis=-1) / 57**2, rtol=1e-10)
+
+
+def test_andrews_bandwidth_grows_with_persistence() -> None:
+    rng = np.random.default_rng(5)
+    weak, strong = _ar1(rng, (200, 400), 0.2), _ar1(rng, (200, 400), 0.9)
+    # A larger bandwidth captures more of the long-run variance: the ratio to gamma_0 grows.
+    ratio_weak = long_run_variance(weak) / weak.var(axis=-1)
+    ratio_strong = long_run_variance(strong) / strong.var(axis=-1)
+    assert np.median(ratio_weak) == pytest.approx((1 + 0.2) / (1 - 0.2), rel=0.15)
+    assert np.median(ratio_strong) > 8.0  # truth 19; Andrews' rule under-estimates
+
+
+# --------------------------------------------------------------------------- critical values
+
+
+@pytest.mark.parametrize("nu", [1, 3, 10, 40])
+def test_imhof_reproduces_student_t_tail(nu: int) -> None:
+    # t_nu^2 > c^2  <=>  Z_0^2 - (c^2 / nu) sum_{j<=nu} Z_j^2 > 0
+    c = sps.t.ppf(0.975, nu)
+    weights = np.concatenate(([1.0], np.full(nu, -(c * c) / nu)))
+    assert _imhof_exceedance(weights) == pytest.approx(0.05, abs=1e-7)
+
+
+def test_fixed_b_limit_matches_kiefer_vogelsang_bunzel() -> None:
+    # KVB (2000) tabulate the 97.5% point of t* as 6.747; t_Bartlett(b=1) = t* / sqrt(2).
+    assert fixed_b_critical_value(5000, b=1.0) == pytest.approx(6.747 / math.sqrt(2), abs=2e-3)
+    # Kiefer & Vogelsang (2005) polynomial fit for Bartlett, 97.5%: agree to about 1%.
+    for b in (0.1, 0.5, 1.0):
+        poly = 1.96 + 2.9694 * b + 0.4160 * b**2 - 0.5324 * b**3
+        assert fixed_b_critical_value(1000, b=b) == pytest.approx(poly, rel=0.015)
+
+
+def test_critical_value_grows_with_b_and_confidence() -> None:
+    cvs = [fixed_b_critical_value(200, b=b) for b in (0.05, 0.2, 0.5, 1.0)]
+    assert all(a < b for a, b in zip(cvs, cvs[1:], strict=False))
+    assert fixed_b_critical_value(200, alpha=0.01) > fixed_b_critical_value(200, alpha=0.1)
+    assert fixed_b_critical_value(200, b=0.05) > sps.norm.ppf(0.975)
+
+
+def test_critical_value_is_exact_for_gaussian_white_noise() -> None:
+    rng = np.random.default_rng(6)
+    n, reps = 12, 40_000
+    interval = fixed_b_interval(rng.standard_normal((reps, n)))
+    misses = int(np.sum((interval.low > 0) | (interval.high < 0)))
+    assert sps.binomtest(misses, reps, 0.05).pvalue > 0.001
+
+
+# --------------------------------------------------------------------------- properties
+
+
+def test_constant_window_has_zero_width_and_exact_centre() -> None:
+    interval = fixed_b_interval(np.full((2, 30), 0.1))
+    np.testing.assert_array_equal(interval.low, 0.1)
+    np.testing.assert_array_equal(interval.high, 0.1)
+    assert float(hac_interval(np.full(30, -2.0)).high) == -2.0
+
+
+def test_one_window_gives_0d_arrays() -> None:
+    interval = fixed_b_interval(np.arange(10.0))
+    assert interval.low.shape == () and isinstance(interval.low, np.ndarray)
+    assert float(interval.center) == 4.5
+
+
+def test_equivariant_under_shift_and_scale() -> None:
+    x = np.random.default_rng(7).standard_normal((3, 64))
+    base, moved = fixed_b_interval(x), fixed_b_interval(5.0 + 3.0 * x)
+    np.testing.assert_allclose(moved.low, 5.0 + 3.0 * base.low, rtol=1e-12)
+    np.testing.assert_allclose(moved.high, 5.0 + 3.0 * base.high, rtol=1e-12)
+    flipped = hac_interval(-x)
+    np.testing.assert_allclose(flipped.low, -hac_interval(x).high, rtol=1e-12)
+
+
+def test_batch_equals_row_by_row() -> None:
+    x = np.random.default_rng(8).standard_normal((2, 3, 50))
+    batch = hac_interval(x, bandwidth="newey-west")
+    for i in range(2):
+        for j in range(3):
+            row = hac_interval(x[i, j], bandwidth="newey-west")
+            assert float(row.low) == pytest.approx(batch.low[i, j], rel=1e-12)
+
+
+# --------------------------------------------------------------------------- coverage
+
+
+@pytest.mark.parametrize(("n", "phi"), [(40, 0.5), (100, 0.8)])
+def test_fixed_b_coverage_matches_exact_gaussian_ar1_value(n: int, phi: float) -> None:
+    exact = _exact_gaussian_ar1_coverage(n, phi, 1.0, 0.05)
+    assert 0.85 < exact < 0.95  # finite-sample dependence costs a little coverage
+    reps = 6000
+    interval = fixed_b_interval(_ar1(np.random.default_rng(n), (reps, n), phi))
+    hits = int(np.sum((interval.low <= 0) & (interval.high >= 0)))
+    assert sps.binomtest(hits, reps, exact).pvalue > 0.001
+
+
+@pytest.mark.slow
+def test_fixed_b_covers_skewed_ar1_near_nominal() -> None:
+    # AR(1), phi = 0.7, centred Exp(1) innovations, n = 400: the coverage study's cell.
+    rng = np.random.default_rng(2026)
+    reps, n = 4000, 400
+    e = rng.exponential(size=(reps, n + 200)) - 1.0
+    x = signal.lfilter([1.0], [1.0, -0.7], e, axis=-1)[:, 200:]
+    interval = fixed_b_interval(x)
+    hits = int(np.sum((interval.low <= 0) & (interval.high >= 0)))
+    # Within 1.5 points of 95% (the measured value is about 94.3%) ...
+    assert abs(hits / reps - 0.95) < 0.015
+    # ... while the textbook HAC interval on the same data covers clearly less.
+    hac = hac_interval(x)
+    assert np.mean((hac.low <= 0) & (hac.high >= 0)) < hits / reps - 0.02

@@ -1,0 +1,97 @@
+"""``rlci run``, ``rlci report`` and ``rlci reproduce``, in-process through rlci.cli.main."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from rlci.cli import main
+from rlci.experiments import commands
+from rlci.experiments.reference import REFERENCE
+
+QUICK = ["reference", "--quick", "--workers", "1", "--quiet"]
+
+
+def _error_line(capsys) -> str:
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1, err
+    return err
+
+
+def test_run_then_rerun_skips_what_is_done(tmp_path, capsys):
+    assert main(["run", *QUICK, "--out", str(tmp_path)]) == 0
+    assert "4 jobs (0 already done, 4 run, 0 failed)" in capsys.readouterr().out
+    assert main(["run", *QUICK, "--out", str(tmp_path)]) == 0
+    assert "4 jobs (4 already done, 0 run, 0 failed)" in capsys.readouterr().out
+
+
+def test_run_with_a_process_pool_and_options(tmp_path, capsys):
+    args = ["run", "reference", "--quick", "--workers", "2", "--runs", "4", "--seed", "3",
+            "--set", "episodes=10", "--set", "barrier=2", "--quiet", "--out", str(tmp_path)]
+    assert main(args) == 0
+    assert "2 jobs (0 already done, 2 run, 0 failed)" in capsys.readouterr().out
+
+
+def test_failed_jobs_end_non_zero_and_are_named(tmp_path, capsys):
+    status = main(["run", *QUICK, "--set", "fail_run=1", "--out", str(tmp_path)])
+    assert status == 1
+    err = capsys.readouterr().err
+    assert "job reference/walk/barrier=3/runs=0-2 failed: RuntimeError" in err
+    assert "job reference/walk/barrier=5/runs=0-2 failed" in err
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["run", "nope"], "unknown experiment 'nope'"),
+        (["run", *QUICK, "--set", "nope=1"], "unknown key 'nope'"),
+        (["run", *QUICK, "--set", "barrier=x"], "--set barrier: expected an integer"),
+        (["run", *QUICK, "--set", "barrier"], "must be key=value; got 'barrier'"),
+        (["run", *QUICK, "--set", "barrier=-2"], "barrier must be an integer >= 1; got -2"),
+        (["run", *QUICK, "--runs", "0"], "must be a positive integer; got '0'"),
+        (["run", "reference", "--workers", "2", "--scheduler", "tcp://127.0.0.1:9"],
+         "not allowed with argument"),
+        (["reproduce", "--seed", "-1"], "must be a non-negative integer; got '-1'"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, args, message):
+    assert main([*args, "--out", str(tmp_path)]) == 2
+    assert message in _error_line(capsys)
+
+
+def test_an_unreachable_scheduler_is_one_line_and_exit_2(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr("rlci.experiments.executors.DEFAULT_CONNECT_TIMEOUT", 0.5)
+    status = main(["run", "reference", "--scheduler", "tcp://127.0.0.1:9", "--out",
+                   str(tmp_path)])
+    assert status == 2
+    assert "cannot reach the Dask scheduler at 'tcp://127.0.0.1:9'" in _error_line(capsys)
+
+
+def test_report_reads_the_store_and_writes_markdown_figures_and_summary(tmp_path, capsys):
+    assert main(["run", *QUICK, "--out", str(tmp_path)]) == 0
+    assert main(["report", "--out", str(tmp_path)]) == 0
+    report = (tmp_path / "report.md").read_text()
+    assert "Reference: random-walk exit times" in report
+    assert "**Verdict: " in report and "took " in report
+    assert (tmp_path / "reference_exit_times.png").stat().st_size > 10_000
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    estimate = summary["reference.barrier_3.mean_steps"]
+    assert set(estimate) == {"value", "low", "high", "n"}
+    assert estimate["n"] == REFERENCE.variant(quick=True).runs
+    assert estimate["low"] <= estimate["value"] <= estimate["high"]
+    assert summary["reference.verdict"] in {"reproduced", "partly", "not reproduced"}
+
+
+def test_report_without_a_database_is_exit_2(tmp_path, capsys):
+    assert main(["report", "--out", str(tmp_path / "empty")]) == 2
+    assert "no results database" in _error_line(capsys)
+
+
+def test_reproduce_runs_every_experiment_then_reports(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(commands, "reproduced_experiments", lambda: (REFERENCE,))
+    assert main(["reproduce", "--quick", "--workers", "1", "--quiet", "--out",
+                 str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "reference: 4 jobs" in out and "reproduce: 1 experiments" in out
+    assert (tmp_path / "report.md").exists() and (tmp_path / "summary.json").exists()

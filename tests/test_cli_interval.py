@@ -1,0 +1,112 @@
+"""``rlci interval``, run in-process through ``rlci.cli.main``."""
+
+import json
+import re
+
+import numpy as np
+import pytest
+
+from rlci.cli import main
+from rlci.stats import bootstrap_interval, normal_interval
+
+
+@pytest.fixture
+def csv_file(tmp_path):
+    rng = np.random.default_rng(0)
+    a, b = rng.standard_normal(60), rng.exponential(1.0, 45)
+    lines = ["walk,noise"]
+    for t in range(60):
+        lines.append(f"{float(a[t])!r}," + (f"{float(b[t])!r}" if t < 45 else ""))
+    path = tmp_path / "series.csv"
+    path.write_text("\n".join(lines) + "\n")
+    return path, {"walk": a, "noise": b}
+
+
+def _run(argv, capsys):
+    status = main(argv)
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+def test_json_output_matches_the_library(csv_file, capsys):
+    path, series = csv_file
+    status, out, err = _run(["interval", str(path), "--json", "--seed", "3"], capsys)
+    assert status == 0 and err == ""
+    rows = json.loads(out)
+    assert [row["name"] for row in rows] == ["walk", "noise"]
+    for row in rows:
+        samples = series[row["name"]]
+        expected = bootstrap_interval(samples, rng=3)
+        assert row["n"] == samples.size
+        assert row["mean"] == pytest.approx(samples.mean())
+        assert row["low"] == pytest.approx(float(expected.low))
+        assert row["high"] == pytest.approx(float(expected.high))
+
+
+def test_options_reach_the_library(csv_file, capsys):
+    path, series = csv_file
+    argv = ["interval", str(path), "--json", "--seed", "1", "--alpha", "0.1",
+            "--block-length", "3", "--resamples", "200", "--method", "studentized"]  # fmt: skip
+    status, out, _ = _run(argv, capsys)
+    assert status == 0
+    row = json.loads(out)[0]
+    expected = bootstrap_interval(
+        series["walk"], alpha=0.1, block_length=3, n_resamples=200, method="studentized", rng=1
+    )
+    assert row["high"] == pytest.approx(float(expected.high))
+
+
+def test_normal_method_and_auto_block_length(csv_file, capsys):
+    path, series = csv_file
+    status, out, _ = _run(["interval", str(path), "--json", "--method", "normal"], capsys)
+    assert status == 0
+    assert json.loads(out)[1]["low"] == pytest.approx(float(normal_interval(series["noise"]).low))
+    status, out, _ = _run(["interval", str(path), "--json", "--block-length", "auto"], capsys)
+    assert status == 0 and len(json.loads(out)) == 2
+
+
+def test_table_output_has_one_line_per_series(csv_file, capsys):
+    path, series = csv_file
+    status, out, _ = _run(["interval", str(path), "--seed", "0"], capsys)
+    assert status == 0
+    header, *lines = out.strip().splitlines()
+    assert header.split() == ["name", "n", "mean", "low", "high"]
+    assert [line.split()[0] for line in lines] == ["walk", "noise"]
+    assert [int(line.split()[1]) for line in lines] == [60, 45]
+    low, high = (float(v) for v in lines[0].split()[3:])
+    assert low < series["walk"].mean() < high
+
+
+def test_bundled_example_runs(capsys):
+    from importlib.resources import files
+
+    example = files("rlci") / "data" / "example.csv"
+    status, out, _ = _run(["interval", str(example), "--seed", "0"], capsys)
+    assert status == 0 and len(out.strip().splitlines()) >= 2
+
+
+@pytest.mark.parametrize(
+    ("content", "extra", "match"),
+    [
+        (None, [], r"cannot read"),
+        ("a,b\n1,2\n3,x\n", [], r"column 'b' has a non-numeric cell 'x'"),
+        ("a\n1\n2\n", ["--alpha", "1.5"], r"alpha must be in \(0, 1\); got 1.5"),
+        ("a\n1\n2\n", ["--alpha", "abc"], r"argument --alpha: invalid float value"),
+        ("a\n1\n2\n3\n", ["--block-length", "9"], r"block_length must be in \[1, n=3\]; got 9"),
+        ("a\n1\n2\n3\n", ["--block-length", "x"], r"must be a positive integer or 'auto'"),
+        ("a\n1\n2\n", ["--resamples", "5"], r"n_resamples must be at least 27"),
+        ("a\n1\n", [], r"column 'a': samples needs at least 2 samples"),
+        ("a\n", [], r"needs a header row and at least one row of numbers"),
+        ("a\n1\nnan\n", [], r"non-finite cell 'nan'"),
+        ("a\n1\n2\n", ["--method", "bca"], r"argument --method: invalid choice: 'bca'"),
+    ],
+)
+def test_bad_input_is_one_line_and_status_2(tmp_path, capsys, content, extra, match):
+    path = tmp_path / "bad.csv"
+    if content is not None:
+        path.write_text(content)
+    status, out, err = _run(["interval", str(path), *extra], capsys)
+    assert status == 2
+    assert out == ""
+    assert err.startswith("rlci: error: ") and err.endswith("\n") and err.count("\n") == 1
+    assert re.search(match, err), err
