@@ -1,11 +1,19 @@
 """Environment steps per second of batched Sarsa(lambda) agents on rlci/FlashingGoal-v0.
 
-A script, not a test: it prints one line per agent, the env steps of all R runs together
-divided by wall-clock time, for the epsilon-greedy, normal-UCB and bootstrap-UCB (w = 100,
+A script, not a test: it prints one line per agent, for the epsilon-greedy, normal-UCB and
+bootstrap-UCB (w = 100,
 B = 1000, the paper's basic interval) agents with tile coding (10 tilings of 10 x 10 tiles,
 4 actions: R * A * T = 1,200 per-weight bound queries per batch step at R = 30), and the
-vector env alone with random actions for reference. Figures on a shared machine are
-pessimistic; run it two or three times and keep the best.
+vector env alone with random actions for reference. Two figures per agent:
+
+- ``recorded``: env steps that enter the runs' records (``TrainResult.total_steps``) per
+  second of ``train``. Runs finish their episodes at different times and a vector env steps
+  all sub-envs together, so finished runs idle while stragglers finish: this figure is
+  what an experiment gets.
+- ``batch``: R x batch steps per second, the cost of one step of all R runs (what the
+  agent's hot path and the estimator cost; equal to ``recorded`` when no run idles).
+
+Figures on a shared machine are pessimistic; run it two or three times and keep the best.
 
     python benchmarks/bench_agents.py [--runs 30] [--seconds 20] [--lam 0.9] [--profile]
 """
@@ -45,9 +53,18 @@ def env_only(runs: int, seconds: float) -> float:
 
 
 def agent_rate(policy: Any, runs: int, seconds: float, lam: float, episodes: int) -> tuple[
-        float, int, int]:
-    """Steps/s of ``train`` for ``policy``: batches of episodes until ``seconds`` have passed."""
+        float, float, int, int]:
+    """(recorded steps/s, batch steps/s x R, steps, episodes per run) of ``train``, calling it
+    for ``episodes`` episodes at a time (learning continues) until ``seconds`` have passed."""
     env = make_env(runs)
+    batch_steps = [0]
+    step = env.step
+
+    def counted_step(actions: Any) -> Any:
+        batch_steps[0] += 1
+        return step(actions)
+
+    env.step = counted_step  # type: ignore[method-assign]
     agent = SarsaLambda.for_env(env, num_tilings=10, tiles_per_dim=10, policy=policy,
                                 alpha=0.5, lam=lam, seed=0)
     steps, rounds, start = 0, 0, time.perf_counter()
@@ -55,7 +72,8 @@ def agent_rate(policy: Any, runs: int, seconds: float, lam: float, episodes: int
         result = train(agent, env, episodes)
         steps += result.total_steps
         rounds += 1
-    return steps / (time.perf_counter() - start), steps, rounds * episodes
+    elapsed = time.perf_counter() - start
+    return steps / elapsed, batch_steps[0] * runs / elapsed, steps, rounds * episodes
 
 
 def main() -> None:
@@ -77,17 +95,18 @@ def main() -> None:
     print(f"{ENV_ID}, R = {args.runs} runs, 10 tilings x 10x10 tiles, lambda = {args.lam}, "
           f"{args.seconds:g} s per line")
     if args.only in (None, "env"):
-        print(f"  {'vector env alone, random actions':40s} {env_only(args.runs, 3.0):>10,.0f} steps/s")
+        rate = env_only(args.runs, 3.0)
+        print(f"  {'vector env alone, random actions':40s} {rate:>10,.0f} steps/s")
     for key, (label, policy) in policies.items():
         if args.only not in (None, key):
             continue
         if args.profile:
             profile = cProfile.Profile()
             profile.enable()
-        rate, steps, episodes = agent_rate(policy, args.runs, args.seconds, args.lam,
-                                           args.episodes)
-        print(f"  {label:40s} {rate:>10,.0f} steps/s  ({steps:,} steps, {episodes} episodes "
-              f"per run)")
+        rate, batch, steps, episodes = agent_rate(policy, args.runs, args.seconds, args.lam,
+                                                  args.episodes)
+        print(f"  {label:40s} {rate:>10,.0f} steps/s recorded, {batch:>10,.0f} batch "
+              f"({steps:,} steps, {episodes} episodes per run)")
         if args.profile:
             profile.disable()
             pstats.Stats(profile).sort_stats("tottime").print_stats(15)

@@ -104,39 +104,52 @@ def bench_single(windows: np.ndarray, calls: int) -> None:
         print(f"  one window, {method:<12} {latency * 1e6:>8.1f} us (median of {calls})")
 
 
-def bench_sparse(steps: int) -> None:
-    """A tile-coding-like load: each step, every run changes ~10 tiles' weights of one action
-    and queries the bounds of A * T = 40 active tiles (10 tilings x 4 actions)."""
+def bench_sparse(steps: int, trace_steps: int) -> None:
+    """A tile-coding Sarsa(lambda)-like load on the sparse estimator.
+
+    Each step every run moves along a path of states with T active tiles each; the weights
+    of the taken action's tiles of the last ``trace_steps`` states change (their traces are
+    non-zero), and the bounds of the A * T tiles of the current state are queried.
+    """
     rng = np.random.default_rng(3)
-    n_weights = A * 4096
-    est = SparseWeightEstimator(R, n_weights, window=W, n_resamples=B, rng=4)
-    base = rng.integers(0, 4096 - 300, size=R)
-    runs = np.repeat(np.arange(R), T)
+    table = 4096
+    est = SparseWeightEstimator(R, A * table, window=W, n_resamples=B, rng=4)
+    offsets = np.arange(T) * (table // T)
+    position = rng.integers(0, 300, size=R)
+    recent: list[np.ndarray] = []  # (R, T) changed weight indices of recent steps
 
-    def step(t: int) -> None:
-        tiles = (base[:, None] + (t // 3) % 250 + np.arange(T)[None, :] * 7) % 4096  # (R, T)
+    def step() -> int:
+        nonlocal position
+        position = position + rng.integers(-1, 2, size=R)  # a slow random walk of states
+        tiles = (offsets[None, :] + (position[:, None] % 300)) % table  # (R, T)
         action = rng.integers(0, A, size=R)
-        changed = (action[:, None] * 4096 + tiles).ravel()
-        est.record(runs, changed, rng.standard_normal(runs.size))
-        query = (np.arange(A)[None, :, None] * 4096 + tiles[:, None, :]).reshape(R, A * T)
+        recent.append(action[:, None] * table + tiles)
+        del recent[:-trace_steps]
+        changed = np.concatenate(recent, axis=1)  # (R, T * trace_steps)
+        runs = np.repeat(np.arange(R), changed.shape[1])
+        est.record(runs, changed.ravel(), rng.standard_normal(changed.size))
+        query = (np.arange(A)[None, :, None] * table + tiles[:, None, :]).reshape(R, A * T)
         est.upper(query)
+        return changed.size
 
-    for t in range(300):  # warm up: histories fill to w
-        step(t)
+    for _ in range(1000):  # warm up: histories of the visited tiles fill towards w
+        step()
     start = time.perf_counter()
-    for t in range(300, 300 + steps):
-        step(t)
+    changes = sum(step() for _ in range(steps))
     per_step = (time.perf_counter() - start) / steps
     print(
-        f"  sparse estimator: {per_step * 1e3:.2f} ms per batch step of {R * A * T} queries "
-        f"(~{R * T} dirty) incl. record -> {R / per_step:,.0f} run-steps/s for the estimator alone"
+        f"  sparse estimator, trace of {trace_steps:>2} steps ({changes / steps:,.0f} changes):"
+        f" {per_step * 1e3:6.2f} ms per batch step of {R * A * T} queries"
+        f" -> {R / per_step:>8,.0f} run-steps/s (estimator only)"
     )
 
 
-def bench_global(steps: int) -> None:
+def bench_global(steps: int, plan_refresh: int) -> None:
     rng = np.random.default_rng(5)
     d = 256
-    est = GlobalWindowEstimator(R, d, window=W, n_resamples=B, rng=6)
+    est = GlobalWindowEstimator(
+        R, d, window=W, n_resamples=B, plan_refresh=plan_refresh, rng=6
+    )
     for _ in range(W):
         est.push(rng.standard_normal((R, d)))
     phi = (rng.random((R, A, d)) < 0.05).astype(float)
@@ -145,7 +158,10 @@ def bench_global(steps: int) -> None:
         est.push(rng.standard_normal((R, d)))
         est.upper(phi)
     per_step = (time.perf_counter() - start) / steps
-    print(f"  global estimator (d={d}): {per_step * 1e3:.2f} ms per step of R*A = {R * A} queries")
+    print(
+        f"  global estimator (d={d}, plan_refresh={plan_refresh:>3}): {per_step * 1e3:6.2f} ms "
+        f"per step of R*A = {R * A} queries"
+    )
 
 
 def bench_arch(windows: np.ndarray, n_windows: int) -> None:
@@ -174,8 +190,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"single window: w={W}, B={B}")
     bench_single(windows, calls)
     print(f"online estimators: R={R} runs, A={A} actions, T={T} tilings, w={W}, B={B}")
-    bench_sparse(steps)
-    bench_global(steps)
+    for trace_steps in (1, 10):
+        bench_sparse(steps, trace_steps)
+    for plan_refresh in (1, 100):
+        bench_global(steps, plan_refresh)
     print(f"arch (w={W}, l={L}, B={B}):")
     bench_arch(windows, 20 if args.quick else 50)
     return 0

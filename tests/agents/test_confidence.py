@@ -20,7 +20,7 @@ from rlci.agents import (
     normalized_lambda,
     train,
 )
-from rlci.agents.lambda_tuning import smooth
+from rlci.agents.lambda_tuning import smooth, tuned_lambda
 from rlci.features import TileCoder
 from rlci.stats import SparseWeightEstimator
 
@@ -115,8 +115,9 @@ def test_normalized_lambda_is_in_the_unit_interval_and_never_nan(ucb: float, cen
 
 @settings(max_examples=100, deadline=None)
 @given(
-    ucb=st.floats(-1e100, 1e100), center=st.floats(-1e100, 1e100),
-    k=st.floats(1e-3, 1e3),
+    ucb=st.one_of(st.just(0.0), st.floats(1e-100, 1e100), st.floats(-1e100, -1e-100)),
+    center=st.one_of(st.just(0.0), st.floats(1e-100, 1e100), st.floats(-1e100, -1e-100)),
+    k=st.floats(1e-3, 1e3),  # magnitudes away from underflow: k * x is not rounded to 0
 )
 def test_normalized_lambda_is_scale_free(ucb: float, center: float, k: float) -> None:
     a = normalized_lambda(np.array([ucb]), np.array([center]))
@@ -136,9 +137,16 @@ def test_normalized_lambda_values() -> None:
     assert np.all(np.diff(grid) > 0)
 
 
-def test_smooth_restarts_after_non_finite() -> None:
-    np.testing.assert_allclose(smooth(np.array([np.nan, np.inf, 2.0]), np.array([1.0, 3.0, 4.0]),
-                                      0.1), [1.0, 3.0, 2.2])
+def test_smooth_and_tuned_lambda_skip_infinite_bounds() -> None:
+    np.testing.assert_allclose(smooth(np.array([np.nan, 2.0, 2.0]), np.array([1.0, np.inf, 4.0]),
+                                      0.1), [1.0, 2.0, 2.2])
+    ucb_bar, center_bar = np.array([np.nan, 3.0, 3.0]), np.array([np.nan, 1.0, 1.0])
+    u, c, lam = tuned_lambda(ucb_bar, center_bar, np.array([np.inf, np.inf, 5.0]),
+                             np.array([0.0, 0.0, 1.0]), 0.5)
+    np.testing.assert_array_equal(lam[:2], [1.0, 1.0])  # an infinite bound: lambda = 1 ...
+    np.testing.assert_array_equal(u[:2], [np.nan, 3.0])  # ... and the averages are kept
+    np.testing.assert_array_equal(c[:2], [np.nan, 1.0])
+    assert u[2] == 4.0 and c[2] == 1.0 and lam[2] == pytest.approx(3 / 4)  # h = 3, |c| = 1
 
 
 @pytest.mark.parametrize("interval", [NormalUCB(window=10), BootstrapUCB(window=10,

@@ -80,12 +80,14 @@ def test_validation() -> None:
         NormalUCB(alpha=1)
     with pytest.raises(ValueError, match="min_history must be >= 2"):
         NormalUCB(min_history=1)
-    with pytest.raises(ValueError, match="unvisited must be None, 'inf', 'value' or a float"):
+    with pytest.raises(ValueError, match="unvisited must be 'inf', 'value' or a float"):
         BootstrapUCB(unvisited=-1.0)
     with pytest.raises(ValueError, match="method must be one of"):
         BootstrapUCB(method="bca")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="n_resamples must be >= 1"):
         BootstrapUCB(n_resamples=0)
-    with pytest.raises(ValueError, match=r"block_length must be <= window \(10\); got 11"):
-        BootstrapUCB(window=10, block_length=11)
+    with pytest.raises(ValueError, match=r"block_length must be <= min_history \(10: "):
+        BootstrapUCB(window=20, block_length=11)
+    with pytest.raises(ValueError, match=r"min_history must be <= window \(5\); got 10"):
+        NormalUCB(window=5)
     assert BootstrapUCB(block_length="auto").block_length == "auto"

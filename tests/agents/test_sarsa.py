@@ -192,7 +192,7 @@ def test_act_is_deterministic_per_seed_and_run_id() -> None:
 
 def test_validation() -> None:
     coder = chain_coder()
-    with pytest.raises(TypeError, match="features must be a rlci.features.TileCoder"):
+    with pytest.raises(TypeError, match=r"features must be a rlci\.features\.TileCoder"):
         SarsaLambda(object(), 2)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="n_actions must be >= 1; got 0"):
         SarsaLambda(coder, 0)

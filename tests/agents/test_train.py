@@ -16,7 +16,6 @@ from rlci.agents import (
     Greedy,
     SarsaLambda,
     TrainResult,
-    Uniform,
     train,
 )
 from rlci.features import TileCoder
@@ -161,7 +160,7 @@ def test_validation(make_chain: Make, make_chain_vec: MakeVec) -> None:
         train(agent, make_chain_vec(2), 2.0)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match=r"env must have num_envs == agent.n_runs \(2\)"):
         train(agent, make_chain_vec(3), 3)
-    with pytest.raises(ValueError, match="a single .* env serves one run"):
+    with pytest.raises(ValueError, match=r"a single \(non-vector\) env serves one run"):
         train(agent, make_chain(), 3)
     with pytest.raises(TypeError, match="env must be a gymnasium Env or VectorEnv"):
         train(agent, "chain", 3)

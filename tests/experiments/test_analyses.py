@@ -52,7 +52,8 @@ def test_exploration_reproduced_when_only_bootstrap_reaches_the_flashing_goal(tm
     assert fraction.low == pytest.approx(10 / (10 + z2)) and fraction.high == 1.0  # Wilson 10/10
     assert section.summary["exploration.softmax.flashing_goal_fraction"].value == 0.0
     reward = section.summary["exploration.bootstrap_ucb.cumulative_reward"]
-    assert reward.low < reward.value == pytest.approx(300.0, abs=1.0) < reward.high
+    assert reward.low < reward.value < reward.high
+    assert reward.value == pytest.approx(300.0, abs=1.0)
     assert "`epsilon_greedy/epsilon=0.2` **(best)**" in section.markdown
     for name in section.figures:
         assert (tmp_path / name).stat().st_size > 10_000

@@ -163,8 +163,9 @@ def test_cell_results_count_coverage_and_tails_by_hand() -> None:
     # covered: rows 0, 1 (closed interval); below target: rows 3, 4; above target: row 2
     assert (cell.coverage, cell.miss_low, cell.miss_high) == (0.4, 0.2, 0.4)
     assert cell.coverage_se == pytest.approx(math.sqrt(0.4 * 0.6 / 5))
-    assert cell.width == pytest.approx(np.mean([2, 2, 1.5, 1, 2]))
+    assert cell.width == 2.0  # median of 2, 2, 1.5, 1, 2
     assert cell.target_se == 0.0
+    assert cell.oracle_width == pytest.approx(2 * 1.96 * np.std([0, 1, 0, 0, 2], ddof=1), rel=1e-4)
 
 
 def test_sarsa_target_is_leave_one_out_mean() -> None:

@@ -286,3 +286,6 @@ def test_validation() -> None:
         coder.indices([[0.0, 0.0, 0.0]])
     with pytest.raises(ValueError, match="obs must not contain NaN"):
         coder.indices([[np.nan, 0.0]])
+    wrapped = TileCoder([0.0, 0.0], [1.0, 1.0], wrap=[True, False])
+    with pytest.raises(ValueError, match="obs must be finite in wrapped dimensions"):
+        wrapped.indices([[np.inf, 0.0]])

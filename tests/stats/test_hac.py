@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -10,6 +11,8 @@ from scipy import signal
 from scipy import stats as sps
 
 from rlci.stats._hac import (
+    _ar1_critical_grid,
+    _ar1_critical_value,
     _imhof_exceedance,
     fixed_b_critical_value,
     fixed_b_interval,
@@ -24,13 +27,14 @@ def _ar1(rng: np.random.Generator, shape: tuple[int, int], phi: float) -> np.nda
     return signal.lfilter([1.0], [1.0, -phi], e, axis=-1)[:, 300:]
 
 
-def _exact_gaussian_ar1_coverage(n: int, phi: float, b: float, alpha: float) -> float:
+def _exact_gaussian_ar1_coverage(n: int, phi: float, b: float, alpha: float,
+                                 c: float | None = None) -> float:
     """Coverage of fixed_b_interval for Gaussian AR(1) data, by Imhof (an independent route).
 
     P(|t| <= c) with t^2 = n xbar^2 / omega_hat = x'Ax / x'Bx and x ~ N(0, Sigma): the
     quadratic form x'(A - c^2 B)x, rotated by the Cholesky factor of Sigma.
     """
-    c = fixed_b_critical_value(n, b=b, alpha=alpha)
+    c = fixed_b_critical_value(n, b=b, alpha=alpha) if c is None else c
     lags = np.abs(np.subtract.outer(np.arange(n), np.arange(n)))
     sigma = phi**lags / (1.0 - phi**2)
     kernel = np.clip(1.0 - lags / (b * n), 0.0, None)
@@ -51,12 +55,16 @@ def _exact_gaussian_ar1_coverage(n: int, phi: float, b: float, alpha: float) -> 
         (lambda: fixed_b_interval(np.array([1.0, np.nan, 2.0])), ValueError, "finite"),
         (lambda: fixed_b_interval(np.array([1.0])), ValueError, "at least 2"),
         (lambda: fixed_b_interval(np.array(["a", "b"])), TypeError, "real numbers"),
-        (lambda: fixed_b_interval(np.ones(5), alpha=1.5), ValueError, r"alpha must be in \(0, 1\); got 1.5"),
+        (lambda: fixed_b_interval(np.ones(5), alpha=1.5), ValueError,
+         r"alpha must be in \(0, 1\); got 1.5"),
         (lambda: fixed_b_interval(np.ones(5), alpha=math.nan), ValueError, "alpha must be in"),
         (lambda: fixed_b_interval(np.ones(5), alpha="0.05"), TypeError, "alpha"),  # type: ignore[arg-type]
-        (lambda: fixed_b_interval(np.ones(5), b=0.0), ValueError, r"b must be in \(0, 1\]; got 0.0"),
+        (lambda: fixed_b_interval(np.ones(5), b=0.0), ValueError,
+         r"b must be in \(0, 1\]; got 0.0"),
         (lambda: fixed_b_interval(np.ones(5), b=1.5), ValueError, "got 1.5"),
         (lambda: fixed_b_interval(np.ones(5), b=True), TypeError, "b must be a real number"),  # type: ignore[arg-type]
+        (lambda: fixed_b_interval(np.ones(5), calibration="ar2"), ValueError,  # type: ignore[arg-type]
+         "calibration must be one of"),
         (lambda: hac_interval(np.ones(5), bandwidth="silverman"), ValueError, "'silverman'"),  # type: ignore[arg-type]
         (lambda: hac_interval(np.ones(5), bandwidth=0.5), ValueError, "got 0.5"),
         (lambda: hac_interval(np.ones(5), bandwidth=math.inf), ValueError, "finite number"),
@@ -127,15 +135,16 @@ def test_imhof_reproduces_student_t_tail(nu: int) -> None:
 def test_fixed_b_limit_matches_kiefer_vogelsang_bunzel() -> None:
     # KVB (2000) tabulate the 97.5% point of t* as 6.747; t_Bartlett(b=1) = t* / sqrt(2).
     assert fixed_b_critical_value(5000, b=1.0) == pytest.approx(6.747 / math.sqrt(2), abs=2e-3)
+    assert fixed_b_critical_value(5000) == fixed_b_critical_value(500)  # the 500-point limit
     # Kiefer & Vogelsang (2005) polynomial fit for Bartlett, 97.5%: agree to about 1%.
     for b in (0.1, 0.5, 1.0):
         poly = 1.96 + 2.9694 * b + 0.4160 * b**2 - 0.5324 * b**3
-        assert fixed_b_critical_value(1000, b=b) == pytest.approx(poly, rel=0.015)
+        assert fixed_b_critical_value(500, b=b) == pytest.approx(poly, rel=0.015)
 
 
 def test_critical_value_grows_with_b_and_confidence() -> None:
     cvs = [fixed_b_critical_value(200, b=b) for b in (0.05, 0.2, 0.5, 1.0)]
-    assert all(a < b for a, b in zip(cvs, cvs[1:], strict=False))
+    assert all(a < b for a, b in itertools.pairwise(cvs))
     assert fixed_b_critical_value(200, alpha=0.01) > fixed_b_critical_value(200, alpha=0.1)
     assert fixed_b_critical_value(200, b=0.05) > sps.norm.ppf(0.975)
 
@@ -143,7 +152,7 @@ def test_critical_value_grows_with_b_and_confidence() -> None:
 def test_critical_value_is_exact_for_gaussian_white_noise() -> None:
     rng = np.random.default_rng(6)
     n, reps = 12, 40_000
-    interval = fixed_b_interval(rng.standard_normal((reps, n)))
+    interval = fixed_b_interval(rng.standard_normal((reps, n)), calibration="none")
     misses = int(np.sum((interval.low > 0) | (interval.high < 0)))
     assert sps.binomtest(misses, reps, 0.05).pvalue > 0.001
 
@@ -165,7 +174,7 @@ def test_one_window_gives_0d_arrays() -> None:
 
 
 def test_equivariant_under_shift_and_scale() -> None:
-    x = np.random.default_rng(7).standard_normal((3, 64))
+    x = np.random.default_rng(7).standard_normal((3, 100))
     base, moved = fixed_b_interval(x), fixed_b_interval(5.0 + 3.0 * x)
     np.testing.assert_allclose(moved.low, 5.0 + 3.0 * base.low, rtol=1e-12)
     np.testing.assert_allclose(moved.high, 5.0 + 3.0 * base.high, rtol=1e-12)
@@ -190,21 +199,61 @@ def test_fixed_b_coverage_matches_exact_gaussian_ar1_value(n: int, phi: float) -
     exact = _exact_gaussian_ar1_coverage(n, phi, 1.0, 0.05)
     assert 0.85 < exact < 0.95  # finite-sample dependence costs a little coverage
     reps = 6000
-    interval = fixed_b_interval(_ar1(np.random.default_rng(n), (reps, n), phi))
+    interval = fixed_b_interval(_ar1(np.random.default_rng(n), (reps, n), phi),
+                                calibration="none")
     hits = int(np.sum((interval.low <= 0) & (interval.high >= 0)))
     assert sps.binomtest(hits, reps, exact).pvalue > 0.001
 
 
+def test_ar1_critical_value_is_white_noise_value_at_zero() -> None:
+    assert _ar1_critical_value(80, 0.0, 1.0, 0.05) == pytest.approx(
+        fixed_b_critical_value(80), rel=1e-6)
+
+
+@pytest.mark.parametrize(("n", "phi", "b"), [(60, 0.8, 1.0), (40, 0.5, 0.5)])
+def test_ar1_critical_value_is_exact_for_gaussian_ar1(n: int, phi: float, b: float) -> None:
+    # The characteristic-function route of the module against the Imhof route of the test.
+    c = _ar1_critical_value(n, phi, b, 0.05)
+    assert c > fixed_b_critical_value(n, b=b)
+    assert _exact_gaussian_ar1_coverage(n, phi, b, 0.05, c) == pytest.approx(0.95, abs=1e-5)
+
+
+def test_ar1_calibration_grid_is_monotone_and_bounded() -> None:
+    phis, values = _ar1_critical_grid(100, 1.0, 0.05)
+    assert phis[0] == 0.0 and phis[-1] == pytest.approx(1.0 - 5.0 / 100)
+    assert np.all(np.diff(phis) > 0) and np.all(np.diff(values) >= 0)
+    assert values[0] == pytest.approx(fixed_b_critical_value(100), rel=1e-6)
+
+
+def test_ar1_calibration_keeps_white_noise_near_nominal() -> None:
+    rng = np.random.default_rng(9)
+    reps, n = 20_000, 30
+    interval = fixed_b_interval(rng.standard_normal((reps, n)))
+    coverage = np.mean((interval.low <= 0) & (interval.high >= 0))
+    assert 0.945 < coverage < 0.965  # conservative by at most ~1.5 points
+
+
+def test_ar1_calibration_widens_persistent_windows_only() -> None:
+    x = _ar1(np.random.default_rng(10), (2, 100), 0.9)
+    plain, calibrated = fixed_b_interval(x, calibration="none"), fixed_b_interval(x)
+    assert np.all(calibrated.width > 1.05 * plain.width)
+    np.testing.assert_array_equal(plain.center, calibrated.center)
+    flipped = _ar1(np.random.default_rng(11), (2, 100), -0.5)
+    np.testing.assert_allclose(fixed_b_interval(flipped).width,
+                               fixed_b_interval(flipped, calibration="none").width)
+
+
 @pytest.mark.slow
-def test_fixed_b_covers_skewed_ar1_near_nominal() -> None:
-    # AR(1), phi = 0.7, centred Exp(1) innovations, n = 400: the coverage study's cell.
+@pytest.mark.parametrize("phi", [0.7, 0.9])
+def test_fixed_b_covers_skewed_ar1_near_nominal(phi: float) -> None:
+    # AR(1), centred Exp(1) innovations, n = 400: cells of the coverage study.
     rng = np.random.default_rng(2026)
-    reps, n = 4000, 400
-    e = rng.exponential(size=(reps, n + 200)) - 1.0
-    x = signal.lfilter([1.0], [1.0, -0.7], e, axis=-1)[:, 200:]
+    reps, n = 3000, 400
+    e = rng.exponential(size=(reps, n + 300)) - 1.0
+    x = signal.lfilter([1.0], [1.0, -phi], e, axis=-1)[:, 300:]
     interval = fixed_b_interval(x)
     hits = int(np.sum((interval.low <= 0) & (interval.high >= 0)))
-    # Within 1.5 points of 95% (the measured value is about 94.3%) ...
+    # Within 1.5 points of 95% (the study measures about 94.5-95%) ...
     assert abs(hits / reps - 0.95) < 0.015
     # ... while the textbook HAC interval on the same data covers clearly less.
     hac = hac_interval(x)

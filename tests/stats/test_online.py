@@ -106,6 +106,7 @@ def test_global_plan_refresh_reuses_the_plan():
         ({"unvisited": -1.0}, ValueError, r"unvisited must be 'inf', 'value' or a float >= 0"),
         ({"unvisited": "big"}, ValueError, r"unvisited must be .* got 'big'"),
         ({"plan_refresh": 0}, ValueError, r"plan_refresh must be at least 1; got 0"),
+        ({"min_history": 1}, ValueError, r"min_history must be at least 2; got 1"),
         ({"rng": [np.random.default_rng()]}, ValueError, r"n_runs=2 numpy Generators"),
     ],
 )
@@ -146,9 +147,10 @@ def test_sparse_history_is_the_last_w_changed_values():
     assert est.history_length([0, 0, 0], [0, 1, 2]).tolist() == [0, 40, 0]
 
 
-def test_sparse_partial_histories_grouped_by_length_with_their_rule():
+@pytest.mark.parametrize(("partial", "used"), [("exact", 12), ("grid", 10)])
+def test_sparse_partial_histories_grouped_by_length_with_their_rule(partial, used):
     rng = np.random.default_rng(6)
-    est = SparseWeightEstimator(1, 4, window=30, min_history=10, rng=4)
+    est = SparseWeightEstimator(1, 4, window=30, min_history=10, partial=partial, rng=4)
     short, full = rng.standard_normal(12), rng.standard_normal(35)
     for t in range(35):
         est.record([0], [2], [full[t]])
@@ -156,10 +158,20 @@ def test_sparse_partial_histories_grouped_by_length_with_their_rule():
             est.record([0], [0], [short[t]])
     high = est.upper(np.array([0, 2]).reshape(1, 2))
     gen = _run_generators(4, 1)[0]
-    plan_short = draw_plan(12, 2, 1000, rng=gen)  # lengths in ascending order
+    # lengths in ascending order; "grid" uses the last 10 of 12 values (grid 10, 15, 23, 30)
+    plan_short = draw_plan(used, 2, 1000, rng=gen)
     plan_full = draw_plan(30, 3, 1000, rng=gen)
-    assert high[0, 0] == pytest.approx(float(bootstrap_interval(short, plan=plan_short).high))
+    expected = bootstrap_interval(short[-used:], plan=plan_short)
+    assert high[0, 0] == pytest.approx(float(expected.high))
     assert high[0, 1] == pytest.approx(float(bootstrap_interval(full[-30:], plan=plan_full).high))
+
+
+def test_history_grid():
+    from rlci.stats._online import history_grid
+
+    assert history_grid(10, 100) == (10, 15, 23, 35, 53, 80, 100)
+    assert history_grid(2, 5) == (2, 3, 5)
+    assert history_grid(7, 7) == (7,)
 
 
 def test_sparse_unvisited_policies():
@@ -205,6 +217,7 @@ def test_sparse_bounds_are_cached_until_the_weight_changes():
 @pytest.mark.parametrize("block_length", [None, "auto"])
 def test_sparse_run_results_do_not_depend_on_other_runs(method, block_length):
     kwargs = {"window": 30, "method": method, "block_length": block_length, "rng": 3}
+    kwargs["partial"] = "exact" if block_length is None else "grid"
     five = SparseWeightEstimator(5, 20, plan_refresh=3, **kwargs)
     one = SparseWeightEstimator(1, 20, plan_refresh=3, **kwargs)
     rng = np.random.default_rng(8)
@@ -257,3 +270,7 @@ def test_sparse_call_validation():
         est.interval(np.zeros((2, 1)))
     with pytest.raises(ValueError, match=r"initial must broadcast to \(2, 3\)"):
         SparseWeightEstimator(2, 3, initial=np.zeros(4))
+    with pytest.raises(ValueError, match=r"initial must be finite"):
+        SparseWeightEstimator(2, 3, initial=np.inf)
+    with pytest.raises(ValueError, match=r"partial must be 'grid' or 'exact'; got 'all'"):
+        SparseWeightEstimator(2, 3, partial="all")

@@ -47,10 +47,15 @@ Policies (frozen dataclasses, :mod:`rlci.agents.policies`):
 ``ConfidenceLambda(interval=BootstrapUCB(), smoothing=0.1)``: lambda from confidence (6.2),
     see :mod:`rlci.agents.lambda_tuning` for the definition of "normalized".
 
+``DenseSarsaLambda(DenseFeatures(function, d), n_actions, *, ...)``: the same learner on
+    dense features with accumulating traces, its bounds from the global-window estimator of
+    section 4.1 (:mod:`rlci.agents.dense`); ``train`` takes it too.
+
 Seeds: run ``r`` draws from ``rlci._rng.run_seed_sequence(seed, run_ids[r])`` (env, policy
 and bootstrap streams spawned from it), so a run's records do not depend on R or batching.
 """
 
+from rlci.agents.dense import DenseSarsaLambda
 from rlci.agents.lambda_tuning import ConfidenceLambda, normalized_lambda
 from rlci.agents.policies import (
     BootstrapUCB,
@@ -67,6 +72,7 @@ from rlci.agents.train import EpisodeTrajectory, TrainResult, episode_outcomes, 
 __all__ = [
     "BootstrapUCB",
     "ConfidenceLambda",
+    "DenseSarsaLambda",
     "EpisodeTrajectory",
     "EpsilonGreedy",
     "Greedy",

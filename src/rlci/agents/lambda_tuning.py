@@ -30,9 +30,11 @@ bootstraps from in delta_t, so lambda_t (which decays the traces between t and t
 state-dependent lambda of Sutton and Barto 2018, section 12.8) is large exactly when the
 value bootstrapped from is uncertain: rely less on it and more on the observed rewards.
 
-The averages are per run, kept across episodes (the paper resets nothing), start at the
-first value seen, and restart from the new value whenever they are not finite (so one
-``+inf`` bound gives lambda = 1 for that step instead of forever).
+The averages are per run, kept across episodes (the paper resets nothing) and start at the
+first finite bound. An infinite bound (a tile with too little history, under the default
+``unvisited="inf"``) sets lambda = 1 for that step and is left out of both averages: averaging
+it in would make the average infinite for ever, and restarting the average at every such step
+would throw its history away.
 """
 
 from __future__ import annotations
@@ -44,7 +46,7 @@ import numpy as np
 from rlci._typing import FloatArray
 from rlci.agents.policies import BootstrapUCB, NormalUCB
 
-__all__ = ["ConfidenceLambda", "normalized_lambda", "smooth"]
+__all__ = ["ConfidenceLambda", "normalized_lambda", "smooth", "tuned_lambda"]
 
 
 @dataclass(frozen=True)
@@ -73,11 +75,24 @@ class ConfidenceLambda:
 
 
 def smooth(previous: FloatArray, new: FloatArray, beta: float) -> FloatArray:
-    """(1 - beta) previous + beta new, restarting at ``new`` where ``previous`` is not finite."""
+    """(1 - beta) previous + beta new; ``new`` where ``previous`` is unset (NaN), ``previous``
+    where ``new`` is not finite."""
     with np.errstate(invalid="ignore", over="ignore"):
         blended = (1.0 - beta) * previous + beta * new
-    smoothed: FloatArray = np.where(np.isfinite(previous), blended, new)
+    smoothed: FloatArray = np.where(
+        ~np.isfinite(new), previous, np.where(np.isfinite(previous), blended, new)
+    )
     return smoothed
+
+
+def tuned_lambda(ucb_bar: FloatArray, center_bar: FloatArray, ucb: FloatArray,
+                 center: FloatArray, beta: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """One step of section 6.2: the new averages and lambda (module docstring), each (n,)."""
+    finite = np.isfinite(ucb) & np.isfinite(center)
+    ucb_next = np.where(finite, smooth(ucb_bar, ucb, beta), ucb_bar)
+    center_next = np.where(finite, smooth(center_bar, center, beta), center_bar)
+    lam = np.where(finite, normalized_lambda(ucb_next, center_next), 1.0)
+    return ucb_next, center_next, lam
 
 
 def normalized_lambda(ucb: FloatArray, center: FloatArray) -> FloatArray:

@@ -114,27 +114,29 @@ class _UCBBase:
     """w: the last w values each weight took when it changed (section 4.2)."""
     alpha: float = 0.05
     """Two-sided level: the bound is ``high`` of a 1 - alpha interval (Algorithm 1)."""
-    min_history: int | None = None
-    """Fewest recorded changes for a weight to get a computed bound; ``None``: the
-    estimator's documented default (see :class:`rlci.stats.SparseWeightEstimator`)."""
-    unvisited: float | Literal["inf", "value"] | None = None
+    min_history: int = 10
+    """Fewest recorded changes (pushes, for dense features) for a computed bound (>= 2;
+    with the paper's l = 5 at w = 100, two blocks)."""
+    unvisited: float | Literal["inf", "value"] = "inf"
     """Half-width of the interval of a weight with less history, around its current value:
-    "inf" (+inf bound: an untried feature is maximally uncertain, so greedy-on-bound tries
-    it), "value" (no bonus) or a float c >= 0; ``None``: the estimator's default ("inf")."""
+    "inf" (a +inf bound: an untried feature is maximally uncertain, so greedy-on-bound tries
+    it; ties among infinite bounds are broken at random), "value" (no bonus) or c >= 0."""
 
     def _check(self) -> None:
         _positive_int_iv(self.window, "window", 2)
         a = self.alpha
         if isinstance(a, bool) or not isinstance(a, (int, float, np.floating)) or not 0 < a < 1:
             raise ValueError(f"alpha must be in (0, 1); got {a!r}")
-        if self.min_history is not None:
-            _positive_int_iv(self.min_history, "min_history", 2)
+        _positive_int_iv(self.min_history, "min_history", 2)
+        if self.min_history > self.window:
+            raise ValueError(f"min_history must be <= window ({self.window}); "
+                             f"got {self.min_history!r}")
         v = self.unvisited
-        if not (v is None or v in ("inf", "value") or (
+        if not (v in ("inf", "value") or (
             isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool)
             and float(v) >= 0.0
         )):
-            raise ValueError(f"unvisited must be None, 'inf', 'value' or a float >= 0; got {v!r}")
+            raise ValueError(f"unvisited must be 'inf', 'value' or a float >= 0; got {v!r}")
 
 
 @dataclass(frozen=True)
@@ -156,8 +158,10 @@ class BootstrapUCB(_UCBBase):
         B of Algorithm 1.
     method : {"basic", "percentile", "studentized"}, default "basic"
         "basic" is the paper's interval.
-    min_history, unvisited :
-        See the class attributes; None takes the estimator's defaults.
+    min_history : int, default 10
+        Changes a weight needs before its bound is computed.
+    unvisited : "inf", "value" or float >= 0, default "inf"
+        The interval half-width of a weight with less history (see the attribute).
     """
 
     block_length: int | Literal["auto"] | None = None
@@ -173,8 +177,9 @@ class BootstrapUCB(_UCBBase):
         bl = self.block_length
         if bl is not None and bl != "auto":
             _positive_int_iv(bl, "block_length", 1)
-            if int(bl) > self.window:
-                raise ValueError(f"block_length must be <= window ({self.window}); got {bl!r}")
+            if int(bl) > self.min_history:
+                raise ValueError(f"block_length must be <= min_history ({self.min_history}: "
+                                 f"every bootstrapped history has that many values); got {bl!r}")
 
 
 @dataclass(frozen=True)

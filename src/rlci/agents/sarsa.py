@@ -42,13 +42,12 @@ import numpy.typing as npt
 from rlci._rng import run_seed_sequence
 from rlci._typing import BoolArray, FloatArray, IntArray
 from rlci.agents._traces import SparseTraces
-from rlci.agents.lambda_tuning import ConfidenceLambda, normalized_lambda, smooth
+from rlci.agents.lambda_tuning import ConfidenceLambda, tuned_lambda
 from rlci.agents.policies import (
     BootstrapUCB,
     EpsilonGreedy,
     NormalUCB,
     Policy,
-    Softmax,
     UCBPolicy,
     select_actions,
     uniforms_per_step,
@@ -135,11 +134,12 @@ class _Args:
 def _sarsa_lambda_iv(
     features: Any, n_actions: Any, n_runs: Any, policy: Any, alpha: Any, lam: Any, gamma: Any,
     traces: Any, clear_other_traces: Any, trace_cutoff: Any, initial_value: Any, seed: Any,
-    run_ids: Any,
+    run_ids: Any, feature_type: type, trace_kinds: tuple[str, ...],
 ) -> _Args:
-    """Validate the arguments of :class:`SarsaLambda`."""
-    if not isinstance(features, TileCoder):
-        raise TypeError(f"features must be a rlci.features.TileCoder; got {features!r}")
+    """Validate the arguments of :class:`SarsaLambda` (and :class:`DenseSarsaLambda`)."""
+    if not isinstance(features, feature_type):
+        raise TypeError(f"features must be a rlci.features.{feature_type.__name__}; "
+                        f"got {features!r}")
     for name, v in (("n_actions", n_actions), ("n_runs", n_runs), ("seed", seed)):
         if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
             raise TypeError(f"{name} must be an int; got {v!r}")
@@ -157,8 +157,8 @@ def _sarsa_lambda_iv(
     lam_v: float | ConfidenceLambda = (
         lam if isinstance(lam, ConfidenceLambda) else _real_iv(lam, "lam", 0.0, 1.0)
     )
-    if traces not in ("replacing", "accumulating"):
-        raise ValueError(f"traces must be 'replacing' or 'accumulating'; got {traces!r}")
+    if traces not in trace_kinds:
+        raise ValueError(f"traces must be {' or '.join(map(repr, trace_kinds))}; got {traces!r}")
     if clear_other_traces and traces != "replacing":
         raise ValueError(f"clear_other_traces needs traces='replacing'; got traces={traces!r}")
     cutoff = _real_iv(trace_cutoff, "trace_cutoff", 0.0, 1.0, high_open=True)
@@ -184,10 +184,7 @@ def _estimator_for(settings: UCBPolicy, n_runs: int, n_weights: int, initial: fl
                       method=settings.method)
     else:
         kwargs.update(method="normal")
-    if settings.min_history is not None:
-        kwargs["min_history"] = settings.min_history
-    if settings.unvisited is not None:
-        kwargs["unvisited"] = settings.unvisited
+    kwargs.update(min_history=settings.min_history, unvisited=settings.unvisited)
     return SparseWeightEstimator(n_runs, n_weights, initial=initial, rng=generators, **kwargs)
 
 
@@ -253,12 +250,12 @@ class SarsaLambda:
         run_ids: Sequence[int] | None = None,
     ) -> None:
         args = _sarsa_lambda_iv(features, n_actions, n_runs, policy, alpha, lam, gamma, traces,
-                                clear_other_traces, trace_cutoff, initial_value, seed, run_ids)
+                                clear_other_traces, trace_cutoff, initial_value, seed, run_ids,
+                                self._feature_type, self._trace_kinds)
         self.features = features
         self.policy: Policy = policy
         self.n_runs = args.n_runs
         self.n_actions = args.n_actions
-        self.num_tilings = features.num_tilings
         self.num_features = features.num_features
         self.alpha = args.alpha
         self.gamma = args.gamma
@@ -272,14 +269,14 @@ class SarsaLambda:
         self._env_seeds = [s.env_seed for s in streams]
         n_weights = self.n_actions * self.num_features
         self._n_weights = n_weights
-        self._step_size = self.alpha / self.num_tilings
-        initial_weight = self.initial_value / self.num_tilings
+        self.trace_cutoff = args.trace_cutoff
+        self._step_size = self.alpha / self._active_per_state()
+        initial_weight = self.initial_value / self._active_per_state()
         self._w: FloatArray = np.full(self.n_runs * n_weights + 1, initial_weight)
         self._w[-1] = 0.0  # the traces' sink slot
         self.weights: FloatArray = self._w[:-1].reshape(self.n_runs, self.n_actions,
                                                         self.num_features)
-        self._traces = SparseTraces(self.n_runs, n_weights, cutoff=args.trace_cutoff,
-                                    capacity=8 * self.num_tilings)
+        self._make_traces()
         self._base: IntArray = np.arange(self.n_runs, dtype=np.intp) * n_weights
         self._action_offset: IntArray = np.arange(self.n_actions, dtype=np.intp) * self.num_features
         self._uniforms = _RunUniforms([s.policy for s in streams], block=1024)
@@ -296,17 +293,28 @@ class SarsaLambda:
 
     # ------------------------------------------------------------------ construction
 
+    _feature_type: type = TileCoder
+    _trace_kinds: tuple[str, ...] = ("replacing", "accumulating")
+
+    def _active_per_state(self) -> int:
+        """T, the number of active tiles: step size and Q_0 are divided by it."""
+        return int(self.features.num_tilings)
+
+    def _make_traces(self) -> None:
+        """The sparse trace store."""
+        self._traces = SparseTraces(self.n_runs, self._n_weights, cutoff=self.trace_cutoff,
+                                    capacity=8 * self._active_per_state())
+
     def _build_estimators(
         self, generators: list[np.random.Generator], initial_weight: float
-    ) -> tuple[SparseWeightEstimator | None, SparseWeightEstimator | None]:
+    ) -> tuple[Any, Any]:
         """Estimators for the UCB policy and for confidence-tuned lambda (shared if equal)."""
         policy = self.policy
         policy_settings = policy if isinstance(policy, (BootstrapUCB, NormalUCB)) else None
         lam_settings = self.lam.interval if isinstance(self.lam, ConfidenceLambda) else None
         policy_est = lam_est = None
         if policy_settings is not None:
-            policy_est = _estimator_for(policy_settings, self.n_runs, self._n_weights,
-                                        initial_weight, generators)
+            policy_est = self._new_estimator(policy_settings, generators, initial_weight)
         if lam_settings is not None:
             if lam_settings == policy_settings:
                 lam_est = policy_est
@@ -314,9 +322,14 @@ class SarsaLambda:
                 # A second estimator needs its own per-run streams: spawn them from each
                 # run's bootstrap generator (deterministic, per run).
                 second = [g.spawn(1)[0] for g in generators] if policy_est else generators
-                lam_est = _estimator_for(lam_settings, self.n_runs, self._n_weights,
-                                         initial_weight, second)
+                lam_est = self._new_estimator(lam_settings, second, initial_weight)
         return policy_est, lam_est
+
+    def _new_estimator(self, settings: UCBPolicy, generators: list[np.random.Generator],
+                       initial_weight: float) -> Any:
+        """The section-4.2 per-weight estimator (tile coding)."""
+        return _estimator_for(settings, self.n_runs, self._n_weights, initial_weight,
+                              generators)
 
     @classmethod
     def for_env(
@@ -358,13 +371,21 @@ class SarsaLambda:
 
     # ------------------------------------------------------------------ features
 
+    def _encode(self, obs: FloatArray) -> IntArray:
+        """The representation the learning step works on: here the active tiles (R, T)."""
+        return self.features._indices(obs)
+
     def tiles(self, obs: npt.ArrayLike) -> IntArray:
         """Active tiles (R, T) of observations (R, D)."""
-        tiles = self.features.indices(obs)
-        if tiles.shape[0] != self.n_runs:
+        return self._represent(obs)  # type: ignore[no-any-return]
+
+    def _represent(self, obs: npt.ArrayLike) -> Any:
+        """The checked representation of public-API observations (one row per run)."""
+        rep = self.features.indices(obs)
+        if rep.shape[0] != self.n_runs:
             raise ValueError(f"obs must have one row per run ({self.n_runs}); "
-                             f"got {tiles.shape[0]} rows")
-        return tiles
+                             f"got {rep.shape[0]} rows")
+        return rep
 
     def _all_actions(self, tiles: IntArray) -> IntArray:
         """Per-run weight indices (R, A, T) of the tiles under every action."""
@@ -372,7 +393,7 @@ class SarsaLambda:
 
     def q_values(self, obs: npt.ArrayLike) -> FloatArray:
         """Q(s, a) for every run and action, (R, A)."""
-        return self._q_all(self.tiles(obs))
+        return self._q_all(self._represent(obs))
 
     def _q_all(self, tiles: IntArray) -> FloatArray:
         """Q (R, A) from tiles (R, T)."""
@@ -384,7 +405,7 @@ class SarsaLambda:
         """The policy's upper confidence bounds ucb(s, a) (R, A) (UCB policies only)."""
         if self._policy_estimator is None:
             raise ValueError(f"upper_bounds needs a UCB policy; the agent's is {self.policy!r}")
-        return self._ucb_all(self.tiles(obs))
+        return self._ucb_all(self._represent(obs))
 
     def _ucb_all(self, tiles: IntArray) -> FloatArray:
         """ucb(s, a) = sum_i ucb_i phi_i(s, a) (section 4.2), (R, A), one estimator call."""
@@ -399,7 +420,7 @@ class SarsaLambda:
 
         Consumes the same number of each run's uniforms on every call.
         """
-        return self._act(self.tiles(obs))
+        return self._act(self._represent(obs))
 
     def _act(self, tiles: IntArray) -> IntArray:
         """Actions from tiles (the training loop's path)."""
@@ -466,9 +487,9 @@ class SarsaLambda:
             raise ValueError(f"actions must be in [0, {self.n_actions}); got {a_t!r}, {a_tp1!r}")
         mask = np.zeros(self.n_runs, dtype=bool)
         mask[rows] = True
-        return self._update(self.tiles(obs_t), a_arr,
+        return self._update(self._represent(obs_t), a_arr,
                             np.asarray(r_tp1, dtype=np.float64).reshape(self.n_runs),
-                            self.tiles(obs_tp1), a2_arr,
+                            self._represent(obs_tp1), a2_arr,
                             np.asarray(terminated, dtype=bool).reshape(self.n_runs), mask)
 
     def _update(self, tiles_t: IntArray, a_t: IntArray, r_tp1: FloatArray, tiles_tp1: IntArray,
@@ -529,21 +550,24 @@ class SarsaLambda:
         for estimator in estimators.values():
             estimator.record(run_idx, weight_idx, values)
 
+    def _chosen_interval(self, tiles: IntArray, actions: IntArray) -> tuple[FloatArray,
+                                                                             FloatArray]:
+        """Upper bound and centre (R,) of Q(s, a) for the given pairs: sums over the tiles."""
+        assert self._lambda_estimator is not None
+        interval = self._lambda_estimator.interval(actions[:, None] * self.num_features + tiles)
+        ucb: FloatArray = interval.high.sum(axis=1)
+        center: FloatArray = interval.center.sum(axis=1)
+        return ucb, center
+
     def _lambda(self, rows: IntArray, tiles_tp1: IntArray, a_tp1: IntArray) -> FloatArray:
         """lambda_t for the learning rows: fixed, or from the confidence of (s_{t+1}, a_{t+1})."""
         if not isinstance(self.lam, ConfidenceLambda):
             return np.full(rows.size, self.lam)
-        assert self._lambda_estimator is not None
-        index = a_tp1[:, None] * self.num_features + tiles_tp1
-        interval = self._lambda_estimator.interval(index)
-        ucb = interval.high.sum(axis=1)[rows]
-        center = interval.center.sum(axis=1)[rows]
-        beta = self.lam.smoothing
-        self._ucb_bar[rows] = smooth(self._ucb_bar[rows], ucb, beta)
-        self._center_bar[rows] = smooth(self._center_bar[rows], center, beta)
-        lam = normalized_lambda(self._ucb_bar[rows], self._center_bar[rows])
+        ucb_all, center_all = self._chosen_interval(tiles_tp1, a_tp1)
+        ucb, center = ucb_all[rows], center_all[rows]
+        self._ucb_bar[rows], self._center_bar[rows], lam = tuned_lambda(
+            self._ucb_bar[rows], self._center_bar[rows], ucb, center, self.lam.smoothing
+        )
         self.lam_t[rows] = lam
         return lam
 
-
-_ = (Softmax,)  # re-exported through rlci.agents; keeps the import explicit for readers

@@ -254,11 +254,10 @@ class _Recorder:
         self.open: dict[int, tuple[list[FloatArray], list[int], list[float]]] = {}
         self.done: list[EpisodeTrajectory] = []
         self.q: list[list[float]] | None = None
-        self._q_index: IntArray | None = None
+        self._q_rep: Any = None
+        self._q_action = track_action
         if track_obs is not None:
-            tiles = agent.features.indices(track_obs)[0]
-            self._q_index = (agent._base[:, None] + track_action * agent.num_features
-                             + tiles[None, :])
+            self._q_rep = agent._encode(np.repeat(track_obs, agent.n_runs, axis=0))
             self.q = [[] for _ in range(agent.n_runs)]
 
     def start(self, rows: IntArray, episode: npt.NDArray[np.int64], obs: FloatArray) -> None:
@@ -288,9 +287,9 @@ class _Recorder:
 
     def track(self, agent: SarsaLambda, rows: IntArray) -> None:
         """Q_t(s, a) of the tracked pair, after this step's update, for the learning rows."""
-        if self.q is None or self._q_index is None:
+        if self.q is None:
             return
-        values = agent._w[self._q_index[rows]].sum(axis=1)
+        values = agent._q_all(self._q_rep)[rows, self._q_action]
         for r, v in zip(rows, values, strict=True):
             self.q[r].append(float(v))
 
@@ -336,7 +335,7 @@ def train(
 
     obs, _ = vec.reset(seed=agent.env_seeds())  # type: ignore[arg-type]  # list: one per env
     obs = np.asarray(obs, dtype=np.float64)
-    tiles = agent.features._indices(obs)
+    tiles = agent._encode(obs)
     agent.begin_episode()
     recorder.start(all_rows, book.episode, obs)
     actions = agent._act(tiles)
@@ -347,7 +346,7 @@ def train(
         reward = np.asarray(reward, dtype=np.float64)
         terminated = np.asarray(terminated, dtype=bool)
         truncated = np.asarray(truncated, dtype=bool)
-        tiles_tp1 = agent.features._indices(obs_tp1)
+        tiles_tp1 = agent._encode(obs_tp1)
         actions_tp1 = agent._act(tiles_tp1)
         learn = book.running & ~resetting
         newly_diverged = agent._update(tiles, actions, reward, tiles_tp1, actions_tp1,

@@ -168,6 +168,20 @@ def check_agent_setting(setting: Setting) -> None:
             raise ValueError(f"{key} must be a positive integer; got {params[key]!r}")
 
 
+_COSTS = {"bootstrap": 20.0, "normal": 4.0, "optimistic": 4.0}
+"""Relative cost of a run-episode, measured once on this machine: bootstrap intervals are
+the slowest per step, normal intervals next; optimistic agents wander long episodes."""
+
+
+def rl_cost(setting: Setting) -> float:
+    """Relative cost of one run-episode of an RL setting (for job ordering and the ETA)."""
+    params = setting.as_dict()
+    policy = str(params.get("policy", ""))
+    rule = str(params.get("lambda_rule", "fixed"))
+    costs = [_COSTS.get(policy.removesuffix("_ucb"), 1.0), _COSTS.get(rule, 1.0)]
+    return max(costs)
+
+
 def per_run_last(values: np.ndarray, last: int) -> np.ndarray:
     """The last ``last`` columns of an (R, E) array (all if fewer)."""
     return values[:, -min(last, values.shape[1]):]

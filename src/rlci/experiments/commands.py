@@ -17,7 +17,7 @@ from pathlib import Path
 
 from rlci.experiments.executors import Executor, make_executor
 from rlci.experiments.registry import get_experiment, reproduced_experiments
-from rlci.experiments.runner import RunOutcome, run_experiment
+from rlci.experiments.runner import RunOutcome, run_experiment, run_experiments
 from rlci.experiments.spec import Experiment
 from rlci.experiments.store import db_path
 
@@ -98,14 +98,12 @@ def reproduce_command(
     experiments = [_run_iv(e.name, quick, None, seed, {}) for e in reproduced_experiments()]
     clock = time.perf_counter()
     executor: Executor = make_executor(workers=workers, scheduler=scheduler)
-    outcomes = []
     try:
-        for experiment in experiments:
-            outcome = run_experiment(experiment, out, executor=executor, quiet=quiet, argv=argv)
-            _print_outcome(outcome, out)
-            outcomes.append(outcome)
+        outcomes = run_experiments(experiments, out, executor=executor, quiet=quiet, argv=argv)
     finally:
         executor.shutdown()
+    for outcome in outcomes:
+        _print_outcome(outcome, out)
     status = report_command(out=out)
     print(f"reproduce: {len(experiments)} experiments in {time.perf_counter() - clock:.1f} s"
           f" -> {Path(out) / 'report.md'}")

@@ -44,7 +44,7 @@ import numpy as np
 
 from rlci.experiments import _plotting
 from rlci.experiments._estimates import fraction_band, fraction_estimate, mean_band, mean_estimate
-from rlci.experiments._rl import check_agent_setting, per_run_last, train_job
+from rlci.experiments._rl import check_agent_setting, per_run_last, rl_cost, train_job
 from rlci.experiments.spec import (
     Estimate,
     Experiment,
@@ -259,6 +259,7 @@ EXPLORATION = Experiment(
     job_fn=run_exploration_job,
     analyse=analyse_exploration,
     check_setting=check_agent_setting,
+    cost=rl_cost,
     notes="Best setting per policy: highest mean cumulative reward.",
 ).with_quick(runs=6, episodes=60, runs_per_job=6)
 """The exploration experiment: 13 settings x 30 runs x 200 episodes (quick: 6 x 60)."""

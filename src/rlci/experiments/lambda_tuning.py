@@ -43,7 +43,7 @@ import numpy as np
 
 from rlci.experiments import _plotting
 from rlci.experiments._estimates import mean_band, mean_estimate
-from rlci.experiments._rl import check_agent_setting, train_job
+from rlci.experiments._rl import check_agent_setting, rl_cost, train_job
 from rlci.experiments.spec import (
     Estimate,
     Experiment,
@@ -223,6 +223,7 @@ LAMBDA = Experiment(
     job_fn=run_lambda_job,
     analyse=analyse_lambda,
     check_setting=check_agent_setting,
+    cost=rl_cost,
     notes="Episodes per run: 50 (the paper does not say).",
 ).with_quick(runs=6, episodes=15, runs_per_job=6)
 """The lambda experiment: 13 settings x 30 runs x 50 episodes (quick: 6 x 15)."""

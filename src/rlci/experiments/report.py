@@ -63,7 +63,9 @@ def _section_markdown(section: Section, data: ExperimentData) -> str:
              f"**Paper's claim.** {section.claim}", "",
              f"**Measured.** {section.measured}", "",
              f"**Verdict: {section.verdict}.** Rule: {section.verdict_rule}.", "",
-             f"*{_config_line(data)}; took {_format_seconds(data.elapsed_seconds)}.*", ""]
+             f"*{_config_line(data)}; took {_format_seconds(data.elapsed_seconds)} "
+             f"(wall clock; {_format_seconds(data.compute_seconds)} of compute in its "
+             "jobs).*", ""]
     if data.failed_jobs or data.missing_jobs:
         lines += [f"> Warning: {len(data.failed_jobs)} job(s) failed or diverged and "
                   f"{len(data.missing_jobs)} are missing; the numbers use the finished jobs "
@@ -106,6 +108,7 @@ def write_report(out_dir: str | os.PathLike[str]) -> Report:
     for section, data in analysed:
         summary[f"{section.experiment}.verdict"] = section.verdict
         summary[f"{section.experiment}.seconds"] = round(data.elapsed_seconds, 3)
+        summary[f"{section.experiment}.compute_seconds"] = round(data.compute_seconds, 3)
         summary[f"{section.experiment}.quick"] = bool(data.config.get("quick"))
         summary.update({key: est.to_json() for key, est in section.summary.items()})
     text = ["# rlci reproduction report", "",

@@ -15,7 +15,7 @@ import sys
 import time
 import traceback
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from rlci.experiments.executors import Executor, FutureLike, SerialExecutor
@@ -108,13 +108,128 @@ def _failure(job: Job, record: JobRecord) -> JobFailure:
     return JobFailure(job.id, record.status, message)
 
 
-def _progress(total: int, experiment: str, quiet: bool) -> Any:
-    """A tqdm bar over jobs with an ETA; disabled if quiet or stderr is not a terminal."""
+def _progress(total: float, desc: str, quiet: bool) -> Any:
+    """A tqdm bar over the expected work of the jobs, with an ETA.
+
+    Off if ``quiet`` or stderr is not a terminal. Progress is weighted by each job's
+    expected cost (:meth:`Experiment.job_weight`), so the ETA is not fooled by a sweep
+    whose settings differ a hundredfold in cost.
+    """
     from tqdm.auto import tqdm
 
     disable = quiet or not sys.stderr.isatty()
-    return tqdm(total=total, desc=experiment, unit="job", disable=disable, dynamic_ncols=True,
-                file=sys.stderr)
+    return tqdm(total=total, desc=desc, disable=disable, dynamic_ncols=True, file=sys.stderr,
+                bar_format="{desc}: {percentage:3.0f}%|{bar}| {postfix} "
+                           "[{elapsed}<{remaining}]")
+
+
+@dataclass
+class _Tally:
+    """Per-experiment bookkeeping of one call of :func:`run_experiments` (private)."""
+
+    experiment: Experiment
+    config_id: str
+    session_id: int
+    n_jobs: int
+    n_skipped: int
+    pending: int
+    n_done: int = 0
+    failures: list[JobFailure] = field(default_factory=list)
+    seconds: float = 0.0
+    finished: bool = False
+
+
+def run_experiments(
+    experiments: Sequence[Experiment],
+    out_dir: str | os.PathLike[str],
+    *,
+    executor: Executor | None = None,
+    quiet: bool = False,
+    argv: Sequence[str] = (),
+) -> list[RunOutcome]:
+    """Run every job of every experiment not yet done in ``out_dir/results.sqlite``.
+
+    All pending jobs of all experiments go to the executor at once, most expensive
+    first (longest-processing-time-first keeps the cores busy to the end); each result
+    is written in one transaction as soon as it arrives.
+
+    Parameters
+    ----------
+    experiments : sequence of Experiment
+        The (variants of the) experiments to run, overrides already applied.
+    out_dir : path
+        Output folder; the database is created there if needed.
+    executor : Executor, optional
+        Where jobs run (default: serially in this process). The caller owns it.
+    quiet : bool
+        No progress bar (it is also off when stderr is not a terminal).
+    argv : sequence of str
+        The command line, recorded with each experiment's session.
+
+    Returns
+    -------
+    list of RunOutcome
+        Per experiment: counts, wall seconds until its last job, failed or diverged jobs.
+    """
+    executor = executor or SerialExecutor()
+    clock = time.perf_counter()
+    with ResultsStore.open(out_dir) as store:
+        tallies: list[_Tally] = []
+        work: list[tuple[Job, _Tally]] = []
+        for experiment in experiments:
+            jobs = experiment.jobs()
+            config_id, session_id = store.record_config(experiment, executor=executor.name,
+                                                        argv=argv)
+            done = store.done_keys([job.key for job in jobs])
+            pending = [job for job in jobs if job.key not in done]
+            tally = _Tally(experiment, config_id, session_id, len(jobs), len(jobs) - len(pending),
+                           len(pending))
+            tallies.append(tally)
+            work += [(job, tally) for job in pending]
+        work.sort(key=lambda item: -item[1].experiment.job_weight(item[0]))
+        names = ", ".join(t.experiment.name for t in tallies)
+        bar = _progress(sum(t.experiment.job_weight(j) for j, t in work), names, quiet)
+        for tally in tallies:
+            if tally.pending == 0:
+                _finish(store, tally, clock)
+        try:
+            futures: dict[FutureLike, tuple[Job, _Tally]] = {
+                executor.submit(execute_job, job): (job, tally) for job, tally in work}
+            bar.set_postfix_str(f"0/{len(work)} jobs", refresh=False)
+            completed = executor.as_completed(list(futures))
+            for n_finished, future in enumerate(completed, start=1):
+                job, tally = futures[future]
+                try:
+                    outcome: JobOutcome = future.result()
+                except Exception as err:  # the worker, not the job, failed
+                    outcome = _lost(job, err)
+                record = _record(job, outcome)
+                store.write_job(record, session_id=tally.session_id)
+                if record.status == "done":
+                    tally.n_done += 1
+                else:
+                    tally.failures.append(_failure(job, record))
+                tally.pending -= 1
+                if tally.pending == 0:
+                    _finish(store, tally, clock)
+                failed = sum(len(t.failures) for t in tallies)
+                bar.set_postfix_str(f"{n_finished}/{len(work)} jobs, {failed} failed",
+                                    refresh=False)
+                bar.update(tally.experiment.job_weight(job))
+        finally:
+            bar.close()
+            for tally in tallies:
+                if not tally.finished:
+                    _finish(store, tally, clock)
+    return [RunOutcome(t.experiment.name, t.config_id, t.n_jobs, t.n_skipped, t.n_done,
+                       tuple(t.failures), t.seconds) for t in tallies]
+
+
+def _finish(store: ResultsStore, tally: _Tally, clock: float) -> None:
+    """Close an experiment's session once its last job is stored."""
+    store.finish_session(tally.session_id, n_done=tally.n_done, n_failed=len(tally.failures))
+    tally.seconds = time.perf_counter() - clock
+    tally.finished = True
 
 
 def run_experiment(
@@ -125,56 +240,5 @@ def run_experiment(
     quiet: bool = False,
     argv: Sequence[str] = (),
 ) -> RunOutcome:
-    """Run every job of ``experiment`` not yet done in ``out_dir/results.sqlite``.
-
-    Parameters
-    ----------
-    experiment : Experiment
-        The (variant of the) experiment to run, overrides already applied.
-    out_dir : path
-        Output folder; the database is created there if needed.
-    executor : Executor, optional
-        Where jobs run (default: serially in this process). The caller owns it.
-    quiet : bool
-        No progress bar (it is also off when stderr is not a terminal).
-    argv : sequence of str
-        The command line, recorded with the session.
-
-    Returns
-    -------
-    RunOutcome
-        Counts, elapsed seconds and the failed or diverged jobs.
-    """
-    executor = executor or SerialExecutor()
-    clock = time.perf_counter()
-    jobs = experiment.jobs()
-    with ResultsStore.open(out_dir) as store:
-        config_id, session_id = store.record_config(experiment, executor=executor.name,
-                                                    argv=argv)
-        done = store.done_keys([job.key for job in jobs])
-        pending = [job for job in jobs if job.key not in done]
-        failures: list[JobFailure] = []
-        n_done = 0
-        bar = _progress(len(pending), experiment.name, quiet)
-        try:
-            futures: dict[FutureLike, Job] = {
-                executor.submit(execute_job, job): job for job in pending}
-            for future in executor.as_completed(list(futures)):
-                job = futures[future]
-                try:
-                    outcome: JobOutcome = future.result()
-                except Exception as err:  # the worker, not the job, failed
-                    outcome = _lost(job, err)
-                record = _record(job, outcome)
-                store.write_job(record, session_id=session_id)
-                if record.status == "done":
-                    n_done += 1
-                else:
-                    failures.append(_failure(job, record))
-                bar.update(1)
-                bar.set_postfix(failed=len(failures), refresh=False)
-        finally:
-            bar.close()
-            store.finish_session(session_id, n_done=n_done, n_failed=len(failures))
-    return RunOutcome(experiment.name, config_id, len(jobs), len(jobs) - len(pending), n_done,
-                      tuple(failures), time.perf_counter() - clock)
+    """Run every job of ``experiment`` not yet done (see :func:`run_experiments`)."""
+    return run_experiments([experiment], out_dir, executor=executor, quiet=quiet, argv=argv)[0]

@@ -340,7 +340,9 @@ class ExperimentData:
 
     ``config`` is the configuration recorded before the first job (see
     :meth:`Experiment.config`); ``settings`` holds only settings with finished jobs;
-    ``elapsed_seconds`` is the wall time of the run sessions of this configuration;
+    ``elapsed_seconds`` is the wall time of the run sessions of this configuration
+    (from the start of the command to its last job) and ``compute_seconds`` the sum of
+    its jobs' own times (on any number of workers);
     ``failed_jobs`` names the jobs that failed or diverged.
     """
 
@@ -350,6 +352,7 @@ class ExperimentData:
     elapsed_seconds: float
     failed_jobs: tuple[str, ...] = ()
     missing_jobs: tuple[str, ...] = ()
+    compute_seconds: float = 0.0
 
     @property
     def episodes(self) -> int:
@@ -387,6 +390,11 @@ class Analysis(Protocol):
 
 def _no_check(setting: Setting) -> None:
     """Accept every setting (the default ``check_setting``)."""
+
+
+def _unit_cost(setting: Setting) -> float:
+    """Every setting costs the same per run and episode (the default ``cost``)."""
+    return 1.0
 
 
 _TYPE_NAMES = {bool: "true or false", int: "an integer", float: "a finite number", str: "text"}
@@ -464,6 +472,11 @@ class Experiment:
         Whether ``rlci reproduce`` runs it (False for the reference/smoke experiment).
     notes : str
         Documented decisions shown in the report (sweep criterion, definitions).
+    is_quick : bool
+        True for a ``--quick`` variant (set by :meth:`with_quick`).
+    cost : callable
+        Relative cost of one run-episode of a setting (default 1): the runner starts
+        the most expensive jobs first and weights the progress bar's ETA by it.
     """
 
     name: str
@@ -481,6 +494,7 @@ class Experiment:
     in_reproduce: bool = True
     notes: str = ""
     is_quick: bool = False
+    cost: Callable[[Setting], float] = _unit_cost
 
     def __post_init__(self) -> None:
         for name in ("runs", "episodes", "runs_per_job"):
@@ -518,6 +532,10 @@ class Experiment:
             for start in range(0, self.runs, self.runs_per_job):
                 runs = tuple(range(start, min(start + self.runs_per_job, self.runs)))
                 yield Job(setting, runs, self.episodes, self.seed, self.job_fn)
+
+    def job_weight(self, job: Job) -> float:
+        """Expected relative cost of a job: ``cost(setting) * runs * episodes``."""
+        return float(self.cost(job.setting)) * len(job.runs) * job.episodes
 
     def overridable_keys(self) -> tuple[str, ...]:
         """Keys ``--set`` accepts: experiment fields and every setting parameter."""

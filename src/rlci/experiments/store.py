@@ -340,8 +340,10 @@ class ResultsStore:
                 settings.append(self._setting_data(Setting.from_json(setting_json), jobs))
         failed = tuple(rows[k]["key"] for k in wanted if k in rows and rows[k]["status"] != "done")
         missing = tuple(k for k in wanted if k not in rows)
+        compute = sum(float(rows[k]["seconds"]) for k in wanted
+                      if k in rows and rows[k]["status"] in DONE_STATUSES)
         return ExperimentData(experiment, config, tuple(settings),
-                              self.elapsed_seconds(config_id), failed, missing)
+                              self.elapsed_seconds(config_id), failed, missing, compute)
 
     def _setting_data(self, setting: Setting, jobs: list[dict[str, Any]]) -> SettingData:
         """Concatenate the records of a setting's jobs (in run order)."""

@@ -33,8 +33,9 @@ function of the tuple, never of the order of visits:
   pair, and :attr:`TileCoder.num_features` is ``table_size``. Colliding tiles of one state
   simply share a weight (the feature then counts twice in ``theta . phi``).
 
-Observations outside ``[low, high]`` are clipped onto the boundary (a clipped dimension) and
-wrapped into the period (a wrapped dimension); NaN observations raise.
+Observations outside ``[low, high]`` are clipped onto the boundary (a clipped dimension, where
+``-inf``/``+inf`` clip to ``low``/``high``) and wrapped into the period (a wrapped dimension,
+which must be finite); NaN observations raise.
 """
 
 from __future__ import annotations
@@ -158,6 +159,7 @@ class TileCoder:
         self.wrap: tuple[bool, ...] = wrap_t
         self._scale = np.asarray(tiles, dtype=np.float64) / (high_a - low_a)
         self._wrap_mask: BoolArray = np.asarray(wrap_t, dtype=bool)
+        self._any_wrap = bool(self._wrap_mask.any())
         self._tiles_arr = np.asarray(tiles, dtype=np.int64)
         dims = np.arange(low_a.size, dtype=np.int64)
         tilings = np.arange(t, dtype=np.int64)[:, None]
@@ -195,6 +197,8 @@ class TileCoder:
             raise ValueError(f"obs must have shape (R, {self.low.size}); got shape {obs_a.shape}")
         if np.isnan(obs_a).any():
             raise ValueError(f"obs must not contain NaN; got {obs_a!r}")
+        if self._any_wrap and not np.isfinite(obs_a[:, self._wrap_mask]).all():
+            raise ValueError(f"obs must be finite in wrapped dimensions; got {obs_a!r}")
         return obs_a
 
     def coordinates(self, obs: Any) -> IntArray:
@@ -208,8 +212,10 @@ class TileCoder:
 
     def _coordinates(self, obs: FloatArray) -> IntArray:
         """Coordinates of validated observations (R, D) -> (R, T, D)."""
-        x = (obs - self.low) * self._scale
-        x = np.where(self._wrap_mask, np.mod(x, self._tiles_arr), np.clip(x, 0.0, self._tiles_arr))
+        x = np.clip((obs - self.low) * self._scale, 0.0, self._tiles_arr)
+        if self._any_wrap:
+            x = np.where(self._wrap_mask, np.mod((obs - self.low) * self._scale,
+                                                 self._tiles_arr), x)
         q = np.floor(x * self.num_tilings).astype(np.int64)  # (R, D)
         coords = (q[:, None, :] + self._offset_rem) // self.num_tilings
         coords = np.where(self._wrap_mask, coords % self._tiles_arr, coords)

@@ -30,8 +30,8 @@ eigenvalues of ``C K C`` (``C`` the centring matrix, ``K`` the Bartlett weight m
 ``K_st = max(0, 1 - |s - t| / M)``) and the ``Z`` iid standard normal. The probability is
 an Imhof (1961) integral; :func:`fixed_b_critical_value` solves it for ``c``. This is the
 exact finite-sample critical value for Gaussian white noise and converges to the
-Kiefer-Vogelsang fixed-b critical value as n grows; for ``n > 1000`` the eigenvalues of a
-1000-point grid with the same ``b`` are used (the limit, to about three digits).
+Kiefer-Vogelsang fixed-b critical value as n grows; for ``n > 500`` the eigenvalues of a
+500-point grid with the same ``b`` are used (the limit, to about three digits).
 
 References
 ----------
@@ -64,11 +64,29 @@ from rlci.stats._interval import Interval, _alpha_iv, _samples_iv
 
 BandwidthRule: TypeAlias = Literal["andrews", "newey-west"]
 
+Calibration: TypeAlias = Literal["ar1", "none"]
+
+CALIBRATIONS: tuple[str, ...] = ("ar1", "none")
+"""Critical-value calibrations of :func:`fixed_b_interval`."""
+
 BANDWIDTH_RULES: tuple[str, ...] = ("andrews", "newey-west")
 """Names of the data-dependent bandwidth rules of :func:`hac_interval`."""
 
-_MAX_EXACT_N = 1000
+_MAX_EXACT_N = 500
 """Largest window whose fixed-b critical value uses its own n x n eigenproblem."""
+
+_AR1_GRID_N = 200
+"""Longest window whose AR(1) critical values are computed at its own length."""
+
+_AR1_KAPPAS: tuple[float, ...] = (5.0, 6.5, 8.0, 10.0, 12.5, 16.0, 20.0, 27.0, 35.0, 47.0,
+                                  60.0, 80.0, 100.0, 140.0, 200.0, 280.0, 400.0)
+"""Grid of ``kappa = n (1 - rho)`` of the AR(1) calibration (plus rho = 0)."""
+
+_MIN_KAPPA = 5.0
+"""The calibration is capped at ``n (1 - rho) = 5`` (near-unit-root windows)."""
+
+_EXACT_TERMS = 80
+"""Eigenvalues kept exactly in the characteristic function; the rest to second order."""
 
 _RHO_LIMIT = 0.97
 """Andrews' AR(1) coefficient is clipped to [-0.97, 0.97] so the bandwidth stays finite."""
@@ -269,15 +287,26 @@ def hac_interval(
     return Interval(np.asarray(center - half), np.asarray(center + half), np.asarray(center))
 
 
+def _calibration_iv(calibration: object) -> Calibration:
+    """``calibration`` as one of :data:`CALIBRATIONS`."""
+    if calibration not in CALIBRATIONS:
+        raise ValueError(f"calibration must be one of {CALIBRATIONS!r}; got {calibration!r}")
+    return calibration  # type: ignore[return-value]
+
+
 def _fixed_b_interval_iv(
-    samples: npt.ArrayLike, alpha: float, b: object
-) -> tuple[FloatArray, float, float]:
+    samples: npt.ArrayLike, alpha: float, b: object, calibration: object
+) -> tuple[FloatArray, float, float, Calibration]:
     """Validate the arguments of :func:`fixed_b_interval`."""
-    return _samples_iv(samples), _alpha_iv(alpha), _b_iv(b)
+    return _samples_iv(samples), _alpha_iv(alpha), _b_iv(b), _calibration_iv(calibration)
 
 
 def fixed_b_interval(
-    samples: npt.ArrayLike, *, alpha: float = 0.05, b: float = 1.0
+    samples: npt.ArrayLike,
+    *,
+    alpha: float = 0.05,
+    b: float = 1.0,
+    calibration: Calibration = "ar1",
 ) -> Interval:
     """Fixed-b HAC interval for each series' mean (Kiefer & Vogelsang 2005).
 
@@ -292,8 +321,25 @@ def fixed_b_interval(
     persistent windows of Q values, the truncation bias of smaller bandwidths (about
     ``-2 sum_j j gamma_j / (b n)``) is what breaks coverage; ``b = 1`` keeps it smallest.
     The price is width: the critical value is about 4.8 instead of 1.96 at alpha = 0.05
-    (the interval is on average about 1.4 times as wide as the normal interval with the
-    true variance).
+    (the interval is on average about 1.25-1.3 times as wide as a normal interval that
+    knew the true variance).
+
+    Calibration (``"ar1"``, the default). Fixed-b critical values are exact for white
+    noise; for a persistent series of length n the partial sums are not yet Brownian
+    and the interval under-covers (exactly 93.0% for Gaussian AR(1), phi = 0.9,
+    n = 400; 87% at n = 100). The ``"ar1"`` calibration takes, for each series, the
+    critical value that is exact for a Gaussian AR(1) with the series' own coefficient:
+    ``rho`` is the least-squares lag-1 coefficient of the centred series, corrected for
+    its O(1/n) bias as ``rho + (1 + 3 rho) / n`` (Kendall 1954; Marriott & Pope 1954),
+    clipped to ``[0, 1 - 5/n]`` (negative correlation gets the white-noise value, which
+    is conservative; near-unit-root series are capped at ``n (1 - rho) = 5``). The exact
+    AR(1) critical values come from a characteristic-function inversion (Gil-Pelaez
+    1951) on a grid of ``kappa = n (1 - rho)`` and are interpolated linearly in rho;
+    windows longer than 200 use the 200-point grid at the same ``kappa`` (the
+    local-to-unity scaling). This is a parametric second-order correction (decision of
+    rlci, not from the literature above): it removes most of the finite-sample
+    under-coverage of persistent windows and leaves white-noise windows unchanged.
+    ``"none"`` gives the plain Kiefer-Vogelsang interval.
 
     Parameters
     ----------
@@ -304,12 +350,22 @@ def fixed_b_interval(
         One minus the confidence level, in (0, 1).
     b : float
         Bandwidth as a fraction of the window, in (0, 1].
+    calibration : {"ar1", "none"}
+        Critical value per series from its AR(1) coefficient (default), or the plain
+        fixed-b one of :func:`fixed_b_critical_value` for every series.
 
     Returns
     -------
     Interval
         ``low``, ``high`` and ``center`` (the window mean), float64 of shape
         samples.shape[:-1]; a constant window has zero width.
+
+    Notes
+    -----
+    Cost: one FFT per series (O(n log n)), vectorised over all leading axes; about
+    4 microseconds per window of 100 in a batch. The critical values are computed once
+    per (n, b, alpha) and cached (milliseconds for white noise; for ``"ar1"`` about a
+    second for a new n up to 200, once per process).
 
     Examples
     --------
@@ -319,12 +375,16 @@ def fixed_b_interval(
     >>> fixed_b_interval(q).high.shape
     (3,)
     """
-    x, level, fraction = _fixed_b_interval_iv(samples, alpha, b)
+    x, level, fraction, rule = _fixed_b_interval_iv(samples, alpha, b, calibration)
     n = x.shape[-1]
     center, centred = _centre(x)
     gammas = _autocovariances(centred)
     omega = _bartlett_omega(gammas, np.full(center.shape, max(1.0, fraction * n)))
-    half = _fixed_b_critical(n, fraction, level) * np.sqrt(omega / n)
+    if rule == "ar1":
+        critical = _ar1_critical(centred, gammas, fraction, level)
+    else:
+        critical = np.full(center.shape, _fixed_b_critical(n, fraction, level))
+    half = critical * np.sqrt(omega / n)
     return Interval(np.asarray(center - half), np.asarray(center + half), np.asarray(center))
 
 
@@ -346,8 +406,8 @@ def fixed_b_critical_value(n: int, *, b: float = 1.0, alpha: float = 0.05) -> fl
     The ``c`` with ``P(|t| > c) = alpha`` for ``t = sqrt(n) mean / sqrt(omega_hat)``,
     ``omega_hat`` Bartlett with bandwidth ``max(1, b n)``, under iid N(0, 1) samples of
     length n: the Imhof (1961) integral of the quadratic form
-    ``Z_0^2 - (c^2 / n) sum_j lambda_j Z_j^2`` (module docstring). For ``n > 1000`` the
-    1000-point version with the same b is used (the fixed-b limit of Kiefer & Vogelsang
+    ``Z_0^2 - (c^2 / n) sum_j lambda_j Z_j^2`` (module docstring). For ``n > 500`` the
+    500-point version with the same b is used (the fixed-b limit of Kiefer & Vogelsang
     2005). Results are cached per (n, b, alpha).
 
     Parameters
@@ -410,3 +470,96 @@ def _imhof_exceedance(weights: FloatArray) -> float:
     head, _ = integrate.quad(integrand, 0.0, 1.0, limit=200)
     tail, _ = integrate.quad(integrand, 1.0, np.inf, limit=400)
     return 0.5 + float(head + tail) / math.pi
+
+
+# --------------------------------------------------------------------------- AR(1) calibration
+
+
+def _ar1_critical(centred: FloatArray, gammas: FloatArray, b: float, alpha: float) -> FloatArray:
+    """Per-series critical values exact for a Gaussian AR(1) with the series' own rho."""
+    n = centred.shape[-1]
+    lagged = np.sum(centred[..., :-1] ** 2, axis=-1)
+    rho = np.divide(gammas[..., 1] * n, lagged, out=np.zeros_like(lagged), where=lagged > 0)
+    rho = rho + (1.0 + 3.0 * rho) / n  # Kendall (1954) bias correction
+    kappa = np.maximum(n * (1.0 - rho), _MIN_KAPPA)
+    grid_n = min(n, _AR1_GRID_N)
+    phis, values = _ar1_critical_grid(grid_n, b, alpha)
+    phi_grid = np.clip(1.0 - kappa / grid_n, 0.0, phis[-1])
+    return np.asarray(np.interp(phi_grid, phis, values), dtype=np.float64)
+
+
+@functools.lru_cache(maxsize=64)
+def _ar1_critical_grid(n: int, b: float, alpha: float) -> tuple[FloatArray, FloatArray]:
+    """Grid of AR(1) coefficients (ascending, from 0) and their exact critical values."""
+    phis = np.unique(np.concatenate(([0.0], np.clip(1.0 - np.array(_AR1_KAPPAS) / n, 0.0, 1.0))))
+    phis = phis[phis <= 1.0 - _MIN_KAPPA / n + 1e-12]
+    values = np.array([_ar1_critical_value(n, float(phi), b, alpha) for phi in phis])
+    return phis, np.maximum.accumulate(values)
+
+
+def _ar1_critical_value(n: int, phi: float, b: float, alpha: float) -> float:
+    """The c with ``P(|t| > c) = alpha`` for Gaussian AR(1) samples with coefficient phi.
+
+    ``x = L z`` (``L L' = Sigma_phi``), ``t^2 = (v'z)^2 / z'Hz`` with ``v = L'1 / sqrt(n)``
+    and ``H = L' C K C L / n``; in the eigenbasis of H, ``Q = (a'w)^2 - c^2 sum d_i w_i^2``
+    and its characteristic function is
+    ``prod_i (1 + 2iuc^2 d_i)^(-1/2) (1 - 2iu sum_i a_i^2 / (1 + 2iuc^2 d_i))^(-1/2)``
+    (matrix determinant lemma), inverted by Gil-Pelaez.
+    """
+    spectrum = _ar1_spectrum(n, phi, b)
+
+    def excess(c: float) -> float:
+        return _rank_one_exceedance(c, *spectrum) - alpha
+
+    low = float(_sps.norm.ppf(1.0 - alpha / 2.0)) * 0.5
+    high = 2.0 * low
+    while excess(high) > 0.0:
+        high *= 2.0
+    return float(optimize.brentq(excess, low, high, xtol=1e-8, rtol=1e-10))
+
+
+@functools.lru_cache(maxsize=128)
+def _ar1_spectrum(n: int, phi: float, b: float) -> tuple[FloatArray, FloatArray, float, float,
+                                                         float, float]:
+    """Top eigenvalues d and weights a^2 of ``Q``, plus the moments of the small rest.
+
+    Returns (d_top, a2_top, sum d_rest, sum d_rest^2, sum a2_rest, sum a2_rest d_rest).
+    """
+    lags = np.abs(np.subtract.outer(np.arange(n), np.arange(n))).astype(np.float64)
+    kernel = np.clip(1.0 - lags / max(1.0, b * n), 0.0, None)
+    centring = np.eye(n) - 1.0 / n
+    gram = centring @ kernel @ centring / n
+    factor = np.linalg.cholesky(phi**lags / (1.0 - phi**2)) if phi > 0.0 else np.eye(n)
+    d, vectors = np.linalg.eigh(factor.T @ gram @ factor)
+    a2 = (vectors.T @ (factor.T @ np.ones(n) / math.sqrt(n))) ** 2
+    order = np.argsort(d)[::-1]
+    d, a2 = np.clip(d[order], 0.0, None), a2[order]
+    top, rest = slice(0, _EXACT_TERMS), slice(_EXACT_TERMS, None)
+    return (d[top], a2[top], float(d[rest].sum()), float((d[rest] ** 2).sum()),
+            float(a2[rest].sum()), float((a2[rest] * d[rest]).sum()))
+
+
+def _rank_one_exceedance(c: float, d: FloatArray, a2: FloatArray, d1: float, d2: float,
+                         a0: float, a1: float) -> float:
+    """``P(Q > 0)`` by Gil-Pelaez: ``1/2 + (1/pi) int_0^inf Im(phi_Q(u)) / u du``.
+
+    Eigenvalues beyond the top ones enter to second order in u (their ``c^2 u d`` is
+    tiny wherever the integrand is not): ``log(1 + x) ~ x - x^2 / 2``.
+    """
+    c2 = c * c
+
+    def integrand(u: float) -> float:
+        if u == 0.0:
+            return float(np.sum(a2) + a0 - c2 * (np.sum(d) + d1))  # E[Q], the limit at 0
+        m = 1.0 + 2j * u * c2 * d
+        s = np.sum(a2 / m) + a0 - 2j * u * c2 * a1
+        log_det = np.sum(np.log(m)) + 2j * u * c2 * d1 + 2.0 * (u * c2) ** 2 * d2
+        log_cf = -0.5 * log_det - 0.5 * np.log(1.0 - 2j * u * s)
+        return float(np.exp(log_cf).imag / u)
+
+    scale = 1.0 / (c2 * float(d[0]) + a0 + float(np.sum(a2)))
+    total = 0.0
+    for lo, hi in ((0.0, scale), (scale, 20.0 * scale), (20.0 * scale, np.inf)):
+        value, _, *_ = integrate.quad(integrand, lo, hi, limit=400, full_output=1)
+        total += float(value)
+    return 0.5 + total / math.pi

@@ -7,6 +7,7 @@ that run's data alone, so a run's trajectory does not depend on how many runs sh
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import numbers
 from collections.abc import Sequence
@@ -30,7 +31,7 @@ from rlci.stats._interval import (
     interval_with_resampler,
     normal_endpoints,
 )
-from rlci.stats._plan import ResamplingPlan, draw_plan
+from rlci.stats._plan import ResamplingPlan, count_matrix, draw_plan
 from rlci.stats._quantile import quantile_rule
 
 EstimatorMethod: TypeAlias = Literal["basic", "percentile", "studentized", "normal"]
@@ -95,6 +96,7 @@ class _Settings:
     min_history: int
     half_width: float
     plan_refresh: int
+    history_grid: tuple[int, ...] | None = None
 
 
 def _settings_iv(
@@ -142,22 +144,20 @@ def _settings_iv(
 
 
 class _PlanCache:
-    """Per-run resampling plans: full-window plans reused for ``refresh`` query calls.
+    """Per-run resampling plans, each reused for ``plan_refresh`` query calls, then redrawn.
 
-    Full-window plans of the fixed block-length rule are also kept as one stacked count
-    matrix (R, B, w - l + 1), updated in place per run, so that the windows of all runs are
-    resampled by one batched matmul. Plans for shorter (partially filled) windows are drawn
-    afresh each time: keeping one per history length would cost up to (window - min_history)
-    count matrices per run.
+    ``stacked`` keeps, per cached window length n (the full window, and the grid lengths of
+    the sparse estimator), one count matrix per run stacked as (R, B, n - l + 1) and updated
+    in place per run, so the windows of all runs are resampled by one batched matmul. ``get``
+    serves the run-by-run path ("auto" block lengths, exact partial lengths): full-window
+    plans are cached, plans for other lengths drawn afresh (one per length would be too many).
     """
 
     def __init__(self, generators: list[np.random.Generator], settings: _Settings) -> None:
         self._generators = generators
         self._settings = settings
         self._plans: dict[tuple[int, int], tuple[ResamplingPlan, int]] = {}
-        self._stacked: FloatArray | None = None
-        self._stacked_length = 0
-        self._stacked_drawn = np.full(settings.n_runs, -(2**62), dtype=np.int64)
+        self._stacked: dict[tuple[int, int], tuple[FloatArray, IntArray]] = {}
 
     def get(self, run: int, n: int, block_length: int, call: int) -> ResamplingPlan:
         """The plan of ``run`` for windows of n with block length l on query call ``call``."""
@@ -171,36 +171,47 @@ class _PlanCache:
             self._plans[key] = (plan, call)
         return plan
 
-    def stacked(self, runs: IntArray, block_length: int, call: int) -> FloatArray:
-        """Count matrices (R, B, w - l + 1) whose rows ``runs`` are fresh on call ``call``."""
+    def stacked(self, runs: IntArray, n: int, block_length: int, call: int) -> FloatArray:
+        """Transposed count matrices (R, n - l + 1, B), rows ``runs`` fresh on call ``call``.
+
+        Stored transposed and contiguous: numpy's batched matmul is several times slower on
+        a transposed view.
+        """
         s = self._settings
-        n_starts = s.window - block_length + 1
-        if self._stacked is None or self._stacked_length != block_length:
-            self._stacked = np.zeros((s.n_runs, s.n_resamples, n_starts))
-            self._stacked_length = block_length
-            self._stacked_drawn[:] = -(2**62)
-        stale = runs[call - self._stacked_drawn[runs] >= s.plan_refresh]
-        for run in stale:  # ascending run order; each draw uses only that run's stream
-            plan = draw_plan(s.window, block_length, s.n_resamples, rng=self._generators[run])
-            self._stacked[run] = plan.counts
-            self._stacked_drawn[run] = call
-        return self._stacked
+        key = (n, block_length)
+        if key not in self._stacked:
+            counts = np.zeros((s.n_runs, n - block_length + 1, s.n_resamples))
+            self._stacked[key] = (counts, np.full(s.n_runs, -(2**62), dtype=np.int64))
+        counts, drawn = self._stacked[key]
+        for run in runs[call - drawn[runs] >= s.plan_refresh]:
+            # ascending run order; each draw uses only that run's own stream
+            plan = draw_plan(n, block_length, s.n_resamples, rng=self._generators[run])
+            count_matrix(plan.starts, plan.n_starts, out=counts[run].T)
+            drawn[run] = call
+        return counts
 
 
-def _stacked_resampler(counts: FloatArray, runs: IntArray) -> Resampler:
+def _stacked_resampler(counts_t: FloatArray, runs: IntArray) -> Resampler:
     """Resample row k with run ``runs[k]``'s plan: rows padded per run, one batched matmul."""
     starts = np.flatnonzero(np.r_[True, runs[1:] != runs[:-1]])  # runs sorted ascending
     sizes = np.diff(np.r_[starts, runs.size])
     positions = np.arange(runs.size) - np.repeat(starts, sizes)
     k_max = int(sizes.max())
-    counts_t = counts.transpose(0, 2, 1)
 
     def resample(block_values: FloatArray) -> FloatArray:
-        padded = np.zeros((counts.shape[0], k_max, block_values.shape[-1]))
+        padded = np.zeros((counts_t.shape[0], k_max, block_values.shape[-1]))
         padded[runs, positions] = block_values
         return np.matmul(padded, counts_t)[runs, positions]
 
     return resample
+
+
+def history_grid(min_history: int, window: int, ratio: float = 1.5) -> tuple[int, ...]:
+    """Geometric grid of bootstrapped history lengths: min_history, x1.5, ..., window."""
+    grid = [min_history]
+    while grid[-1] < window:
+        grid.append(min(window, max(grid[-1] + 1, math.ceil(grid[-1] * ratio))))
+    return tuple(grid)
 
 
 def _block_lengths_for(rows: FloatArray, block_length: int | str | None) -> IntArray:
@@ -238,9 +249,10 @@ def _windows_intervals(
     if settings.method == "normal":
         return normal_endpoints(rows, settings.alpha)
     n = rows.shape[-1]
-    if n == settings.window and settings.block_length != "auto":
+    cached = n == settings.window or settings.history_grid is not None
+    if cached and settings.block_length != "auto":
         length = paper_block_length(n) if settings.block_length is None else settings.block_length
-        counts = plans.stacked(np.unique(runs), int(length), call)
+        counts = plans.stacked(np.unique(runs), n, int(length), call)
         rule = quantile_rule(settings.n_resamples, settings.alpha)
         resample = _stacked_resampler(counts, runs)
         return interval_with_resampler(
@@ -461,13 +473,18 @@ class SparseWeightEstimator:
         min_history: int = 10,
         unvisited: Unvisited = "inf",
         initial: npt.ArrayLike = 0.0,
+        partial: Literal["grid", "exact"] = "grid",
         plan_refresh: int = 100,
         rng: RunRNGs = None,
     ) -> None:
-        self.settings = _settings_iv(
+        settings = _settings_iv(
             n_runs, n_weights, window, alpha, block_length, n_resamples, method,
             min_history, unvisited, plan_refresh,
         )  # fmt: skip
+        if partial not in ("grid", "exact"):
+            raise ValueError(f"partial must be 'grid' or 'exact'; got {partial!r}")
+        grid = history_grid(settings.min_history, settings.window) if partial == "grid" else None
+        self.settings = dataclasses.replace(settings, history_grid=grid)
         s = self.settings
         shape = (s.n_runs, s.n_weights)
         try:
@@ -622,6 +639,9 @@ class SparseWeightEstimator:
         """Bounds from histories, grouped by run and history length (sorted, reproducible)."""
         s = self.settings
         n = np.minimum(filled, s.window)
+        if s.history_grid is not None:  # the longest grid length that fits each history
+            grid = np.asarray(s.history_grid)
+            n = grid[np.searchsorted(grid, n, side="right") - 1]
         for length in np.unique(n):
             group = n == length
             time = np.arange(int(length))

@@ -62,12 +62,21 @@ class ResamplingPlan:
     @cached_property
     def counts(self) -> FloatArray:
         """Count matrix (..., B, n - l + 1): how often resample b picks block k."""
-        lead = self.starts.shape[:-1]  # (..., B)
-        n_rows = int(np.prod(lead))
-        offsets = np.arange(n_rows, dtype=np.intp)[:, None] * self.n_starts
-        flat = (self.starts.reshape(n_rows, -1).astype(np.intp) + offsets).ravel()
-        counts = np.bincount(flat, minlength=n_rows * self.n_starts)
-        return counts.reshape(*lead, self.n_starts).astype(np.float64)
+        out = np.empty((*self.starts.shape[:-1], self.n_starts))
+        count_matrix(self.starts, self.n_starts, out=out)
+        return out
+
+
+def count_matrix(
+    starts: npt.NDArray[np.integer], n_starts: int, *, out: FloatArray
+) -> FloatArray:
+    """Write the counts (..., B, n_starts) of the block starts (..., B, M) into ``out``."""
+    n_rows = int(np.prod(starts.shape[:-1]))
+    offsets = np.arange(n_rows, dtype=np.intp)[:, None] * n_starts
+    flat = (starts.reshape(n_rows, -1) + offsets).ravel()
+    counts = np.bincount(flat, minlength=n_rows * n_starts)
+    np.copyto(out, counts.reshape(out.shape), casting="unsafe")
+    return out
 
 
 def _integer_dtype(high: int) -> type[np.unsignedinteger]:

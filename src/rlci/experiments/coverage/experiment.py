@@ -24,6 +24,7 @@ import zlib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -127,8 +128,12 @@ class CellResult:
 
     ``coverage``, ``miss_low`` (the interval lies above the target) and ``miss_high``
     (below it) are fractions of ``replications``; ``*_se`` their Monte Carlo standard
-    errors ``sqrt(p (1 - p) / R)``; ``width`` the mean width; ``target_se`` the standard
-    error of an estimated target (0 for a known one).
+    errors ``sqrt(p (1 - p) / R)``; ``width`` the median width (robust to the
+    infinite endpoints a degenerate bootstrap resample can give); ``oracle_width`` the width
+    ``2 z_{1-alpha/2} sd_r(center_r - target_r)`` of a normal interval that knew the true
+    spread of the window mean over replications (so ``width / oracle_width`` < 1 means
+    too narrow on average); ``target_se`` the standard error of an estimated target (0 for
+    a known one).
     """
 
     process: str
@@ -142,6 +147,7 @@ class CellResult:
     miss_high: float
     miss_high_se: float
     width: float
+    oracle_width: float
     target_se: float
 
 
@@ -164,6 +170,8 @@ def _fraction(hits: np.ndarray) -> tuple[float, float]:
 def cell_results(process: str, n: int, records: Mapping[str, np.ndarray]) -> list[CellResult]:
     """Coverage, tail misses and width of every method in one cell."""
     target, target_se = _targets(process, records)
+    errors = np.asarray(records["center"], dtype=np.float64) - target
+    oracle = 2.0 * 1.959963984540054 * float(errors.std(ddof=1)) if errors.size > 1 else math.nan
     out = []
     for method in METHODS:
         low = np.asarray(records[f"low_{method}"], dtype=np.float64)
@@ -171,9 +179,9 @@ def cell_results(process: str, n: int, records: Mapping[str, np.ndarray]) -> lis
         cov, cov_se = _fraction((low <= target) & (target <= high))
         mlo, mlo_se = _fraction(target < low)
         mhi, mhi_se = _fraction(target > high)
-        width = float(np.mean(high - low)) if np.all(np.isfinite(high - low)) else math.inf
+        width = float(np.median(high - low))  # median: a few endpoints may be infinite
         out.append(CellResult(process, n, method, int(target.size), cov, cov_se, mlo, mlo_se,
-                              mhi, mhi_se, width, target_se))
+                              mhi, mhi_se, width, oracle, target_se))
     return out
 
 
@@ -204,6 +212,9 @@ def summary_estimates(results: list[CellResult]) -> dict[str, Estimate]:
                                                  cell.coverage_se, cell.replications)
         summary[f"{key}.width"] = Estimate(cell.width, cell.width, cell.width,
                                            cell.replications)
+        relative = cell.width / cell.oracle_width if cell.oracle_width > 0 else math.nan
+        summary[f"{key}.relative_width"] = Estimate(relative, relative, relative,
+                                                    cell.replications)
     return summary
 
 
@@ -231,7 +242,8 @@ METHOD_STYLE: dict[str, tuple[str, str, str, str]] = {
     "mbb_basic_auto": ("MBB basic, l auto", "#1f77b4", "--", "^"),
     "mbb_percentile_auto": ("MBB percentile, l auto", "#ff7f0e", "--", "v"),
     "mbb_studentized_auto": ("MBB studentized, l auto", "#9467bd", "--", "D"),
-    "fixed_b": ("fixed-b HAC, b = 1 (recommended)", "#d62728", "-", "*"),
+    "fixed_b": ("fixed-b HAC, b = 1", "#8c564b", "--", "P"),
+    "fixed_b_ar1": ("fixed-b HAC, b = 1, AR(1)-calibrated (recommended)", "#d62728", "-", "*"),
 }
 """Legend label, colour, line style and marker of every method."""
 
@@ -247,37 +259,56 @@ PROCESS_TITLES: dict[str, str] = {
 
 def coverage_figure(results: list[CellResult], out_dir: Path) -> str:
     """Coverage against n per method, one panel per process, 95% MC error bars."""
+    import matplotlib.pyplot as plt
+
     from rlci.experiments import _plotting
 
     processes = [p for p in PROCESS_NAMES if any(c.process == p for c in results)]
-    fig, axes = _plotting.figure(ncols=max(2, len(processes)), width=3.6, height=3.6)
+    ncols = 3
+    nrows = max(1, math.ceil((len(processes) + 1) / ncols))  # one slot for the legend
+    with plt.rc_context(_plotting.STYLE):  # type: ignore[arg-type]
+        fig, grid = plt.subplots(nrows, ncols, figsize=(4.2 * ncols, 3.5 * nrows),
+                                 squeeze=False)
+    axes = list(grid.ravel())
     for ax, process in zip(axes, processes, strict=False):
-        ax.axhspan(93.0, 97.0, color="#d62728", alpha=0.07, lw=0)
-        ax.axhline(95.0, color="black", lw=0.9, ls=":")
-        for offset, (method, (text, colour, style, marker)) in enumerate(METHOD_STYLE.items()):
-            cells = sorted((c for c in results if c.process == process and c.method == method),
-                           key=lambda c: c.n)
-            if not cells:
-                continue
-            shift = 1.0 + 0.018 * (offset - len(METHOD_STYLE) / 2)  # dodge the error bars
-            ax.errorbar([c.n * shift for c in cells], [100 * c.coverage for c in cells],
-                        yerr=[196 * c.coverage_se for c in cells], color=colour, ls=style,
-                        marker=marker, ms=6 if method == RECOMMENDED else 4,
-                        lw=2.2 if method == RECOMMENDED else 1.1, capsize=2, label=text)
-        ax.set_xscale("log")
-        ax.set_xticks(list(WINDOW_LENGTHS), [str(n) for n in WINDOW_LENGTHS])
-        ax.minorticks_off()
-        ax.set_title(PROCESS_TITLES.get(process, process))
-        ax.set_xlabel("window length n")
+        _coverage_panel(ax, process, results)
     axes[0].set_ylabel("coverage of the target (%)")
-    for ax in axes[len(processes):]:
-        ax.set_visible(False)
+    if len(axes) > ncols:
+        axes[ncols].set_ylabel("coverage of the target (%)")
     handles, labels = axes[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=5, frameon=False,
-               bbox_to_anchor=(0.5, -0.14))
-    fig.suptitle("Coverage of nominal 95% intervals (dotted: 95%; band: 93-97%; "
-                 "bars: 95% Monte Carlo intervals)", y=1.02)
+    for ax in axes[len(processes):]:
+        ax.set_axis_off()
+    legend_ax = axes[len(processes)] if len(processes) < len(axes) else axes[-1]
+    legend_ax.legend(handles, labels, loc="center", frameon=False, fontsize=9,
+                     title="interval (nominal 95%)")
+    fig.suptitle("Coverage of nominal 95% intervals (dotted: 95%; shaded: 93-97%; "
+                 "bars: 95% Monte Carlo intervals)")
+    fig.tight_layout()
     return _plotting.save(fig, out_dir, "coverage.png")
+
+
+def _coverage_panel(ax: Any, process: str, results: list[CellResult]) -> None:
+    """One process's panel: a line with error bars per method."""
+    ax.grid(True, alpha=0.3)
+    ax.spines["top"].set_visible(False)
+    ax.spines["right"].set_visible(False)
+    ax.axhspan(93.0, 97.0, color="#d62728", alpha=0.07, lw=0)
+    ax.axhline(95.0, color="black", lw=0.9, ls=":")
+    for offset, (method, (text, colour, style, marker)) in enumerate(METHOD_STYLE.items()):
+        cells = sorted((c for c in results if c.process == process and c.method == method),
+                       key=lambda c: c.n)
+        if not cells:
+            continue
+        shift = 1.0 + 0.018 * (offset - len(METHOD_STYLE) / 2)  # dodge the error bars
+        ax.errorbar([c.n * shift for c in cells], [100 * c.coverage for c in cells],
+                    yerr=[196 * c.coverage_se for c in cells], color=colour, ls=style,
+                    marker=marker, ms=6 if method == RECOMMENDED else 4,
+                    lw=2.2 if method == RECOMMENDED else 1.1, capsize=2, label=text)
+    ax.set_xscale("log")
+    ax.set_xticks(list(WINDOW_LENGTHS), [str(n) for n in WINDOW_LENGTHS])
+    ax.minorticks_off()
+    ax.set_title(PROCESS_TITLES.get(process, process))
+    ax.set_xlabel("window length n")
 
 
 def _table(results: list[CellResult]) -> str:
@@ -313,6 +344,22 @@ def _tails_table(results: list[CellResult], methods: tuple[str, ...]) -> str:
     return "\n".join([header, rule, *rows])
 
 
+def _width_table(results: list[CellResult], methods: tuple[str, ...]) -> str:
+    """Markdown table of median width relative to the oracle width for ``methods``."""
+    header = "| process | n | " + " | ".join(methods) + " |"
+    rule = "|---|---:|" + "---:|" * len(methods)
+    rows = []
+    for process in PROCESS_NAMES:
+        for n in WINDOW_LENGTHS:
+            cells = {c.method: c for c in results if c.process == process and c.n == n}
+            if not cells:
+                continue
+            values = [f"{cells[m].width / cells[m].oracle_width:.2f}"
+                      if cells[m].oracle_width > 0 else "n/a" for m in methods]
+            rows.append(f"| {process} | {n} | " + " | ".join(values) + " |")
+    return "\n".join([header, rule, *rows])
+
+
 def _verdict(results: list[CellResult]) -> str:
     """reproduced / partly / not reproduced: is the paper's MBB closer to 95% than normal?"""
     better = []
@@ -336,8 +383,8 @@ def analyse_coverage(data: ExperimentData, out_dir: Path) -> Section:
     best = {(c.process, c.n): c for c in results if c.method == RECOMMENDED}
     key = ("ar1_0.7", 100)
     measured = (f"AR(1) φ=0.7, n=100: paper's MBB basic {100 * paper[key].coverage:.1f}%, "
-                f"fixed-b {100 * best[key].coverage:.1f}%" if key in paper and key in best
-                else "no AR(1) φ=0.7, n=100 cell recorded")
+                f"recommended {RECOMMENDED} {100 * best[key].coverage:.1f}%"
+                if key in paper and key in best else "no AR(1) φ=0.7, n=100 cell recorded")
     sarsa_se = sorted({(c.n, c.target_se) for c in results if c.process == "sarsa"})
     target_note = "; ".join(f"n={n}: {se:.4g}" for n, se in sarsa_se) or "not run"
     reps = sorted({c.replications for c in results})
@@ -348,14 +395,27 @@ def analyse_coverage(data: ExperimentData, out_dir: Path) -> Section:
         _table(results),
         "Each tail's miss rate (%): *below* = the whole interval lies below the target, "
         "*above* = it lies above it.",
-        _tails_table(results, ("normal", "mbb_basic", "mbb_studentized_auto", RECOMMENDED)),
+        _tails_table(results, ("normal", "mbb_basic", "mbb_studentized_auto", "fixed_b",
+                               RECOMMENDED)),
+        "Median width relative to the oracle width 2 × 1.96 × sd(window mean − target) over "
+        "replications (1 = as wide as a normal interval that knew the true spread; below 1 "
+        "the intervals are too narrow on average, whatever their shape):",
+        _width_table(results, ("normal", "hac", "mbb_basic", "mbb_studentized_auto",
+                               "fixed_b", RECOMMENDED)),
         f"Goal of the issue for the recommended method ({RECOMMENDED}): within 2 points of "
         "95% for every n >= 400 and >= 90% at AR(1) φ = 0.7, n = 100: "
         + ("**met**." if met else "**not met** in " + "; ".join(failures) + "."),
         "Sarsa target: estimated per replication by the leave-one-out mean of the other "
         f"replications' window means; its standard error ({target_note}) shifts a "
         "calibrated two-sided 95% interval's coverage by about -0.11 / (R - 1), i.e. "
-        "below 0.01 points here.",
+        "below 0.01 points here. Why every method fails on the Sarsa traces: Q_t(s0, E) "
+        "remembers its history far longer than the window (its level after the burn-in "
+        "differs from run to run and is carried through the window), so the spread of the "
+        "window mean over runs, which the paper's target n^-1 sum_t E[Q_t] requires, is "
+        "many times what any interval built from one window can see (see the width ratios "
+        "above): a single window identifies the run's own level, not the expectation over "
+        "runs. The mixing and m-dependence assumptions of the paper's Theorem 1 fail on "
+        "this time scale.",
     ])
     return Section(
         experiment=NAME,

@@ -14,8 +14,10 @@ Names (they appear in records, ``summary.json`` keys and the report):
   ``mbb_basic`` is the paper's interval, Algorithm 1);
 - the same three with suffix ``_auto``: block length by Politis-White (2004) with the
   Patton-Politis-White (2009) correction;
-- ``fixed_b``: the fixed-b HAC interval with b = 1 (Kiefer-Vogelsang-Bunzel; rlci's
-  recommendation, :func:`rlci.stats.fixed_b_interval`).
+- ``fixed_b``: the fixed-b HAC interval with b = 1 and the Kiefer-Vogelsang critical
+  value (Kiefer-Vogelsang-Bunzel; ``fixed_b_interval(..., calibration="none")``);
+- ``fixed_b_ar1``: the same with the critical value calibrated to each window's AR(1)
+  coefficient (:func:`rlci.stats.fixed_b_interval`'s default; rlci's recommendation).
 
 The three MBB methods of one block-length rule share each window's resampling plan (the
 same SeedSequence draws the same plan), which is valid for each and saves nothing but
@@ -53,8 +55,15 @@ def _hac(samples: FloatArray, seeds: Sequence[np.random.SeedSequence], alpha: fl
 
 def _fixed_b(samples: FloatArray, seeds: Sequence[np.random.SeedSequence], alpha: float,
              n_resamples: int) -> Endpoints:
-    """Fixed-b interval, b = 1."""
-    interval = fixed_b_interval(samples, alpha=alpha, b=1.0)
+    """Fixed-b interval, b = 1, Kiefer-Vogelsang critical value."""
+    interval = fixed_b_interval(samples, alpha=alpha, b=1.0, calibration="none")
+    return interval.low, interval.high
+
+
+def _fixed_b_ar1(samples: FloatArray, seeds: Sequence[np.random.SeedSequence], alpha: float,
+                 n_resamples: int) -> Endpoints:
+    """Fixed-b interval, b = 1, AR(1)-calibrated critical value per window."""
+    interval = fixed_b_interval(samples, alpha=alpha, b=1.0, calibration="ar1")
     return interval.low, interval.high
 
 
@@ -105,8 +114,9 @@ METHODS: dict[str, Method] = {
     "mbb_percentile_auto": _mbb("percentile", auto_block_length, 1),
     "mbb_studentized_auto": _mbb("studentized", auto_block_length, 1),
     "fixed_b": _fixed_b,
+    "fixed_b_ar1": _fixed_b_ar1,
 }
 """Every compared interval by name, in report order."""
 
-RECOMMENDED = "fixed_b"
+RECOMMENDED = "fixed_b_ar1"
 """The method rlci recommends (see the package docstring for the evidence)."""

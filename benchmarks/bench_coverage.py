@@ -1,0 +1,68 @@
+"""Speed of the coverage study's intervals: a script that prints figures (not a timed test).
+
+Run ``python benchmarks/bench_coverage.py``. It prints, for K = 10,000 windows of w = 100
+samples, the intervals per second of the fixed-b interval rlci recommends, of the HAC
+interval (Andrews bandwidth) and of the paper's MBB basic interval (l = 5, B = 1000), the
+latency of one single-window call, and the wall time of one coverage job (250
+replications, every method) per window length. Best of ``REPEATS`` runs.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from rlci.experiments.coverage import COVERAGE, run_coverage_job
+from rlci.experiments.spec import Job
+from rlci.stats import bootstrap_interval
+from rlci.stats._hac import fixed_b_critical_value, fixed_b_interval, hac_interval
+
+REPEATS = 3
+K, W = 10_000, 100
+
+
+def best_seconds(call: Callable[[], object], repeats: int = REPEATS) -> float:
+    """Best wall time of ``repeats`` calls."""
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        call()
+        times.append(time.perf_counter() - start)
+    return min(times)
+
+
+def main() -> None:
+    """Print the figures."""
+    rng = np.random.default_rng(0)
+    windows = rng.standard_normal((K, W))
+    one = windows[0]
+    fixed_b_critical_value(W)  # the critical value is computed once per (n, b, alpha), cached
+    rows = [
+        ("fixed_b_interval (b = 1)", lambda: fixed_b_interval(windows),
+         lambda: fixed_b_interval(one)),
+        ("hac_interval (Andrews)", lambda: hac_interval(windows), lambda: hac_interval(one)),
+        ("bootstrap_interval basic, l = 5, B = 1000",
+         lambda: bootstrap_interval(windows, block_length=5, rng=1),
+         lambda: bootstrap_interval(one, block_length=5, rng=1)),
+    ]
+    print(f"K = {K:,} windows of w = {W}; best of {REPEATS}")
+    for name, batch, single in rows:
+        per_second = K / best_seconds(batch)
+        latency = best_seconds(single, repeats=200)
+        print(f"  {name:45s} {per_second:12,.0f} intervals/s   one window {latency * 1e6:8.1f} us")
+    cold = time.perf_counter()
+    fixed_b_critical_value(1000, b=1.0, alpha=0.01)
+    print(f"  first fixed-b critical value for a new (n=1000, b, alpha): "
+          f"{time.perf_counter() - cold:.2f} s (then cached)")
+    print("coverage job (250 replications, every method), seconds:")
+    for setting in COVERAGE.settings:
+        if setting.param("process") not in ("ar1_0.7", "sarsa"):
+            continue
+        job = Job(setting, tuple(range(250)), 1, COVERAGE.seed, run_coverage_job)
+        print(f"  {setting.id:28s} {best_seconds(lambda job=job: job.fn(job), repeats=1):6.2f}")
+
+
+if __name__ == "__main__":
+    main()
