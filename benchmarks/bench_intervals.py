@@ -98,8 +98,8 @@ def bench_batch(windows: np.ndarray, repeat: int) -> None:
 
 def bench_single(windows: np.ndarray, calls: int) -> None:
     rng = np.random.default_rng(2)
+    q = windows[0]
     for method in BOOTSTRAP_METHODS:
-        q = windows[0]
         latency = median_latency(lambda m=method: bootstrap_interval(q, method=m, rng=rng), calls)
         print(f"  one window, {method:<12} {latency * 1e6:>8.1f} us (median of {calls})")
 
@@ -147,9 +147,7 @@ def bench_sparse(steps: int, trace_steps: int) -> None:
 def bench_global(steps: int, plan_refresh: int) -> None:
     rng = np.random.default_rng(5)
     d = 256
-    est = GlobalWindowEstimator(
-        R, d, window=W, n_resamples=B, plan_refresh=plan_refresh, rng=6
-    )
+    est = GlobalWindowEstimator(R, d, window=W, n_resamples=B, plan_refresh=plan_refresh, rng=6)
     for _ in range(W):
         est.push(rng.standard_normal((R, d)))
     phi = (rng.random((R, A, d)) < 0.05).astype(float)

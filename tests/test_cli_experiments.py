@@ -95,3 +95,22 @@ def test_reproduce_runs_every_experiment_then_reports(tmp_path, capsys, monkeypa
     out = capsys.readouterr().out
     assert "reference: 4 jobs" in out and "reproduce: 1 experiments" in out
     assert (tmp_path / "report.md").exists() and (tmp_path / "summary.json").exists()
+
+
+def test_a_failing_analysis_is_reported_and_does_not_hide_the_others(tmp_path, capsys,
+                                                                     monkeypatch):
+    assert main(["run", *QUICK, "--out", str(tmp_path)]) == 0
+
+    def broken(data, out_dir):
+        raise RuntimeError("no figure today")
+
+    import dataclasses
+
+    from rlci.experiments import registry
+
+    experiments = dict(registry.EXPERIMENTS)
+    experiments["reference"] = dataclasses.replace(REFERENCE, analyse=broken)
+    monkeypatch.setattr("rlci.experiments.report.EXPERIMENTS", experiments)
+    assert main(["report", "--out", str(tmp_path)]) == 1
+    assert "reference: analysis failed: RuntimeError: no figure today" in capsys.readouterr().err
+    assert "RuntimeError: no figure today" in (tmp_path / "report.md").read_text()

@@ -90,10 +90,12 @@ def dense_sarsa(tiles: np.ndarray, actions: np.ndarray, rewards: np.ndarray,
     return w
 
 
+@pytest.mark.parametrize("table_size", [4096, 7], ids=["exact", "hashed"])
 @pytest.mark.parametrize("traces", ["replacing", "accumulating"])
-def test_sparse_traces_match_a_dense_oracle(traces: str) -> None:
+def test_sparse_traces_match_a_dense_oracle(traces: str, table_size: int) -> None:
     rng = np.random.default_rng(7)
-    coder = TileCoder([0.0, 0.0], [1.0, 1.0], num_tilings=4, tiles_per_dim=3)
+    coder = TileCoder([0.0, 0.0], [1.0, 1.0], num_tilings=4, tiles_per_dim=3,
+                      table_size=table_size)
     n_runs, n_steps, n_actions = 3, 60, 3
     observations = rng.uniform(0, 1, (n_runs, n_steps + 1, 2))
     actions = rng.integers(0, n_actions, (n_runs, n_steps + 1))
@@ -106,6 +108,10 @@ def test_sparse_traces_match_a_dense_oracle(traces: str) -> None:
                      actions[:, t + 1], terminal[:, t])
         if terminal[:, t].any():
             agent.begin_episode(terminal[:, t])
+    if table_size == 7:  # a tiny table: tiles of one state collide, and the oracle agrees
+        assert coder.hashed
+        tiles_all = coder.indices(observations.reshape(-1, 2))
+        assert any(len(set(row)) < 4 for row in tiles_all.tolist())
     for r in range(n_runs):
         tiles = coder.indices(observations[r])
         ref = dense_sarsa(tiles, actions[r], rewards[r], terminal[r], n_actions,

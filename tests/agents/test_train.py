@@ -12,10 +12,13 @@ import pytest
 import rlci  # noqa: F401 - registers the rlci tasks
 from rlci.agents import (
     BootstrapUCB,
+    ConfidenceLambda,
     EpsilonGreedy,
     Greedy,
+    NormalUCB,
     SarsaLambda,
     TrainResult,
+    episode_outcomes,
     train,
 )
 from rlci.features import TileCoder
@@ -172,3 +175,26 @@ def test_validation(make_chain: Make, make_chain_vec: MakeVec) -> None:
                                          autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
     with pytest.raises(ValueError, match="env must use NEXT_STEP autoreset"):
         train(agent, same_step, 3)
+
+
+def test_episode_outcomes_from_vector_info() -> None:
+    info = {"goal": np.array(["none", "small", "old", "none"], dtype=object),
+            "_goal": np.array([True, True, True, False]),
+            "failed": np.array([True, False, False, False]), "_failed": np.ones(4, dtype=bool)}
+    terminated = np.array([True, True, True, False])
+    assert episode_outcomes(info, terminated, np.arange(4)) == ["failed", "small", "old",
+                                                                "timeout"]
+    assert episode_outcomes({}, np.array([True, False]), np.arange(2)) == ["terminated",
+                                                                           "timeout"]
+
+
+def test_pole_balancing_with_confidence_tuned_lambda() -> None:
+    env = gym.make_vec("rlci/PoleBalancing-v0", num_envs=2,
+                       vectorization_mode="vector_entry_point")
+    agent = SarsaLambda.for_env(env, num_tilings=8, tiles_per_dim=6, table_size=2**15,
+                                policy=Greedy(), initial_value=50.0, alpha=0.5,
+                                lam=ConfidenceLambda(NormalUCB()), seed=0)
+    assert not agent.features.hashed  # 8 * 7**4 = 19,208 tiles fit: exact indices
+    result = train(agent, env, 5)
+    assert set(np.unique(result.outcomes)) <= {"failed", "timeout"}
+    assert np.all((agent.lam_t >= 0) & (agent.lam_t <= 1))

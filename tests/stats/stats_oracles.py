@@ -48,22 +48,22 @@ def percentile_interval(q: np.ndarray, starts: np.ndarray, block_length: int, al
 
 def studentized_interval(q: np.ndarray, starts: np.ndarray, block_length: int, alpha: float):
     """Goetze-Kuensch block-studentized percentile-t, one resample at a time."""
-    n, l = len(q), block_length
-    block_means = [float(np.mean(q[k : k + l])) for k in range(n - l + 1)]
+    n, bl = len(q), block_length
+    block_means = [float(np.mean(q[k : k + bl])) for k in range(n - bl + 1)]
     centre = sum(block_means) / len(block_means)
     t_star = []
     for picks in starts:
         u = [block_means[int(k)] for k in picks]
         m = len(u)
         mean_star = sum(u) / m
-        var_star = l * sum((x - mean_star) ** 2 for x in u) / m
-        t_star.append(math.sqrt(m * l) * (mean_star - centre) / math.sqrt(var_star))
+        var_star = bl * sum((x - mean_star) ** 2 for x in u) / m
+        t_star.append(math.sqrt(m * bl) * (mean_star - centre) / math.sqrt(var_star))
     t_star.sort()
     mean = float(np.mean(q))
     e = q - mean
     var = sum(e[t] * e[t] for t in range(n)) / n
-    for k in range(1, l):
-        var += 2.0 * (1.0 - k / l) * sum(e[t] * e[t + k] for t in range(n - k)) / n
+    for k in range(1, bl):
+        var += 2.0 * (1.0 - k / bl) * sum(e[t] * e[t + k] for t in range(n - k)) / n
     se = math.sqrt(var / n)
     return (
         mean - algorithm1_quantile(t_star, 1.0 - alpha / 2.0) * se,

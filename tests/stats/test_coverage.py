@@ -27,7 +27,7 @@ def _tolerance(p):
 
 
 def _coverage(interval):
-    return float(np.mean((interval.low <= 0.0) & (0.0 <= interval.high)))
+    return float(np.mean((interval.low <= 0.0) & (interval.high >= 0.0)))
 
 
 @pytest.mark.slow

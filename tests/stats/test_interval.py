@@ -198,7 +198,10 @@ def test_studentized_degenerate_resamples_give_infinite_endpoints_not_nan():
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
-        ({"samples": [1.0, np.nan, 2.0]}, r"samples must be finite; got nan at index \(1,\) of shape \(3,\)"),
+        (
+            {"samples": [1.0, np.nan, 2.0]},
+            r"samples must be finite; got nan at index \(1,\) of shape \(3,\)",
+        ),
         ({"samples": [1.0, np.inf, 2.0]}, r"samples must be finite; got inf at index \(1,\)"),
         ({"samples": [1.0]}, r"at least 2 samples .* got shape \(1,\)"),
         ({"samples": 3.0}, r"at least 2 samples .* got shape \(\)"),

@@ -262,7 +262,9 @@ def test_sparse_call_validation():
         est.record([0.0], [0], [1.0])
     with pytest.raises(ValueError, match=r"values must be finite"):
         est.record([0], [0], [np.nan])
-    with pytest.raises(ValueError, match=r"weight_idx must have shape \(n_runs=2, ...\); got \(3,\)"):
+    with pytest.raises(
+        ValueError, match=r"weight_idx must have shape \(n_runs=2, ...\); got \(3,\)"
+    ):
         est.upper(np.array([0, 1, 2]))
     with pytest.raises(ValueError, match=r"weight_idx must be in \[0, 3\); got values 0..3"):
         est.upper(np.array([[0], [3]]))
@@ -274,3 +276,28 @@ def test_sparse_call_validation():
         SparseWeightEstimator(2, 3, initial=np.inf)
     with pytest.raises(ValueError, match=r"partial must be 'grid' or 'exact'; got 'all'"):
         SparseWeightEstimator(2, 3, partial="all")
+
+
+def test_sparse_width_refresh_recentres_between_bootstraps():
+    rng = np.random.default_rng(10)
+    history = list(rng.standard_normal(30))
+    est = SparseWeightEstimator(1, 1, window=20, width_refresh=3, rng=2)
+    exact = SparseWeightEstimator(1, 1, window=20, rng=2)
+    for v in history:
+        est.record([0], [0], [v])
+        exact.record([0], [0], [v])
+    query = np.array([0])
+    first = est.interval(query)
+    assert first.high[0] == exact.upper(query)[0]
+    for step, v in enumerate([5.0, -2.0, 1.0]):
+        history.append(v)
+        est.record([0], [0], [v])
+        ci = est.interval(query)
+        assert ci.center[0] == pytest.approx(np.mean(history[-20:]))
+        if step < 2:  # re-centred: same width
+            assert ci.high[0] - ci.low[0] == pytest.approx(first.high[0] - first.low[0])
+            assert ci.high[0] - ci.center[0] == pytest.approx(first.high[0] - first.center[0])
+        else:  # third change: bootstrapped again
+            assert ci.high[0] - ci.low[0] != pytest.approx(first.high[0] - first.low[0])
+    with pytest.raises(ValueError, match=r"width_refresh must be at least 1; got 0"):
+        SparseWeightEstimator(1, 1, width_refresh=0)

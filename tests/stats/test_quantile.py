@@ -2,11 +2,10 @@ import math
 
 import numpy as np
 import pytest
+from stats_oracles import algorithm1_quantile
 
 from rlci.stats import min_resamples
 from rlci.stats._quantile import quantile_position, quantile_rule, select_quantiles
-
-from stats_oracles import algorithm1_quantile
 
 
 @pytest.mark.parametrize("alpha", [0.01, 0.05, 0.1, 0.32, 0.9])

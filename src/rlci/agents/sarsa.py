@@ -18,6 +18,12 @@ Traces are sparse (:mod:`rlci.agents._traces`): a step costs time proportional t
 of weights that carry a trace, never to the table size; traces below ``trace_cutoff`` are
 dropped.
 
+Interval estimators (UCB policies, confidence-tuned lambda): after each update the agent
+records into :class:`rlci.stats.SparseWeightEstimator` every weight that changed (a non-zero
+trace and a non-zero TD error) with its new value, so each weight's history holds the values
+it took when it changed (section 4.2); the bound of a pair is the sum over its T tiles of the
+per-weight bounds, all R x A x T of a step fetched in one estimator call.
+
 Divergence: after each update the changed weights of each run are checked; a run whose
 weights (or TD error) become non-finite is marked in :attr:`SarsaLambda.diverged` and frozen
 (it never learns again and is no longer recorded into the interval estimators); the other
@@ -515,12 +521,13 @@ class SarsaLambda:
             w[slots] += (self._step_size * delta)[:, None] * e
             w[-1] = 0.0
             new_w = w[slots]
-        valid = slots != self._traces.sink
-        ok = np.isfinite(delta) & np.all(np.isfinite(new_w) | ~valid, axis=1)
+        # Padding slots point at the sink (weight 0, trace 0): finite, and never "changed".
+        ok = np.isfinite(delta) & np.isfinite(new_w).all(axis=1)
         if not ok.all():
             newly[rows[~ok]] = True
             self.diverged |= newly
-        self._record(rows, slots, valid & (e != 0) & (delta != 0)[:, None] & ok[:, None], new_w)
+        if self._policy_estimator is not None or self._lambda_estimator is not None:
+            self._record(rows, slots, (e != 0) & (delta != 0)[:, None] & ok[:, None], new_w)
         self._traces.decay(rows, slots, self.gamma * lam)
         return newly
 

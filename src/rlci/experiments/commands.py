@@ -81,7 +81,9 @@ def report_command(*, out: str | os.PathLike[str] = DEFAULT_OUT) -> int:
     report = write_report(out)
     print(f"report: {report.path} ({len(report.sections)} experiments, "
           f"{len(report.figures)} figures); summary: {report.summary_path}")
-    return EXIT_OK
+    for error in report.errors:
+        print(f"rlci: {error}", file=sys.stderr)
+    return EXIT_FAILURE if report.errors else EXIT_OK
 
 
 def reproduce_command(

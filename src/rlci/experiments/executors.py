@@ -3,9 +3,11 @@
 - :class:`SerialExecutor`: in this process, one job at a time, lazily (a job runs when
   ``as_completed`` reaches it, so each result is stored before the next job starts).
 - :class:`ProcessExecutor`: a local ``concurrent.futures.ProcessPoolExecutor`` (the
-  default). Workers are started with the ``forkserver`` method where available (POSIX),
-  else ``spawn``: never plain ``fork``, which is unsafe once threads (BLAS, tqdm,
-  Dask) exist in the parent.
+  default). Workers are started with the ``spawn`` method, never plain ``fork`` (unsafe
+  once threads, BLAS or tqdm's, exist in the parent). On Linux each worker asks the
+  kernel to kill it when the runner dies (``PR_SET_PDEATHSIG``), so a runner killed
+  with SIGKILL leaves no orphan workers computing jobs nobody will store; workers
+  ignore SIGINT, so Ctrl-C reaches only the runner, which then stops them.
 - :class:`DaskExecutor`: a Dask distributed cluster at ``tcp://HOST:PORT`` (the
   ``cluster`` extra, imported only when used). An unreachable scheduler raises
   :class:`SchedulerUnreachable` after a short connection timeout.
@@ -17,8 +19,11 @@ results for the same experiment and seed.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import ctypes
 import multiprocessing
 import os
+import signal
+import sys
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any, Protocol, TypeVar
 
@@ -90,15 +95,21 @@ class SerialExecutor:
         """Nothing to release."""
 
 
-def _mp_context() -> multiprocessing.context.BaseContext:
-    """forkserver where the platform has it, else spawn (never fork)."""
-    methods = multiprocessing.get_all_start_methods()
-    if "forkserver" in methods:
-        context = multiprocessing.get_context("forkserver")
-        # Workers fork from a server that has already imported the job machinery.
-        context.set_forkserver_preload(["rlci.experiments.runner"])
-        return context
-    return multiprocessing.get_context("spawn")
+_PR_SET_PDEATHSIG = 1
+"""prctl option: the signal the kernel sends this process when its parent dies (Linux)."""
+
+
+def _init_worker(parent_pid: int) -> None:
+    """Pool initializer: ignore Ctrl-C and, on Linux, die with the runner process."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+        except (OSError, AttributeError):  # pragma: no cover - exotic libc
+            return
+        if os.getppid() != parent_pid:  # the runner died before prctl took effect
+            os._exit(1)
 
 
 class ProcessExecutor:
@@ -108,7 +119,9 @@ class ProcessExecutor:
 
     def __init__(self, n_workers: int | None = None) -> None:
         self.n_workers = n_workers or default_workers()
-        self._pool = cf.ProcessPoolExecutor(max_workers=self.n_workers, mp_context=_mp_context())
+        self._pool = cf.ProcessPoolExecutor(
+            max_workers=self.n_workers, mp_context=multiprocessing.get_context("spawn"),
+            initializer=_init_worker, initargs=(os.getpid(),))
 
     def submit(self, fn: Callable[[Any], Any], arg: Any) -> FutureLike:
         """Submit ``fn(arg)`` to the pool."""
@@ -120,6 +133,14 @@ class ProcessExecutor:
 
     def shutdown(self) -> None:
         """Stop the pool (pending calls are cancelled)."""
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+    def abort(self) -> None:
+        """Stop now: cancel pending calls and terminate the workers (after an interrupt)."""
+        # ProcessPoolExecutor has no public way to stop running calls before Python 3.14
+        # (terminate_workers); its worker table is the documented-in-source _processes.
+        for process in list(getattr(self._pool, "_processes", {}).values()):
+            process.terminate()
         self._pool.shutdown(wait=True, cancel_futures=True)
 
 

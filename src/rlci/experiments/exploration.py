@@ -44,7 +44,13 @@ import numpy as np
 
 from rlci.experiments import _plotting
 from rlci.experiments._estimates import fraction_band, fraction_estimate, mean_band, mean_estimate
-from rlci.experiments._rl import check_agent_setting, per_run_last, rl_cost, train_job
+from rlci.experiments._rl import (
+    check_agent_setting,
+    per_run_last,
+    quick_settings,
+    rl_cost,
+    train_job,
+)
 from rlci.experiments.spec import (
     Estimate,
     Experiment,
@@ -261,5 +267,6 @@ EXPLORATION = Experiment(
     check_setting=check_agent_setting,
     cost=rl_cost,
     notes="Best setting per policy: highest mean cumulative reward.",
-).with_quick(runs=6, episodes=60, runs_per_job=6)
+).with_quick(runs=6, episodes=60, runs_per_job=6,
+             settings=quick_settings(_settings(SWEEPS)))
 """The exploration experiment: 13 settings x 30 runs x 200 episodes (quick: 6 x 60)."""

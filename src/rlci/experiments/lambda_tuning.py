@@ -43,7 +43,12 @@ import numpy as np
 
 from rlci.experiments import _plotting
 from rlci.experiments._estimates import mean_band, mean_estimate
-from rlci.experiments._rl import check_agent_setting, rl_cost, train_job
+from rlci.experiments._rl import (
+    check_agent_setting,
+    quick_settings,
+    rl_cost,
+    train_job,
+)
 from rlci.experiments.spec import (
     Estimate,
     Experiment,
@@ -225,5 +230,6 @@ LAMBDA = Experiment(
     check_setting=check_agent_setting,
     cost=rl_cost,
     notes="Episodes per run: 50 (the paper does not say).",
-).with_quick(runs=6, episodes=15, runs_per_job=6)
+).with_quick(runs=6, episodes=15, runs_per_job=6,
+             settings=quick_settings(_settings()))
 """The lambda experiment: 13 settings x 30 runs x 50 episodes (quick: 6 x 15)."""

@@ -16,13 +16,14 @@ from __future__ import annotations
 import datetime as _dt
 import json
 import os
+import traceback
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from rlci import __version__
 from rlci.experiments.registry import EXPERIMENTS
-from rlci.experiments.spec import ExperimentData, Section
+from rlci.experiments.spec import Experiment, ExperimentData, Section
 from rlci.experiments.store import ResultsStore, db_path
 
 REPORT_NAME = "report.md"
@@ -38,6 +39,8 @@ class Report:
     sections: tuple[Section, ...]
     figures: tuple[str, ...]
     seconds: dict[str, float]
+    errors: tuple[str, ...] = ()
+    """One line per experiment whose analysis raised (its section says so)."""
 
 
 def _format_seconds(seconds: float) -> str:
@@ -92,6 +95,7 @@ def write_report(out_dir: str | os.PathLike[str]) -> Report:
     """
     out = Path(out_dir)
     analysed: list[tuple[Section, ExperimentData]] = []
+    errors: list[str] = []
     with ResultsStore.open_existing(out) as store:
         recorded = store.experiments()
         names = [n for n in EXPERIMENTS if n in recorded]
@@ -99,7 +103,12 @@ def write_report(out_dir: str | os.PathLike[str]) -> Report:
             data = store.load(name)
             if data is None or not data.settings:
                 continue
-            analysed.append((EXPERIMENTS[name].analyse(data, out), data))
+            try:
+                analysed.append((EXPERIMENTS[name].analyse(data, out), data))
+            except Exception as err:  # one broken analysis must not hide the others
+                errors.append(f"{name}: analysis failed: {type(err).__name__}: {err}")
+                analysed.append((_failed_section(EXPERIMENTS[name], errors[-1],
+                                                 traceback.format_exc()), data))
     summary: dict[str, Any] = {
         "meta": {"rlci_version": __version__, "database": str(db_path(out)),
                  "generated_at": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
@@ -125,4 +134,13 @@ def write_report(out_dir: str | os.PathLike[str]) -> Report:
     summary_path.write_text(json.dumps(summary, indent=2, sort_keys=False) + "\n")
     figures = tuple(name for section, _ in analysed for name in section.figures)
     seconds = {section.experiment: data.elapsed_seconds for section, data in analysed}
-    return Report(report_path, summary_path, tuple(s for s, _ in analysed), figures, seconds)
+    return Report(report_path, summary_path, tuple(s for s, _ in analysed), figures, seconds,
+                  tuple(errors))
+
+
+def _failed_section(experiment: Experiment, error: str, trace: str) -> Section:
+    """The section of an experiment whose analysis raised: the error, no numbers."""
+    return Section(experiment=experiment.name, title=experiment.title, claim=experiment.claim,
+                   verdict="inconclusive", verdict_rule="no verdict: the analysis failed",
+                   measured=f"analysis failed ({error.split(': ', 2)[-1]})",
+                   markdown=f"```\n{trace.rstrip()}\n```")

@@ -216,6 +216,11 @@ def run_experiments(
                 bar.set_postfix_str(f"{n_finished}/{len(work)} jobs, {failed} failed",
                                     refresh=False)
                 bar.update(tally.experiment.job_weight(job))
+        except BaseException:
+            abort = getattr(executor, "abort", None)
+            if abort is not None:  # stop the workers now rather than after their jobs
+                abort()
+            raise
         finally:
             bar.close()
             for tally in tallies:

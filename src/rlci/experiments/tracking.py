@@ -34,7 +34,13 @@ import numpy as np
 
 from rlci.experiments import _plotting
 from rlci.experiments._estimates import fraction_band, fraction_estimate
-from rlci.experiments._rl import check_agent_setting, per_run_last, rl_cost, train_job
+from rlci.experiments._rl import (
+    check_agent_setting,
+    per_run_last,
+    quick_settings,
+    rl_cost,
+    train_job,
+)
 from rlci.experiments.spec import (
     Estimate,
     Experiment,
@@ -219,5 +225,6 @@ TRACKING = Experiment(
     check_setting=check_agent_setting,
     cost=rl_cost,
     notes="Converged: more than half of the last 20 episodes end in the new goal.",
-).with_quick(runs=6, episodes=170, runs_per_job=6)
+).with_quick(runs=6, episodes=170, runs_per_job=6,
+             settings=quick_settings(_settings()))
 """The tracking experiment: 3 settings x 30 runs x 250 episodes (quick: 6 x 170)."""

@@ -204,9 +204,10 @@ class TileCoder:
     def coordinates(self, obs: Any) -> IntArray:
         """Integer tile coordinates of every tiling, shape (R, T, D) (tiles3 without hashing).
 
-        Entry ``[r, t, k]`` equals tiles3's coordinate ``(floor(x_k T) + t(2k+1)) // T`` minus
-        the constant ``t(2k+1) // T`` for a clipped dimension, and tileswrap's coordinate for
-        a wrapped one; it lies in ``[0, grid_shape[k])``.
+        Entry ``[r, t, k]`` is tileswrap's coordinate ``(floor(x_k T) + t(2k+1) % T) // T``
+        (taken modulo ``tiles_per_dim[k]`` for a wrapped dimension); for a clipped dimension
+        that is tiles3's ``(floor(x_k T) + t(2k+1)) // T`` minus the constant
+        ``t(2k+1) // T``, a renumbering. It lies in ``[0, grid_shape[k])``.
         """
         return self._coordinates(self._obs_iv(obs))
 

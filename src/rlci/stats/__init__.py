@@ -6,8 +6,18 @@
 - :class:`ResamplingPlan` and :func:`draw_plan`: explicit resampling plans;
 - :func:`optimal_block_length`: Politis-White (2004/2009) block-length selection;
 - the online estimators of section 4: :class:`GlobalWindowEstimator` (4.1) and
-  :class:`SparseWeightEstimator` (4.2).
+  :class:`SparseWeightEstimator` (4.2);
+- HAC intervals (:func:`hac_interval`, :func:`fixed_b_interval`, :func:`long_run_variance`,
+  :func:`fixed_b_critical_value`, from :mod:`rlci.stats._hac`, the coverage study's module),
+  imported on first use because they need scipy.
+
+Importing :mod:`rlci.stats` needs numpy only (the CLI starts fast).
 """
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
 
 from rlci.stats._block_length import optimal_block_length, paper_block_length
 from rlci.stats._interval import (
@@ -24,6 +34,29 @@ from rlci.stats._online import (
 from rlci.stats._plan import ResamplingPlan, draw_plan
 from rlci.stats._quantile import min_resamples
 
+if TYPE_CHECKING:
+    from rlci.stats._hac import (
+        fixed_b_critical_value,
+        fixed_b_interval,
+        hac_interval,
+        long_run_variance,
+    )
+
+_LAZY = {
+    "fixed_b_critical_value": "rlci.stats._hac",
+    "fixed_b_interval": "rlci.stats._hac",
+    "hac_interval": "rlci.stats._hac",
+    "long_run_variance": "rlci.stats._hac",
+}
+"""Public names imported on first access (their module imports scipy)."""
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'rlci.stats' has no attribute {name!r}")
+
+
 __all__ = [
     "BOOTSTRAP_METHODS",
     "ESTIMATOR_METHODS",
@@ -33,6 +66,10 @@ __all__ = [
     "SparseWeightEstimator",
     "bootstrap_interval",
     "draw_plan",
+    "fixed_b_critical_value",
+    "fixed_b_interval",
+    "hac_interval",
+    "long_run_variance",
     "min_resamples",
     "normal_interval",
     "optimal_block_length",

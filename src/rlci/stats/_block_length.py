@@ -19,7 +19,8 @@ from rlci._typing import FloatArray, IntArray
 
 def paper_block_length(n: int) -> int:
     """The paper's rule (section 3.2.1, after Hall et al. 1995): round(n^(1/3)), at least 1."""
-    return max(1, round(n ** (1.0 / 3.0)))
+    cube_root: float = float(n) ** (1.0 / 3.0)
+    return max(1, round(cube_root))
 
 
 def _autocovariances(centred: FloatArray, max_lag: int) -> FloatArray:
@@ -93,7 +94,8 @@ def optimal_block_length(samples: FloatArray) -> FloatArray:
     d = 4.0 / 3.0 * long_run**2
     safe_d = np.where(d > 0.0, d, 1.0)
     b_opt = np.where(d > 0.0, (2.0 * g**2 / safe_d) ** (1.0 / 3.0) * n ** (1.0 / 3.0), 0.0)
-    return np.minimum(b_opt, math.ceil(min(3.0 * math.sqrt(n), n / 3.0)))
+    capped: FloatArray = np.minimum(b_opt, math.ceil(min(3.0 * math.sqrt(n), n / 3.0)))
+    return capped
 
 
 def auto_block_lengths(samples: FloatArray) -> IntArray:

@@ -9,8 +9,10 @@ both of the form ``mean +- c * sqrt(omega_hat / n)`` with ``omega_hat`` a Bartle
 - :func:`fixed_b_interval`: the bandwidth is a fixed fraction ``b`` of the window
   (``b = 1`` by default: every lag is used) and the critical value comes from the
   fixed-b distribution of the studentized mean (Kiefer & Vogelsang 2005), computed
-  exactly here for the window length at hand. This is the interval rlci recommends for
-  short, strongly dependent windows (see :mod:`rlci.experiments.coverage`).
+  exactly here for the window length at hand, and by default calibrated to each
+  window's own AR(1) coefficient (exact for a Gaussian AR(1); see the function). This
+  is the interval rlci recommends for short, strongly dependent windows (see
+  :mod:`rlci.experiments.coverage`).
 
 Why fixed-b. With a bandwidth ``M`` the Bartlett estimator is biased by about
 ``-2 sum_j j gamma_j / M`` (the lags it truncates or down-weights) and, because the
@@ -45,6 +47,10 @@ Kiefer, N. M. & Vogelsang, T. J. (2005). A new asymptotic theory for
     heteroskedasticity-autocorrelation robust tests. Econometric Theory 21, 1130-1164.
 Imhof, J. P. (1961). Computing the distribution of quadratic forms in normal variables.
     Biometrika 48(3/4), 419-426.
+Gil-Pelaez, J. (1951). Note on the inversion theorem. Biometrika 38(3/4), 481-482.
+Kendall, M. G. (1954). Note on bias in the estimation of autocorrelation. Biometrika
+    41(3/4), 403-404. Marriott, F. H. C. & Pope, J. A. (1954). Bias in the estimation of
+    autocorrelations. Biometrika 41(3/4), 390-402.
 """
 
 from __future__ import annotations
@@ -60,6 +66,7 @@ from scipy import integrate, optimize
 from scipy import stats as _sps
 
 from rlci._typing import FloatArray
+from rlci.stats._hac_table import AR1_TABLE, AR1_TABLE_KAPPAS, AR1_TABLE_NS
 from rlci.stats._interval import Interval, _alpha_iv, _samples_iv
 
 BandwidthRule: TypeAlias = Literal["andrews", "newey-west"]
@@ -75,11 +82,11 @@ BANDWIDTH_RULES: tuple[str, ...] = ("andrews", "newey-west")
 _MAX_EXACT_N = 500
 """Largest window whose fixed-b critical value uses its own n x n eigenproblem."""
 
-_AR1_GRID_N = 200
+_AR1_GRID_N = 400
 """Longest window whose AR(1) critical values are computed at its own length."""
 
-_AR1_KAPPAS: tuple[float, ...] = (5.0, 6.5, 8.0, 10.0, 12.5, 16.0, 20.0, 27.0, 35.0, 47.0,
-                                  60.0, 80.0, 100.0, 140.0, 200.0, 280.0, 400.0)
+_AR1_KAPPAS: tuple[float, ...] = (5.0, 6.5, 8.0, 10.0, 13.0, 17.0, 22.0, 30.0, 40.0, 55.0,
+                                  75.0, 100.0, 150.0, 250.0)
 """Grid of ``kappa = n (1 - rho)`` of the AR(1) calibration (plus rho = 0)."""
 
 _MIN_KAPPA = 5.0
@@ -335,7 +342,7 @@ def fixed_b_interval(
     is conservative; near-unit-root series are capped at ``n (1 - rho) = 5``). The exact
     AR(1) critical values come from a characteristic-function inversion (Gil-Pelaez
     1951) on a grid of ``kappa = n (1 - rho)`` and are interpolated linearly in rho;
-    windows longer than 200 use the 200-point grid at the same ``kappa`` (the
+    windows longer than 400 use the 400-point grid at the same ``kappa`` (the
     local-to-unity scaling). This is a parametric second-order correction (decision of
     rlci, not from the literature above): it removes most of the finite-sample
     under-coverage of persistent windows and leaves white-noise windows unchanged.
@@ -365,7 +372,8 @@ def fixed_b_interval(
     Cost: one FFT per series (O(n log n)), vectorised over all leading axes; about
     4 microseconds per window of 100 in a batch. The critical values are computed once
     per (n, b, alpha) and cached (milliseconds for white noise; for ``"ar1"`` about a
-    second for a new n up to 200, once per process).
+    a second for a new n up to 400 on an idle core, once per process;
+    longer windows share the n = 400 grid).
 
     Examples
     --------
@@ -482,17 +490,51 @@ def _ar1_critical(centred: FloatArray, gammas: FloatArray, b: float, alpha: floa
     rho = np.divide(gammas[..., 1] * n, lagged, out=np.zeros_like(lagged), where=lagged > 0)
     rho = rho + (1.0 + 3.0 * rho) / n  # Kendall (1954) bias correction
     kappa = np.maximum(n * (1.0 - rho), _MIN_KAPPA)
+    if alpha == 0.05 and b == 1.0 and n >= AR1_TABLE_NS[0]:
+        return _ar1_table_lookup(n, kappa)
     grid_n = min(n, _AR1_GRID_N)
     phis, values = _ar1_critical_grid(grid_n, b, alpha)
     phi_grid = np.clip(1.0 - kappa / grid_n, 0.0, phis[-1])
     return np.asarray(np.interp(phi_grid, phis, values), dtype=np.float64)
 
 
+def _ar1_table_lookup(n: int, kappa: FloatArray) -> FloatArray:
+    """Critical values for alpha = 0.05, b = 1 from the stored table (bilinear).
+
+    Rows: window lengths :data:`AR1_TABLE_NS` (interpolated in log n; longer windows use
+    the last row, the local-to-unity scaling); columns: ``u = 1 / kappa`` from 0 (white
+    noise) to 1/5.
+    """
+    ns = np.asarray(AR1_TABLE_NS, dtype=np.float64)
+    u_grid = np.concatenate(([0.0], 1.0 / np.asarray(AR1_TABLE_KAPPAS[::-1])))
+    table = np.asarray(AR1_TABLE)[:, ::-1]  # columns by ascending u
+    table = np.concatenate((np.asarray(AR1_TABLE)[:, :1], table[:, :-1]), axis=1)
+    position = np.interp(math.log(min(n, ns[-1])), np.log(ns), np.arange(ns.size))
+    row = min(int(position), ns.size - 2)
+    weight = position - row
+    values = (1.0 - weight) * table[row] + weight * table[row + 1]
+    return np.asarray(np.interp(1.0 / kappa, u_grid, values), dtype=np.float64)
+
+
+def ar1_table(ns: tuple[int, ...], kappas: tuple[float, ...], b: float = 1.0,
+              alpha: float = 0.05) -> list[list[float]]:
+    """Rows ``[c(n, phi=0), c(n, 1 - kappa_1 / n), ...]`` (phi clipped at 0) per n.
+
+    How :data:`AR1_TABLE` was made: ``ar1_table(AR1_TABLE_NS, AR1_TABLE_KAPPAS)``.
+    """
+    rows = []
+    for n in ns:
+        white = _ar1_critical_value(n, 0.0, b, alpha)
+        rows.append([white] + [_ar1_critical_value(n, max(0.0, 1.0 - k / n), b, alpha)
+                               if k < n else white for k in kappas])
+    return rows
+
+
 @functools.lru_cache(maxsize=64)
 def _ar1_critical_grid(n: int, b: float, alpha: float) -> tuple[FloatArray, FloatArray]:
     """Grid of AR(1) coefficients (ascending, from 0) and their exact critical values."""
     phis = np.unique(np.concatenate(([0.0], np.clip(1.0 - np.array(_AR1_KAPPAS) / n, 0.0, 1.0))))
-    phis = phis[phis <= 1.0 - _MIN_KAPPA / n + 1e-12]
+    phis = phis[(phis == 0.0) | (phis <= 1.0 - _MIN_KAPPA / n + 1e-12)]
     values = np.array([_ar1_critical_value(n, float(phi), b, alpha) for phi in phis])
     return phis, np.maximum.accumulate(values)
 
@@ -529,7 +571,7 @@ def _ar1_spectrum(n: int, phi: float, b: float) -> tuple[FloatArray, FloatArray,
     kernel = np.clip(1.0 - lags / max(1.0, b * n), 0.0, None)
     centring = np.eye(n) - 1.0 / n
     gram = centring @ kernel @ centring / n
-    factor = np.linalg.cholesky(phi**lags / (1.0 - phi**2)) if phi > 0.0 else np.eye(n)
+    factor = _ar1_factor(n, phi)
     d, vectors = np.linalg.eigh(factor.T @ gram @ factor)
     a2 = (vectors.T @ (factor.T @ np.ones(n) / math.sqrt(n))) ** 2
     order = np.argsort(d)[::-1]
@@ -537,6 +579,19 @@ def _ar1_spectrum(n: int, phi: float, b: float) -> tuple[FloatArray, FloatArray,
     top, rest = slice(0, _EXACT_TERMS), slice(_EXACT_TERMS, None)
     return (d[top], a2[top], float(d[rest].sum()), float((d[rest] ** 2).sum()),
             float(a2[rest].sum()), float((a2[rest] * d[rest]).sum()))
+
+
+def _ar1_factor(n: int, phi: float) -> FloatArray:
+    """Lower-triangular L with ``L L' = Sigma_phi`` in closed form (no Cholesky).
+
+    ``x_0 = z_0 / sqrt(1 - phi^2)``, ``x_t = phi x_{t-1} + z_t``: ``L[t, s] = phi^(t - s)``
+    for ``1 <= s <= t`` and ``L[t, 0] = phi^t / sqrt(1 - phi^2)``.
+    """
+    t = np.arange(n)
+    diff = np.subtract.outer(t, t).astype(np.float64)
+    factor = np.where(diff >= 0, phi ** np.maximum(diff, 0.0), 0.0)
+    factor[:, 0] /= math.sqrt(1.0 - phi * phi)
+    return np.asarray(factor, dtype=np.float64)
 
 
 def _rank_one_exceedance(c: float, d: FloatArray, a2: FloatArray, d1: float, d2: float,

@@ -8,13 +8,14 @@ from __future__ import annotations
 
 import math
 import numbers
+import operator
 from collections.abc import Callable
 from dataclasses import dataclass
+from statistics import NormalDist
 from typing import Literal, TypeAlias
 
 import numpy as np
 import numpy.typing as npt
-from scipy.special import ndtri
 
 from rlci._rng import as_generator
 from rlci._typing import FloatArray, IntArray, RNGLike
@@ -90,7 +91,13 @@ def _alpha_iv(alpha: float) -> float:
 
 
 def _is_int(value: object) -> bool:
+    """True for Python and numpy integers, not for bools."""
     return isinstance(value, numbers.Integral) and not isinstance(value, bool | np.bool_)
+
+
+def _as_int(value: object) -> int:
+    """An integer checked by :func:`_is_int` as a Python int."""
+    return operator.index(value)  # type: ignore[arg-type]
 
 
 def _block_length_iv(block_length: object, n: int) -> int | Literal["auto"]:
@@ -107,7 +114,7 @@ def _block_length_iv(block_length: object, n: int) -> int | Literal["auto"]:
         )
     if not 1 <= int(block_length) <= n:  # type: ignore[call-overload]
         raise ValueError(f"block_length must be in [1, n={n}]; got {block_length!r}")
-    return int(block_length)  # type: ignore[call-overload]
+    return _as_int(block_length)
 
 
 def _n_resamples_iv(n_resamples: object, alpha: float) -> int:
@@ -121,7 +128,7 @@ def _n_resamples_iv(n_resamples: object, alpha: float) -> int:
             f"alpha/2 quantile's order statistic j = floor(B*alpha/2 + (alpha+2)/6) is >= 1); "
             f"got {n_resamples!r}"
         )
-    return int(n_resamples)  # type: ignore[call-overload]
+    return _as_int(n_resamples)
 
 
 def _method_iv(method: object) -> str:
@@ -213,7 +220,8 @@ def plan_resampler(plan: ResamplingPlan) -> Resampler:
     def resample(block_values: FloatArray) -> FloatArray:
         if block_values.shape[0] <= _GATHER_MAX_ROWS:
             # A few windows: gathering B*M values beats building the count matrix.
-            return np.take(block_values, plan.starts.T, axis=-1).sum(axis=-2)
+            sums: FloatArray = np.take(block_values, plan.starts.T, axis=-1).sum(axis=-2)
+            return sums
         return block_values @ plan.counts.T
 
     return resample
@@ -259,32 +267,42 @@ def _bartlett_variance(centred: FloatArray, block_length: int) -> FloatArray:
     for lag in range(1, block_length):
         gamma = np.einsum("ij,ij->i", centred[:, lag:], centred[:, : n - lag]) / n
         variance += 2.0 * (1.0 - lag / block_length) * gamma
-    return np.maximum(variance, 0.0)
+    clipped: FloatArray = np.maximum(variance, 0.0)
+    return clipped
 
 
 def _studentized(chunk: _Chunk, rule: QuantileRule) -> tuple[FloatArray, FloatArray]:
-    """Block-studentized percentile-t (Goetze & Kuensch 1996; Lahiri 2003, ch. 6).
+    """Block-studentized percentile-t (Goetze & Kuensch 1996; Lahiri 2003).
 
     t*_b = sqrt(M l) (mean*_b - E*mean*) / sigma*_b with the resample's own blockwise
     variance sigma*_b^2 = l M^-1 sum_m (U*_m - mean*_b)^2 (U*_m its M block means) and the
     MBB centring E*mean* = mean of all n - l + 1 overlapping block means; the original mean
-    is studentized by the Bartlett-window long-run variance with the same l, which is what
-    makes the interval second-order correct [Goetze & Kuensch 1996, Thm 4.1 and sec. 4].
-    Interval: (mean - t*_{1-alpha/2} sigma/sqrt(n), mean - t*_{alpha/2} sigma/sqrt(n)).
+    is studentized by the Bartlett-window long-run variance with the same l. Goetze and
+    Kuensch show that this pairing (blockwise studentization in the bootstrap world, a
+    matching Bartlett-type kernel estimate in the real one) is what makes the interval
+    second-order correct. Interval:
+    (mean - t*_{1-alpha/2} sigma/sqrt(n), mean - t*_{alpha/2} sigma/sqrt(n)).
     """
-    l, m = chunk.block_length, chunk.n_blocks
-    block_means = _block_sums(chunk.centred, l) / l
-    resample_means = chunk.resample(block_means) / m
-    resample_squares = chunk.resample(block_means**2) / m
-    star_variance = l * np.maximum(resample_squares - resample_means**2, 0.0)
+    length, m = chunk.block_length, chunk.n_blocks
+    block_means = _block_sums(chunk.centred, length) / length
     centre_star = block_means.mean(axis=-1, keepdims=True)
-    numerator = math.sqrt(m * l) * (resample_means - centre_star)
-    star_sd = np.sqrt(star_variance)
-    # A resample of M copies of one block has sigma* = 0: its t* is +-inf (0 if on centre).
-    degenerate = np.where(numerator > 0.0, np.inf, np.where(numerator < 0.0, -np.inf, 0.0))
-    t_star = np.divide(numerator, star_sd, out=degenerate, where=star_sd > 0.0)
+    sums = chunk.resample(block_means)  # M mean*_b
+    squares = chunk.resample(block_means**2)  # sum_m U*_m^2
+    # t*_b = sqrt(M l) (mean*_b - E*mean*) / sigma*_b
+    #      = sqrt(M) (sums - M E*mean*) / sqrt(M squares - sums^2); sqrt(M) applied last.
+    numerator = sums - m * centre_star
+    np.multiply(squares, m, out=squares)
+    np.subtract(squares, np.square(sums, out=sums), out=squares)
+    denominator = np.sqrt(np.maximum(squares, 0.0, out=squares), out=squares)
+    t_star = np.divide(numerator, denominator, out=sums, where=denominator > 0.0)
+    degenerate = denominator == 0.0
+    if degenerate.any():
+        # A resample of M copies of one block has sigma* = 0: t* is +-inf (0 on centre).
+        offsets = numerator[degenerate]
+        t_star[degenerate] = np.where(offsets == 0.0, 0.0, np.copysign(np.inf, offsets))
     t_low, t_high = select_quantiles(t_star, rule)
-    scale = np.sqrt(_bartlett_variance(chunk.centred, l) / chunk.centred.shape[-1])
+    t_low, t_high = t_low * math.sqrt(m), t_high * math.sqrt(m)
+    scale = np.sqrt(_bartlett_variance(chunk.centred, length) / chunk.centred.shape[-1])
     return _scaled_endpoints(chunk.mean, scale, t_low, t_high)
 
 
@@ -459,8 +477,9 @@ def bootstrap_interval(
     mean*_b)^2 over the resample's block means U*_m, E*mean* the mean of all overlapping
     block means, and the original mean studentized by the Bartlett long-run variance with
     bandwidth l (Goetze & Kuensch 1996, Ann. Statist. 24, 1914-1933; Lahiri 2003,
-    "Resampling Methods for Dependent Data", ch. 6). A resample of identical blocks has
-    sigma* = 0 and t* = +-inf: endpoints may then be infinite, never NaN.
+    "Resampling Methods for Dependent Data", on second-order properties). A resample of
+    identical blocks has sigma* = 0 and t* = +-inf: endpoints may then be infinite, never
+    NaN.
 
     Examples
     --------
@@ -474,8 +493,8 @@ def bootstrap_interval(
     args = _bootstrap_interval_iv(samples, alpha, block_length, n_resamples, method, rng, plan)
     shape = args.samples.shape
     if args.plan is not None and args.plan.starts.ndim == 3:
-        rows = args.samples.reshape(shape[0], -1, shape[-1])
-        low, high, center = interval_with_plan(rows, args.plan, args.alpha, args.method)
+        per_run = args.samples.reshape(shape[0], -1, shape[-1])
+        low, high, center = interval_with_plan(per_run, args.plan, args.alpha, args.method)
     else:
         rows = args.samples.reshape(-1, shape[-1])
         if args.block_length == "auto":
@@ -502,7 +521,7 @@ def normal_endpoints(rows: FloatArray, alpha: float) -> tuple[FloatArray, FloatA
     n = rows.shape[-1]
     mean = rows.mean(axis=-1)
     sd = rows.std(axis=-1, ddof=1)
-    half = ndtri(1.0 - alpha / 2.0) * sd / math.sqrt(n)
+    half = NormalDist().inv_cdf(1.0 - alpha / 2.0) * sd / math.sqrt(n)
     constant = (rows == rows[..., :1]).all(axis=-1)
     mean = np.where(constant, rows[..., 0], mean)
     half = np.where(constant, 0.0, half)

@@ -25,6 +25,7 @@ from rlci.stats._interval import (
     Interval,
     Resampler,
     _alpha_iv,
+    _as_int,
     _is_int,
     _n_resamples_iv,
     interval_with_plan,
@@ -58,7 +59,7 @@ def _run_generators(rng: RunRNGs, n_runs: int) -> list[np.random.Generator]:
                 f"rng as a sequence must hold n_runs={n_runs} numpy Generators; got {rng!r}"
             )
         return generators
-    seed = as_seed_sequence(rng, name="rng")  # type: ignore[arg-type]
+    seed = as_seed_sequence(rng, name="rng")
     return [np.random.default_rng(child) for child in seed.spawn(n_runs)]
 
 
@@ -67,7 +68,7 @@ def _positive_int_iv(value: object, name: str, minimum: int = 1) -> int:
         raise TypeError(f"{name} must be an integer; got {value!r}")
     if int(value) < minimum:  # type: ignore[call-overload]
         raise ValueError(f"{name} must be at least {minimum}; got {value!r}")
-    return int(value)  # type: ignore[call-overload]
+    return _as_int(value)
 
 
 def _unvisited_iv(unvisited: object) -> float:
@@ -76,9 +77,9 @@ def _unvisited_iv(unvisited: object) -> float:
         return math.inf
     if unvisited == "value":
         return 0.0
-    if isinstance(unvisited, numbers.Real) and not isinstance(unvisited, bool):
-        if float(unvisited) >= 0.0:  # rejects NaN
-            return float(unvisited)
+    is_real = isinstance(unvisited, numbers.Real) and not isinstance(unvisited, bool)
+    if is_real and float(unvisited) >= 0.0:  # type: ignore[arg-type]  # rejects NaN
+        return float(unvisited)  # type: ignore[arg-type]
     raise ValueError(f"unvisited must be 'inf', 'value' or a float >= 0; got {unvisited!r}")
 
 
@@ -128,13 +129,13 @@ def _settings_iv(
                 f"{min_history}] (every bootstrapped history has at least min_history values); "
                 f"got {block_length!r}"
             )
-        block_length = int(block_length)  # type: ignore[call-overload]
+        block_length = _as_int(block_length)
     return _Settings(
         n_runs,
         n_weights,
         window,
         alpha,
-        block_length,  # type: ignore[arg-type]
+        block_length,
         n_resamples,
         str(method),
         min_history,
@@ -201,7 +202,8 @@ def _stacked_resampler(counts_t: FloatArray, runs: IntArray) -> Resampler:
     def resample(block_values: FloatArray) -> FloatArray:
         padded = np.zeros((counts_t.shape[0], k_max, block_values.shape[-1]))
         padded[runs, positions] = block_values
-        return np.matmul(padded, counts_t)[runs, positions]
+        sums: FloatArray = np.matmul(padded, counts_t)[runs, positions]
+        return sums
 
     return resample
 
@@ -357,9 +359,11 @@ class GlobalWindowEstimator:
         n = self.n_samples
         values = np.matmul(phi, self._buffer.transpose(0, 2, 1))  # (R, K, w), ring order
         if self._pushes <= s.window:
-            return values[..., :n]
+            ordered: FloatArray = values[..., :n]
+            return ordered
         order = (self._pushes + np.arange(s.window)) % s.window
-        return values[..., order]
+        ordered = values[..., order]
+        return ordered
 
     def _phi_iv(self, phi: npt.ArrayLike) -> FloatArray:
         s = self.settings
@@ -421,8 +425,7 @@ class SparseWeightEstimator:
         "normal" is the iid normal interval of each history (for the normal-UCB policy).
     min_history : int
         A weight is bootstrapped once its history holds at least this many values (default
-        10); histories of min_history <= n < w values are bootstrapped as windows of length
-        n, grouped by n, with the block length of the rule for that n.
+        10: two blocks of the paper's l = 5 at w = 100).
     unvisited : "inf", "value" or float >= 0
         What a weight with fewer than ``min_history`` recorded changes gets: the interval
         ``current value +- c``. "inf" (default): (-inf, +inf), maximally uncertain, so a
@@ -430,15 +433,29 @@ class SparseWeightEstimator:
         would (ties among infinite bounds are the agent's to break at random). "value":
         zero width at the current value (no bonus); a float c: a fixed bonus of c.
         The paper is silent here; "inf" is the choice that makes its exploration rule
-        explore: a weight that never changed has no evidence of being small.
+        explore: a weight that barely changed has no evidence of being small.
     initial : float or array_like broadcastable to (R, n_weights)
         The weights' initial values (their "current value" until their first change), e.g.
         the optimistic initial value of the agent. Default 0.
+    partial : {"grid", "exact"}
+        How a history of min_history <= n < w values is bootstrapped. Always as a window of
+        its most recent values with the block length of the rule for that length. "exact":
+        all n values, one group (and one freshly drawn plan per run) per distinct n; exact
+        but slow when many lengths occur. "grid" (default): the most recent g values, g
+        the largest length <= n of the geometric grid min_history * 1.5^k capped by w
+        (10, 15, 23, 35, 53, 80, 100 for the defaults), so that each grid length has a
+        cached per-run plan and all runs are resampled in one batched matmul; a history
+        drops at most a third of its values until it holds w of them.
     plan_refresh : int
-        Each run's full-window plan is reused for this many query calls and then redrawn
+        Each run's plan of each length is reused for this many query calls and then redrawn
         (default 100). Reuse correlates the resampling noise of bounds computed within
         those calls; each bound is still a moving-block-bootstrap bound of its own history.
-        Plans for partial histories are drawn per call.
+    width_refresh : int
+        A changed weight is re-bootstrapped once it has changed this many times since its
+        last bootstrap (default 1: on every change, exact). In between, its last interval is
+        moved with its history's mean (``low``, ``high`` and ``center`` shift by the change
+        of the mean; the width is kept). Under Sarsa(lambda) every weight with a trace
+        changes every step, so a value like 5-10 cuts the query cost several-fold.
     rng : None, int, SeedSequence, Generator or sequence of R Generators
         Per-run streams (child r of a seed is the same whatever R is).
 
@@ -446,18 +463,20 @@ class SparseWeightEstimator:
     -----
     Query path: a weight's bounds are cached and recomputed only when the weight has
     changed since (``record`` marks it dirty). A query call computes all dirty queried
-    weights of a run in one vectorised bootstrap call per history length; the others
-    are looked up. A recomputed bound uses the plan current at that call and is kept,
-    not recomputed, when the plan is refreshed. The bootstrap is deterministic given the
-    run's data and call sequence.
+    weights in one vectorised pass per history length, all runs together (padded per run,
+    one batched matmul with each run's own count matrix); clean ones are looked up. A
+    recomputed bound uses the plan current at that call and is kept, not recomputed,
+    when the plan is refreshed. Cost: about B (w - l + 1) multiply-adds plus a partition
+    of B values per dirty query; clean queries cost a lookup.
 
     Memory: histories are stored only for weights that have changed at least once, in a
     pool of float64 rows of length w that grows by doubling (8 w bytes per changed
     weight: 30 runs * 4 actions * ~1000 touched tiles at w = 100 is ~100 MB at worst,
-    versus 390 MB for a dense (R, n_weights, w) buffer with n_weights = 16384), plus 37
-    bytes per (run, weight) for the current value, the cached bounds and the slot index
-    (18 MB for R = 30, n_weights = 16384), plus one count matrix of B (w - l + 1) float64
-    (0.8 MB for w = 100, B = 1000) per run.
+    against 390 MB for a dense (R, n_weights, w) buffer with n_weights = 16384), plus 41
+    bytes per (run, weight) for the current value, the cached bounds, a change counter
+    and the slot index (20 MB for R = 30, n_weights = 16384), plus the cached count
+    matrices: R B (g - l + 1) float64 per grid length g in use (23 MB for the full window
+    at R = 30, B = 1000, w = 100; about 70 MB with every grid length in use).
     """
 
     def __init__(
@@ -475,6 +494,7 @@ class SparseWeightEstimator:
         initial: npt.ArrayLike = 0.0,
         partial: Literal["grid", "exact"] = "grid",
         plan_refresh: int = 100,
+        width_refresh: int = 1,
         rng: RunRNGs = None,
     ) -> None:
         settings = _settings_iv(
@@ -485,6 +505,7 @@ class SparseWeightEstimator:
             raise ValueError(f"partial must be 'grid' or 'exact'; got {partial!r}")
         grid = history_grid(settings.min_history, settings.window) if partial == "grid" else None
         self.settings = dataclasses.replace(settings, history_grid=grid)
+        self._width_refresh = _positive_int_iv(width_refresh, "width_refresh")
         s = self.settings
         shape = (s.n_runs, s.n_weights)
         try:
@@ -502,6 +523,7 @@ class SparseWeightEstimator:
         self._high = np.empty(shape)
         self._center = np.empty(shape)
         self._fresh = np.zeros(shape, dtype=np.bool_)
+        self._since = np.full(shape, np.iinfo(np.int32).max, dtype=np.int32)  # never bootstrapped
         self._calls = 0
         self._plans = _PlanCache(_run_generators(rng, s.n_runs), s)
 
@@ -531,7 +553,9 @@ class SparseWeightEstimator:
             if idx.size and idx.dtype.kind not in "iu":
                 raise TypeError(f"{name} must be an integer array; got dtype {idx.dtype}")
             if idx.size and (idx.min() < 0 or idx.max() >= size):
-                raise ValueError(f"{name} must be in [0, {size}); got values {idx.min()}..{idx.max()}")
+                raise ValueError(
+                    f"{name} must be in [0, {size}); got values {idx.min()}..{idx.max()}"
+                )
         if not np.isfinite(vals).all():
             raise ValueError(
                 "values must be finite; got non-finite weight values (stop recording a "
@@ -572,6 +596,8 @@ class SparseWeightEstimator:
         self._filled[slots] += 1
         self._current[runs, weights] = vals
         self._fresh[runs, weights] = False
+        since = self._since[runs, weights]
+        self._since[runs, weights] = np.where(since < np.iinfo(np.int32).max, since + 1, since)
 
     def _allocate(self, count: int) -> IntArray:
         """``count`` new history rows, growing the pool by doubling."""
@@ -608,7 +634,7 @@ class SparseWeightEstimator:
         """Recompute the cached bounds of the dirty queried weights; return flat (run, weight)."""
         s = self.settings
         self._calls += 1
-        runs = np.repeat(np.arange(s.n_runs), idx[0].size if idx.ndim > 1 else 1)
+        runs: IntArray = np.repeat(np.arange(s.n_runs), idx[0].size if idx.ndim > 1 else 1)
         runs = runs.reshape(idx.shape)
         stale = ~self._fresh[runs, idx]
         if stale.any():
@@ -621,38 +647,66 @@ class SparseWeightEstimator:
         s = self.settings
         slots = self._slot[runs, weights]
         filled = np.where(slots >= 0, self._filled[np.maximum(slots, 0)], 0)
-        n = np.minimum(filled, s.window)
-        short = n < s.min_history
+        short = np.minimum(filled, s.window) < s.min_history
         if short.any():
             value = self._current[runs[short], weights[short]]
             self._low[runs[short], weights[short]] = value - s.half_width
             self._high[runs[short], weights[short]] = value + s.half_width
             self._center[runs[short], weights[short]] = value
-        enough = ~short
-        if enough.any():
-            self._bootstrap(runs[enough], weights[enough], slots[enough], filled[enough])
+        # only weights bootstrapped before (since < width_refresh) can be re-centred
+        recentre = ~short & (self._since[runs, weights] < self._width_refresh)
+        full = ~short & ~recentre
+        for mask, update in ((recentre, self._recentre), (full, self._bootstrap)):
+            if mask.any():
+                update(runs[mask], weights[mask], slots[mask], filled[mask])
         self._fresh[runs, weights] = True
 
-    def _bootstrap(
-        self, runs: IntArray, weights: IntArray, slots: IntArray, filled: IntArray
-    ) -> None:
-        """Bounds from histories, grouped by run and history length (sorted, reproducible)."""
+    def _used_lengths(self, filled: IntArray) -> IntArray:
+        """The history length bootstrapped: min(changes, w), floored to the grid if any."""
         s = self.settings
         n = np.minimum(filled, s.window)
         if s.history_grid is not None:  # the longest grid length that fits each history
             grid = np.asarray(s.history_grid)
             n = grid[np.searchsorted(grid, n, side="right") - 1]
+        return n
+
+    def _windows(self, slots: IntArray, filled: IntArray, length: int) -> FloatArray:
+        """The last ``length`` values of each history (K, length), oldest first."""
+        time = np.arange(length)
+        # chronological: the oldest kept value sits at (filled - length) mod w
+        columns = (filled[:, None] - length + time[None, :]) % self.settings.window
+        windows: FloatArray = self._history[slots[:, None], columns]
+        return windows
+
+    def _bootstrap(
+        self, runs: IntArray, weights: IntArray, slots: IntArray, filled: IntArray
+    ) -> None:
+        """Bounds from histories, grouped by history length (ascending, reproducible)."""
+        s = self.settings
+        n = self._used_lengths(filled)
         for length in np.unique(n):
             group = n == length
-            time = np.arange(int(length))
-            # chronological: the oldest kept value sits at (filled - n) mod w
-            columns = (filled[group, None] - length + time[None, :]) % s.window
-            windows = self._history[slots[group, None], columns]
-            g_runs = runs[group]
-            bounds = _windows_intervals(windows, g_runs, s, self._plans, self._calls)
-            self._low[g_runs, weights[group]] = bounds[0]
-            self._high[g_runs, weights[group]] = bounds[1]
-            self._center[g_runs, weights[group]] = bounds[2]
+            windows = self._windows(slots[group], filled[group], int(length))
+            g_runs, g_weights = runs[group], weights[group]
+            low, high, center = _windows_intervals(windows, g_runs, s, self._plans, self._calls)
+            self._low[g_runs, g_weights] = low
+            self._high[g_runs, g_weights] = high
+            self._center[g_runs, g_weights] = center
+        self._since[runs, weights] = 0
+
+    def _recentre(
+        self, runs: IntArray, weights: IntArray, slots: IntArray, filled: IntArray
+    ) -> None:
+        """Move the last bootstrapped interval with the history's mean, keeping its width."""
+        n = self._used_lengths(filled)
+        for length in np.unique(n):
+            group = n == length
+            g_runs, g_weights = runs[group], weights[group]
+            center = self._windows(slots[group], filled[group], int(length)).mean(axis=-1)
+            shift = center - self._center[g_runs, g_weights]
+            self._low[g_runs, g_weights] += shift
+            self._high[g_runs, g_weights] += shift
+            self._center[g_runs, g_weights] = center
 
     def upper(self, weight_idx: npt.ArrayLike) -> FloatArray:
         """Upper bounds ucb_i of the weights ``weight_idx`` (R, ...), of the same shape."""
@@ -681,4 +735,3 @@ __all__ = [
     "GlobalWindowEstimator",
     "SparseWeightEstimator",
 ]
-

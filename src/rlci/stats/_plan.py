@@ -67,9 +67,7 @@ class ResamplingPlan:
         return out
 
 
-def count_matrix(
-    starts: npt.NDArray[np.integer], n_starts: int, *, out: FloatArray
-) -> FloatArray:
+def count_matrix(starts: npt.NDArray[np.integer], n_starts: int, *, out: FloatArray) -> FloatArray:
     """Write the counts (..., B, n_starts) of the block starts (..., B, M) into ``out``."""
     n_rows = int(np.prod(starts.shape[:-1]))
     offsets = np.arange(n_rows, dtype=np.intp)[:, None] * n_starts

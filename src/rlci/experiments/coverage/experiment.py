@@ -12,9 +12,20 @@ when other settings are added); its window comes from child 100 of that sequence
 Sarsa traces: from the agent's own children 0-2, see :mod:`rlci.agents`) and its
 bootstrap plans from child 101.
 
-Records (one row per replication, wide): ``run``, ``center`` (window mean), ``target``
-(NaN-free; 0.0 where the target is estimated in the analysis, see ``target_kind``) and
+Records (one row per replication, wide, so the store holds 21 values per replication
+instead of 9 rows of 5): ``run``, ``center`` (window mean), ``target`` (0.0 placeholder
+for the processes in :data:`ESTIMATED_TARGET`, whose target the analysis estimates) and
 ``low_<method>``, ``high_<method>`` for every method of :data:`.methods.METHODS`.
+
+Analysis (:func:`analyse_coverage`, reads only the store): per cell and method the
+two-sided coverage, each tail's miss rate, their Monte Carlo standard errors
+``sqrt(p (1 - p) / R)``, the median width and its ratio to an oracle width; a table, a
+tails table, a width table, the figure ``coverage.png`` and ``summary.json`` keys
+``coverage.<process>.<n>.<method>.{coverage, coverage_se, miss_low, miss_high, width,
+relative_width}``.
+
+Budget: the full variant (20 cells x 2000 replications x 10 methods, B = 1000) takes
+about 2.5 minutes on 2 cores; ``--quick`` (200 replications per cell) about 20 s.
 """
 
 from __future__ import annotations

@@ -1,0 +1,64 @@
+"""The RL job functions: records in the documented columns, seeded per run."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from rlci.experiments.exploration import EXPLORATION
+from rlci.experiments.lambda_tuning import LAMBDA
+from rlci.experiments.spec import Experiment, Job
+from rlci.experiments.tracking import TRACKING
+
+
+def _job(experiment: Experiment, setting_id: str, runs: tuple[int, ...], episodes: int,
+         **changes) -> Job:
+    setting = next(s for s in experiment.settings if s.id == setting_id)
+    if changes:
+        setting = setting.replace(**changes)
+    return Job(setting, runs, episodes, experiment.seed, experiment.job_fn)
+
+
+@pytest.mark.parametrize(
+    ("experiment", "setting_id", "changes"),
+    [
+        (EXPLORATION, "exploration/epsilon_greedy/epsilon=0.1", {}),
+        (LAMBDA, "lambda/fixed/lam=0.5", {}),
+        (LAMBDA, "lambda/bootstrap", {"n_resamples": 50}),
+        (TRACKING, "tracking/optimistic/initial_value=10.0", {}),
+    ],
+)
+def test_a_run_gives_the_same_records_alone_or_in_a_batch(experiment, setting_id, changes):
+    batch = _job(experiment, setting_id, (3, 4), 2, **changes)
+    alone = dataclasses.replace(batch, runs=(4,))
+    both, single = batch.fn(batch), alone.fn(alone)
+    assert set(both.records) == {"run", "episode", "steps", "return", "outcome"}
+    assert both.n_rows == 2 * 2
+    np.testing.assert_array_equal(both.records["run"], [3, 3, 4, 4])
+    np.testing.assert_array_equal(both.records["episode"], [0, 1, 0, 1])
+    assert np.all(both.records["steps"] >= 1)
+    for name in both.records:
+        np.testing.assert_array_equal(both.records[name][2:], single.records[name])
+    assert both.diverged == ()
+
+
+def test_navigation_jobs_keep_the_first_runs_first_and_last_paths():
+    job = _job(EXPLORATION, "exploration/epsilon_greedy/epsilon=0.1", (0, 1), 2)
+    result = job.fn(job)
+    assert [(t.run, t.episode) for t in result.trajectories] == [(0, 0), (0, 1)]
+    for path, steps in zip(result.trajectories, result.records["steps"][:2], strict=True):
+        assert path.positions.shape == (steps + 1, 2)
+        assert path.outcome in {"small", "flashing", "timeout"}
+    outcome = result.records["outcome"]
+    assert set(outcome) <= {"small", "flashing", "timeout"}
+
+
+def test_bad_agent_parameters_are_refused_before_any_job_runs():
+    with pytest.raises(ValueError, match=r"epsilon must be in \[0, 1\]; got 1.5"):
+        EXPLORATION.with_overrides({"epsilon": "1.5"})
+    with pytest.raises(ValueError, match=r"window must be >= 2; got 1"):
+        EXPLORATION.with_overrides({"window": "1"})
+    with pytest.raises(ValueError, match=r"lam must be in \[0, 1\]; got 2.0"):
+        LAMBDA.with_overrides({"lam": "2"})
