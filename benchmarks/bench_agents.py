@@ -15,10 +15,20 @@ vector env alone with random actions for reference. Two figures per agent:
 
 Figures on a shared machine are pessimistic; run it two or three times and keep the best.
 
+BLAS threads: the script pins OpenBLAS to one thread (``OPENBLAS_NUM_THREADS=1`` unless set)
+before numpy loads. The bootstrap's resampling is many small matrix products, and on a
+loaded 2-core machine OpenBLAS's thread pool made them 4-15x slower here (bootstrap-UCB
+agent: 452 steps/s with the default threads, 1,839 with one thread, same load). Run with
+``OPENBLAS_NUM_THREADS=2`` to see the difference.
+
     python benchmarks/bench_agents.py [--runs 30] [--seconds 20] [--lam 0.9] [--profile]
 """
 
 from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse
 import cProfile
@@ -93,7 +103,8 @@ def main() -> None:
                       BootstrapUCB(window=100, n_resamples=1000)),
     }
     print(f"{ENV_ID}, R = {args.runs} runs, 10 tilings x 10x10 tiles, lambda = {args.lam}, "
-          f"{args.seconds:g} s per line")
+          f"{args.seconds:g} s per line, OPENBLAS_NUM_THREADS="
+          f"{os.environ['OPENBLAS_NUM_THREADS']}")
     if args.only in (None, "env"):
         rate = env_only(args.runs, 3.0)
         print(f"  {'vector env alone, random actions':40s} {rate:>10,.0f} steps/s")

@@ -39,9 +39,13 @@ def main() -> None:
     windows = rng.standard_normal((K, W))
     one = windows[0]
     fixed_b_critical_value(W)  # the critical value is computed once per (n, b, alpha), cached
+    fixed_b_interval(windows[:2])  # warm the caches
     rows = [
-        ("fixed_b_interval (b = 1)", lambda: fixed_b_interval(windows),
+        ("fixed_b_interval (b = 1, AR(1)-calibrated)", lambda: fixed_b_interval(windows),
          lambda: fixed_b_interval(one)),
+        ("fixed_b_interval (b = 1, calibration='none')",
+         lambda: fixed_b_interval(windows, calibration="none"),
+         lambda: fixed_b_interval(one, calibration="none")),
         ("hac_interval (Andrews)", lambda: hac_interval(windows), lambda: hac_interval(one)),
         ("bootstrap_interval basic, l = 5, B = 1000",
          lambda: bootstrap_interval(windows, block_length=5, rng=1),
@@ -51,11 +55,15 @@ def main() -> None:
     for name, batch, single in rows:
         per_second = K / best_seconds(batch)
         latency = best_seconds(single, repeats=200)
-        print(f"  {name:45s} {per_second:12,.0f} intervals/s   one window {latency * 1e6:8.1f} us")
+        print(f"  {name:46s} {per_second:10,.0f} intervals/s   one window {latency * 1e6:7.1f} us")
     cold = time.perf_counter()
     fixed_b_critical_value(1000, b=1.0, alpha=0.01)
     print(f"  first fixed-b critical value for a new (n=1000, b, alpha): "
           f"{time.perf_counter() - cold:.2f} s (then cached)")
+    cold = time.perf_counter()
+    fixed_b_interval(windows[:2, :60], alpha=0.1)
+    print(f"  first AR(1)-calibrated call for a (n, alpha) not in the stored table (n=60, "
+          f"alpha=0.1): {time.perf_counter() - cold:.2f} s (then cached)")
     print("coverage job (250 replications, every method), seconds:")
     for setting in COVERAGE.settings:
         if setting.param("process") not in ("ar1_0.7", "sarsa"):

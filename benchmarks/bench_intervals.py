@@ -6,7 +6,9 @@ Prints the machine, then: intervals per second for K = 10,000 windows of w = 100
 B = 1000) per method in one call; the median latency of a single-window call; the per-step
 query cost of the online estimators for R * A * T = 30 * 4 * 10 = 1,200 queries; and arch's
 MovingBlockBootstrap ``conf_int(method="basic")`` on the same data when arch is installed.
-The machine is shared: run it 2-3 times and keep the best figures.
+The machine is shared: run it 2-3 times and keep the best figures. On a loaded machine,
+multi-threaded OpenBLAS loses badly on the many small matmuls of the online estimators;
+compare with ``OPENBLAS_NUM_THREADS=1 python benchmarks/bench_intervals.py``.
 """
 
 from __future__ import annotations
@@ -58,9 +60,11 @@ def machine() -> str:
         blas = f"{info.get('name', '?')} {info.get('version', '')} (threadpoolctl not installed)"
     import os
 
+    threads = os.environ.get("OPENBLAS_NUM_THREADS", "unset")
     return (
         f"{cpu}; {os.cpu_count()} cores; Python {platform.python_version()}; "
-        f"numpy {np.__version__}; {blas}"
+        f"numpy {np.__version__}; {blas}; OPENBLAS_NUM_THREADS={threads}; "
+        f"load average {os.getloadavg()[0]:.1f}"
     )
 
 

@@ -13,12 +13,15 @@ from scipy import stats as sps
 from rlci.stats._hac import (
     _ar1_critical_grid,
     _ar1_critical_value,
+    _ar1_table_lookup,
     _imhof_exceedance,
+    ar1_table,
     fixed_b_critical_value,
     fixed_b_interval,
     hac_interval,
     long_run_variance,
 )
+from rlci.stats._hac_table import AR1_TABLE, AR1_TABLE_KAPPAS, AR1_TABLE_NS
 
 
 def _ar1(rng: np.random.Generator, shape: tuple[int, int], phi: float) -> np.ndarray:
@@ -139,7 +142,7 @@ def test_fixed_b_limit_matches_kiefer_vogelsang_bunzel() -> None:
     # Kiefer & Vogelsang (2005) polynomial fit for Bartlett, 97.5%: agree to about 1%.
     for b in (0.1, 0.5, 1.0):
         poly = 1.96 + 2.9694 * b + 0.4160 * b**2 - 0.5324 * b**3
-        assert fixed_b_critical_value(500, b=b) == pytest.approx(poly, rel=0.015)
+        assert fixed_b_critical_value(300, b=b) == pytest.approx(poly, rel=0.015)
 
 
 def test_critical_value_grows_with_b_and_confidence() -> None:
@@ -225,6 +228,18 @@ def test_ar1_calibration_grid_is_monotone_and_bounded() -> None:
     assert values[0] == pytest.approx(fixed_b_critical_value(100), rel=1e-6)
 
 
+@pytest.mark.parametrize("row", [0, 3])
+def test_stored_ar1_table_matches_recomputation(row: int) -> None:
+    fresh = ar1_table((AR1_TABLE_NS[row],), AR1_TABLE_KAPPAS)[0]
+    np.testing.assert_allclose(AR1_TABLE[row], fresh, atol=2e-5)
+
+
+@pytest.mark.parametrize(("n", "phi"), [(50, 0.7), (70, 0.5), (120, 0.93)])
+def test_table_lookup_interpolates_exact_values(n: int, phi: float) -> None:
+    looked_up = _ar1_table_lookup(n, np.array([n * (1.0 - phi)]))[0]
+    assert looked_up == pytest.approx(_ar1_critical_value(n, phi, 1.0, 0.05), rel=5e-3)
+
+
 def test_ar1_calibration_keeps_white_noise_near_nominal() -> None:
     rng = np.random.default_rng(9)
     reps, n = 20_000, 30
@@ -258,3 +273,24 @@ def test_fixed_b_covers_skewed_ar1_near_nominal(phi: float) -> None:
     # ... while the textbook HAC interval on the same data covers clearly less.
     hac = hac_interval(x)
     assert np.mean((hac.low <= 0) & (hac.high >= 0)) < hits / reps - 0.02
+
+
+def test_bandwidth_rules_match_their_formulas_by_hand() -> None:
+    from rlci.stats._hac import _andrews_bandwidth, _autocovariances, _newey_west_bandwidth
+
+    x = _ar1(np.random.default_rng(12), (1, 250), 0.6)[0]
+    e = x - x.mean()
+    n = e.size
+    gammas = _autocovariances(e[None, :])
+    # Andrews (1991) eq. 6.4, AR(1) plug-in for the Bartlett kernel.
+    rho = np.sum(e[1:] * e[:-1]) / np.sum(e[:-1] ** 2)
+    alpha1 = 4 * rho**2 / ((1 - rho) ** 2 * (1 + rho) ** 2)
+    want = 1.1447 * (alpha1 * n) ** (1 / 3)
+    assert _andrews_bandwidth(e[None, :], gammas)[0] == pytest.approx(want)
+    # Newey-West (1994): pilot L = floor(4 (n/100)^(2/9)), m = floor(1.1447 (s^2 n)^(1/3)).
+    pilot = math.floor(4 * (n / 100) ** (2 / 9))
+    g = [np.sum(e[j:] * e[: n - j]) / n for j in range(pilot + 1)]
+    s0 = g[0] + 2 * sum(g[1:])
+    s1 = 2 * sum(j * g[j] for j in range(1, pilot + 1))
+    lags = math.floor(1.1447 * ((s1 / s0) ** 2 * n) ** (1 / 3))
+    assert _newey_west_bandwidth(e[None, :], gammas)[0] == lags + 1

@@ -128,10 +128,10 @@ def test_batch_equals_row_by_row(method):
 
 
 def test_many_windows_cross_chunk_boundaries_consistently():
-    windows = _windows(14, (200, 40))  # > 3 chunks of 64 rows
+    windows = _windows(14, (2100, 40))  # > 2 chunks of 1024 rows
     plan = draw_plan(40, 3, 100, rng=np.random.default_rng(15))
     ci = bootstrap_interval(windows, plan=plan)
-    for k in (0, 63, 64, 199):
+    for k in (0, 1023, 1024, 2099):
         low, high = basic_interval(windows[k], plan.starts, 3, 0.05)
         assert ci.low[k] == pytest.approx(low, rel=1e-11)
         assert ci.high[k] == pytest.approx(high, rel=1e-11)
@@ -265,3 +265,18 @@ def test_plan_leading_axis_must_match_samples():
 def test_normal_validation(kwargs, error, match):
     with pytest.raises(error, match=match):
         normal_interval(**({"samples": np.arange(5.0)} | kwargs))
+
+
+@pytest.mark.parametrize("scale", [1e-300, 1e300])
+@pytest.mark.parametrize("method", [*BOOTSTRAP_METHODS, "normal"])
+def test_extreme_magnitudes_neither_overflow_nor_underflow(scale, method):
+    q = _windows(21, (2, 100))
+
+    def interval(x):
+        if method == "normal":
+            return normal_interval(x)
+        return bootstrap_interval(x, method=method, rng=5)
+
+    small, big = interval(q), interval(q * scale)  # RuntimeWarnings are errors here
+    np.testing.assert_allclose(big.low / scale, small.low, rtol=1e-12)
+    np.testing.assert_allclose(big.high / scale, small.high, rtol=1e-12)

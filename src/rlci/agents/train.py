@@ -262,12 +262,16 @@ class _Recorder:
 
     def start(self, rows: IntArray, episode: npt.NDArray[np.int64], obs: FloatArray) -> None:
         """Begin recording the episodes starting now in ``rows`` if they are asked for."""
+        if not self.episodes:
+            return
         for r in rows:
             if int(episode[r]) in self.episodes:
                 self.open[int(r)] = ([obs[r].copy()], [], [])
 
     def step(self, rows: IntArray, obs: FloatArray, actions: IntArray, rewards: FloatArray) -> None:
         """Append the step just taken by the learning ``rows``."""
+        if not self.open:
+            return
         for r in rows:
             if int(r) in self.open:
                 positions, acts, rews = self.open[int(r)]
@@ -278,6 +282,8 @@ class _Recorder:
     def close(self, rows: IntArray, run_ids: Sequence[int], episode: npt.NDArray[np.int64],
               outcomes: Sequence[str]) -> None:
         """Finish the recorded episodes of ``rows`` (``episode`` before incrementing)."""
+        if not self.open:
+            return
         for r, outcome in zip(rows, outcomes, strict=True):
             if int(r) in self.open:
                 positions, acts, rews = self.open.pop(int(r))

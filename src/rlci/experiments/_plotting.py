@@ -85,7 +85,7 @@ def band(ax: Any, x: np.ndarray, mean: np.ndarray, low: np.ndarray, high: np.nda
          group: str, text: str | None = None, **kwargs: Any) -> None:
     """A mean line with a shaded 95% band in the group's colour."""
     ax.plot(x, mean, color=colour(group), label=text or label(group), lw=1.8, **kwargs)
-    ax.fill_between(x, low, high, color=colour(group), alpha=0.18, lw=0)
+    ax.fill_between(x, low, high, color=colour(group), alpha=0.15, lw=0)
 
 
 def room_panel(ax: Any, first: bool) -> None:

@@ -43,7 +43,7 @@ from pathlib import Path
 import numpy as np
 
 from rlci.experiments import _plotting
-from rlci.experiments._estimates import fraction_band, fraction_estimate, mean_band, mean_estimate
+from rlci.experiments._estimates import fraction_estimate, mean_band, mean_estimate
 from rlci.experiments._rl import (
     check_agent_setting,
     per_run_last,
@@ -145,17 +145,40 @@ def exploration_verdict(cumulative: dict[str, float], fractions: dict[str, float
     return "reproduced" if highest and only else "partly" if highest or only else "not reproduced"
 
 
+SMOOTHING = 10
+"""Episodes of the moving window of Figure 1a."""
+
+
+def _moving_share(flashing: np.ndarray, window: int) -> np.ndarray:
+    """Per run, the share of the last ``window`` episodes (fewer at the start) at the goal."""
+    counts = np.cumsum(flashing.astype(np.float64), axis=1)
+    shifted = np.zeros_like(counts)
+    shifted[:, window:] = counts[:, :-window]
+    sizes = np.minimum(np.arange(1, flashing.shape[1] + 1), window)
+    return np.asarray((counts - shifted) / sizes)
+
+
 def _figure_1a(best: dict[str, SettingData], episodes: int, out_dir: Path) -> str:
+    """Share of episodes ending at the flashing goal, trailing window, 95% t band over runs.
+
+    Episode by episode the fraction of 30 runs is too noisy to read (its Wilson band is
+    about +-0.17 wide), so each run's outcomes are averaged over a trailing window of
+    ``SMOOTHING`` episodes first; runs are independent, so the band is a t interval
+    across runs of those per-run shares.
+    """
     fig, ax = _plotting.figure(width=6.4, height=4.0)
     x = np.arange(1, episodes + 1)
+    window = min(SMOOTHING, episodes)
     for policy, data in best.items():
-        _plotting.band(ax, x, *fraction_band(_per_run(data, episodes)["flashing"]), policy)
+        share = _moving_share(_per_run(data, episodes)["flashing"], window)
+        mean, low, high = mean_band(share)
+        _plotting.band(ax, x, mean, np.clip(low, 0, 1), np.clip(high, 0, 1), policy)
     ax.set_xlabel("episode")
-    ax.set_ylabel("fraction of runs ending at the flashing goal")
+    ax.set_ylabel(f"episodes ending at the flashing goal\n(share of the last {window})")
     ax.set_ylim(-0.02, 1.02)
     ax.set_xlim(1, episodes)
     n = next(iter(best.values())).n_runs
-    ax.set_title(f"Figure 1a: convergence to the flashing goal ({n} runs, 95% Wilson bands)",
+    ax.set_title(f"Figure 1a: convergence to the flashing goal (mean of {n} runs, 95% t bands)",
                  fontsize=10)
     ax.legend(frameon=False, loc="upper left")
     return _plotting.save(fig, out_dir, "figure_1a_flashing_goal.png")

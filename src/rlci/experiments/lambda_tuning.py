@@ -159,6 +159,7 @@ def _learning_curves(groups: dict[str, list[SettingData]], episodes: int, out_di
     ax.set_xlabel("episode")
     ax.set_ylabel("balancing time (steps)")
     ax.set_xlim(1, episodes)
+    ax.set_ylim(bottom=0)
     ax.set_title("Learning curves (mean over runs; 95% t bands for tuned λ)", fontsize=10)
     ax.legend(frameon=False, fontsize=8, loc="upper left")
     return _plotting.save(fig, out_dir, "lambda_learning_curves.png")

@@ -122,7 +122,7 @@ def _figure(best: dict[str, SettingData], fractions: dict[str, Estimate], episod
     left.set_ylabel("fraction of runs converged to the new goal")
     left.set_title(f"Converged to the new goal\n(last {LAST_EPISODES} episodes; 95% Wilson)",
                    fontsize=10)
-    start = max(0, MOVE_AFTER - 50)
+    start = max(0, MOVE_AFTER - 20)
     x = np.arange(start + 1, episodes + 1)
     for policy, data in best.items():
         mean, low, high = fraction_band(_new_goal(data, episodes)[:, start:])
@@ -139,7 +139,8 @@ def _figure(best: dict[str, SettingData], fractions: dict[str, Estimate], episod
     right.set_xlabel("episode")
     right.set_ylabel("fraction of runs ending in the region")
     right.set_title("Goal reached per episode around the move", fontsize=10)
-    right.legend(frameon=False, fontsize=8, loc="center left")
+    right.legend(frameon=False, fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.14),
+                 ncol=2)
     return _plotting.save(fig, out_dir, "tracking.png")
 
 

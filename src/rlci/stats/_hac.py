@@ -505,15 +505,21 @@ def _ar1_table_lookup(n: int, kappa: FloatArray) -> FloatArray:
     the last row, the local-to-unity scaling); columns: ``u = 1 / kappa`` from 0 (white
     noise) to 1/5.
     """
-    ns = np.asarray(AR1_TABLE_NS, dtype=np.float64)
-    u_grid = np.concatenate(([0.0], 1.0 / np.asarray(AR1_TABLE_KAPPAS[::-1])))
-    table = np.asarray(AR1_TABLE)[:, ::-1]  # columns by ascending u
-    table = np.concatenate((np.asarray(AR1_TABLE)[:, :1], table[:, :-1]), axis=1)
-    position = np.interp(math.log(min(n, ns[-1])), np.log(ns), np.arange(ns.size))
-    row = min(int(position), ns.size - 2)
+    log_ns, u_grid, table = _TABLE_LOG_NS, _TABLE_U, _TABLE_BY_U
+    position = float(np.interp(math.log(min(n, AR1_TABLE_NS[-1])), log_ns,
+                               np.arange(log_ns.size)))
+    row = min(int(position), log_ns.size - 2)
     weight = position - row
     values = (1.0 - weight) * table[row] + weight * table[row + 1]
     return np.asarray(np.interp(1.0 / kappa, u_grid, values), dtype=np.float64)
+
+
+_TABLE_LOG_NS: FloatArray = np.log(np.asarray(AR1_TABLE_NS, dtype=np.float64))
+_TABLE_U: FloatArray = np.concatenate(([0.0], 1.0 / np.asarray(AR1_TABLE_KAPPAS[::-1])))
+_TABLE_BY_U: FloatArray = np.concatenate(
+    (np.asarray(AR1_TABLE)[:, :1], np.asarray(AR1_TABLE)[:, :0:-1]), axis=1
+)
+"""The stored table with columns by ascending ``u = 1 / kappa`` (white noise first)."""
 
 
 def ar1_table(ns: tuple[int, ...], kappas: tuple[float, ...], b: float = 1.0,

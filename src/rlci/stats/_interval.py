@@ -29,8 +29,9 @@ BlockLength: TypeAlias = "int | Literal['auto'] | None"
 BOOTSTRAP_METHODS: tuple[str, ...] = ("basic", "percentile", "studentized")
 """Interval methods of :func:`bootstrap_interval` (the CLI adds "normal")."""
 
-_ROWS_PER_CHUNK = 64
-"""Windows per matmul + selection chunk: keeps the (chunk, B) resample means in L2 cache."""
+_ROWS_PER_CHUNK = 1024
+"""Windows per matmul + selection chunk: few BLAS calls (multi-threaded BLAS pays per call
+under load), and a (chunk, B) block of resample means that stays small (8 MB at B = 1000)."""
 
 _GATHER_MAX_ROWS = 4
 """Up to this many windows, resample sums are gathered from the plan instead of a matmul."""
@@ -215,21 +216,35 @@ Resampler: TypeAlias = Callable[[FloatArray], FloatArray]
 
 
 def plan_resampler(plan: ResamplingPlan) -> Resampler:
-    """The resampler of a 2-D plan: a gather for a few windows, else one matmul."""
+    """The resampler of a 2-D plan: a gather for a few windows, else one matmul.
+
+    Matmul results go to two scratch buffers reused in turn from chunk to chunk (the
+    studentized interval holds two results at once): a fresh multi-megabyte array per chunk
+    costs as much in page faults as the selection itself. A result is valid until the
+    resampler has been called twice more.
+    """
+    buffers: list[FloatArray] = []
 
     def resample(block_values: FloatArray) -> FloatArray:
-        if block_values.shape[0] <= _GATHER_MAX_ROWS:
+        rows = block_values.shape[0]
+        if rows <= _GATHER_MAX_ROWS:
             # A few windows: gathering B*M values beats building the count matrix.
             sums: FloatArray = np.take(block_values, plan.starts.T, axis=-1).sum(axis=-2)
             return sums
-        return block_values @ plan.counts.T
+        if len(buffers) < 2 or buffers[0].shape[0] < rows:
+            buffers.append(np.empty((rows, plan.n_resamples)))
+            del buffers[:-2]
+        buffers.reverse()
+        out = buffers[0][:rows]
+        np.matmul(block_values, plan.counts.T, out=out)
+        return out
 
     return resample
 
 
 @dataclass(frozen=True)
 class _Chunk:
-    """Windows (rows, n), centred at their means, and how to resample their blocks."""
+    """Windows (rows, n), centred (and scaled), their means, how to resample their blocks."""
 
     centred: FloatArray
     mean: FloatArray
@@ -344,8 +359,15 @@ def interval_with_resampler(
     step = rows.shape[0] if chunk_rows is None else chunk_rows
     for start in range(0, rows.shape[0], max(step, 1)):
         part = slice(start, start + step)
-        chunk = _Chunk(rows[part] - mean[part, None], mean[part], block_length, n_blocks, resample)
-        low[part], high[part] = endpoints(chunk, rule)
+        centred = rows[part] - mean[part, None]
+        # A power-of-two scale (exact) keeps squares and sums of huge or tiny values finite.
+        _, exponent = np.frexp(np.abs(centred).max(axis=-1, initial=0.0))
+        scale = np.ldexp(1.0, exponent)
+        zeros = np.zeros_like(scale)  # endpoints are computed as offsets from the mean
+        chunk = _Chunk(centred / scale[:, None], zeros, block_length, n_blocks, resample)
+        low_offset, high_offset = endpoints(chunk, rule)
+        low[part] = mean[part] + scale * low_offset
+        high[part] = mean[part] + scale * high_offset
     _collapse_constant(rows, mean, low, high)
     return low, high, mean
 
@@ -520,7 +542,10 @@ def normal_endpoints(rows: FloatArray, alpha: float) -> tuple[FloatArray, FloatA
     """low, high, center of the iid normal interval for validated windows (..., n)."""
     n = rows.shape[-1]
     mean = rows.mean(axis=-1)
-    sd = rows.std(axis=-1, ddof=1)
+    # s of the data divided by an exact power-of-two scale: no overflow for huge values
+    _, exponent = np.frexp(np.abs(rows - mean[..., None]).max(axis=-1, initial=0.0))
+    scale = np.ldexp(1.0, exponent)
+    sd = (rows / scale[..., None]).std(axis=-1, ddof=1) * scale
     half = NormalDist().inv_cdf(1.0 - alpha / 2.0) * sd / math.sqrt(n)
     constant = (rows == rows[..., :1]).all(axis=-1)
     mean = np.where(constant, rows[..., 0], mean)

@@ -1,8 +1,14 @@
 """Online interval estimators for learning agents (paper section 4), batched over runs.
 
 Both estimators hold R independent runs on a leading axis. Run r's bounds depend only on run
-r's own data and run r's own Generator: plans are drawn per run, lazily, in an order fixed by
-that run's data alone, so a run's trajectory does not depend on how many runs share the object.
+r's own data, run r's own Generator and the sequence of calls: plans are drawn per run,
+lazily, in an order fixed by that run's data alone, so a run's trajectory does not depend on
+how many runs share the object (tested: run 0 of an R = 5 object equals an R = 1 object).
+
+Beyond the agreed contract (notes/contracts.md), both take extra keyword-only settings with
+defaults: ``min_history``, ``unvisited`` and ``plan_refresh``; the sparse estimator also
+``initial``, ``partial`` and ``width_refresh``. No result is ever NaN: too little history
+gives the documented ``unvisited`` interval (possibly infinite), never inf - inf.
 """
 
 from __future__ import annotations
@@ -12,6 +18,7 @@ import math
 import numbers
 from collections.abc import Sequence
 from dataclasses import dataclass
+from statistics import NormalDist
 from typing import Literal, TypeAlias
 
 import numpy as np
@@ -193,19 +200,33 @@ class _PlanCache:
 
 
 def _stacked_resampler(counts_t: FloatArray, runs: IntArray) -> Resampler:
-    """Resample row k with run ``runs[k]``'s plan: rows padded per run, one batched matmul."""
+    """Resample row k with run ``runs[k]``'s plan, ``counts_t`` (R, n - l + 1, B).
+
+    Many rows per run: rows padded per run, one batched matmul. Few rows per run (padding
+    would more than double the work): one small matmul per run with rows.
+    """
     starts = np.flatnonzero(np.r_[True, runs[1:] != runs[:-1]])  # runs sorted ascending
     sizes = np.diff(np.r_[starts, runs.size])
-    positions = np.arange(runs.size) - np.repeat(starts, sizes)
     k_max = int(sizes.max())
+    if counts_t.shape[0] * k_max <= 2 * runs.size:
+        positions = np.arange(runs.size) - np.repeat(starts, sizes)
 
-    def resample(block_values: FloatArray) -> FloatArray:
-        padded = np.zeros((counts_t.shape[0], k_max, block_values.shape[-1]))
-        padded[runs, positions] = block_values
-        sums: FloatArray = np.matmul(padded, counts_t)[runs, positions]
+        def batched(block_values: FloatArray) -> FloatArray:
+            padded = np.zeros((counts_t.shape[0], k_max, block_values.shape[-1]))
+            padded[runs, positions] = block_values
+            sums: FloatArray = np.matmul(padded, counts_t)[runs, positions]
+            return sums
+
+        return batched
+    spans = [(int(runs[a]), slice(int(a), int(a + k))) for a, k in zip(starts, sizes, strict=True)]
+
+    def run_by_run(block_values: FloatArray) -> FloatArray:
+        sums = np.empty((runs.size, counts_t.shape[-1]))
+        for run, rows in spans:
+            np.matmul(block_values[rows], counts_t[run], out=sums[rows])
         return sums
 
-    return resample
+    return run_by_run
 
 
 def history_grid(min_history: int, window: int, ratio: float = 1.5) -> tuple[int, ...]:
@@ -653,6 +674,12 @@ class SparseWeightEstimator:
             self._low[runs[short], weights[short]] = value - s.half_width
             self._high[runs[short], weights[short]] = value + s.half_width
             self._center[runs[short], weights[short]] = value
+        if s.method == "normal":  # closed form: all history lengths at once, no grid
+            enough = ~short
+            if enough.any():
+                self._normal(runs[enough], weights[enough], slots[enough], filled[enough])
+            self._fresh[runs, weights] = True
+            return
         # only weights bootstrapped before (since < width_refresh) can be re-centred
         recentre = ~short & (self._since[runs, weights] < self._width_refresh)
         full = ~short & ~recentre
@@ -660,6 +687,20 @@ class SparseWeightEstimator:
             if mask.any():
                 update(runs[mask], weights[mask], slots[mask], filled[mask])
         self._fresh[runs, weights] = True
+
+    def _normal(self, runs: IntArray, weights: IntArray, slots: IntArray, filled: IntArray) -> None:
+        """iid normal intervals of whole histories of mixed lengths, in one masked pass."""
+        s = self.settings
+        n = np.minimum(filled, s.window)
+        history = self._history[slots]  # (K, w) ring rows; the unused tail of a row is 0
+        used = np.arange(s.window)[None, :] < n[:, None]  # ring slots written so far
+        mean = history.sum(axis=-1) / n  # unused slots hold 0 until the ring wraps
+        deviations = np.where(used, history - mean[:, None], 0.0)
+        sd = np.sqrt(np.einsum("ij,ij->i", deviations, deviations) / (n - 1))
+        half = NormalDist().inv_cdf(1.0 - s.alpha / 2.0) * sd / np.sqrt(n)
+        self._low[runs, weights] = mean - half
+        self._high[runs, weights] = mean + half
+        self._center[runs, weights] = mean
 
     def _used_lengths(self, filled: IntArray) -> IntArray:
         """The history length bootstrapped: min(changes, w), floored to the grid if any."""

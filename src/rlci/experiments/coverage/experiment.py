@@ -207,7 +207,8 @@ def all_results(data: ExperimentData) -> list[CellResult]:
 
 
 def summary_estimates(results: list[CellResult]) -> dict[str, Estimate]:
-    """``coverage.<process>.<n>.<method>.{coverage,coverage_se,miss_low,miss_high,width}``.
+    """``coverage.<process>.<n>.<method>.{coverage, coverage_se, miss_low, miss_high,
+    width, relative_width}`` and, for estimated targets, ``coverage.<process>.<n>.target_se``.
 
     Fractions carry a normal-approximation 95% Monte Carlo interval (+- 1.96 SE).
     """
@@ -223,6 +224,9 @@ def summary_estimates(results: list[CellResult]) -> dict[str, Estimate]:
                                                  cell.coverage_se, cell.replications)
         summary[f"{key}.width"] = Estimate(cell.width, cell.width, cell.width,
                                            cell.replications)
+        if cell.target_se > 0:
+            summary[f"{NAME}.{cell.process}.{cell.n}.target_se"] = Estimate(
+                cell.target_se, cell.target_se, cell.target_se, cell.replications)
         relative = cell.width / cell.oracle_width if cell.oracle_width > 0 else math.nan
         summary[f"{key}.relative_width"] = Estimate(relative, relative, relative,
                                                     cell.replications)
