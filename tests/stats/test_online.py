@@ -301,3 +301,22 @@ def test_sparse_width_refresh_recentres_between_bootstraps():
             assert ci.high[0] - ci.low[0] != pytest.approx(first.high[0] - first.low[0])
     with pytest.raises(ValueError, match=r"width_refresh must be at least 1; got 0"):
         SparseWeightEstimator(1, 1, width_refresh=0)
+
+
+@pytest.mark.parametrize("method", ["basic", "percentile", "studentized"])
+def test_global_stacked_path_with_reused_plans_matches_bootstrap_interval(method):
+    rng = np.random.default_rng(12)
+    thetas = rng.standard_normal((60, 3, 5))
+    phi = rng.random((3, 8, 5))  # 8 queries per run: the batched-matmul path
+    est = _pushed(
+        GlobalWindowEstimator(3, 5, window=40, method=method, plan_refresh=5, rng=2), thetas
+    )
+    first, second = est.interval(phi), est.interval(phi)
+    gens = _run_generators(2, 3)
+    for r in range(3):
+        q = np.einsum("kd,td->kt", phi[r], thetas[-40:, r])
+        plan = draw_plan(40, 3, 1000, rng=gens[r])
+        expected = bootstrap_interval(q, plan=plan, method=method)
+        np.testing.assert_allclose(first.high[r], expected.high, rtol=1e-10)
+        np.testing.assert_allclose(first.low[r], expected.low, rtol=1e-10)
+    np.testing.assert_array_equal(first.high, second.high)  # the plan is reused

@@ -327,7 +327,9 @@ class SarsaLambda:
             else:
                 # A second estimator needs its own per-run streams: spawn them from each
                 # run's bootstrap generator (deterministic, per run).
-                second = [g.spawn(1)[0] for g in generators] if policy_est else generators
+                second = generators
+                if policy_est is not None:
+                    second = [g.spawn(1)[0] for g in generators]
                 lam_est = self._new_estimator(lam_settings, second, initial_weight)
         return policy_est, lam_est
 

@@ -62,6 +62,8 @@ def _config_line(data: ExperimentData) -> str:
 
 def _section_markdown(section: Section, data: ExperimentData) -> str:
     """One experiment's part of report.md."""
+    experiment = EXPERIMENTS.get(section.experiment)
+    notes = [f"*Notes: {experiment.notes}*", ""] if experiment and experiment.notes else []
     lines = [f"## {section.title}", "",
              f"**Paper's claim.** {section.claim}", "",
              f"**Measured.** {section.measured}", "",
@@ -74,7 +76,7 @@ def _section_markdown(section: Section, data: ExperimentData) -> str:
                   f"{len(data.missing_jobs)} are missing; the numbers use the finished jobs "
                   "only. Rerun the same `rlci run` command to resume.", ""]
     lines += [f"![{name}]({name})\n" for name in section.figures]
-    lines += [section.markdown, ""]
+    lines += [section.markdown, "", *notes]
     return "\n".join(lines)
 
 

@@ -21,7 +21,13 @@ from rlci._rng import as_generator
 from rlci._typing import FloatArray, IntArray, RNGLike
 from rlci.stats._block_length import auto_block_lengths, paper_block_length
 from rlci.stats._plan import ResamplingPlan, draw_plan
-from rlci.stats._quantile import QuantileRule, min_resamples, quantile_rule, select_quantiles
+from rlci.stats._quantile import (
+    QuantileRule,
+    _lerp_float,
+    min_resamples,
+    quantile_rule,
+    select_quantiles,
+)
 
 BootstrapMethod: TypeAlias = Literal["basic", "percentile", "studentized"]
 BlockLength: TypeAlias = "int | Literal['auto'] | None"
@@ -32,6 +38,9 @@ BOOTSTRAP_METHODS: tuple[str, ...] = ("basic", "percentile", "studentized")
 _ROWS_PER_CHUNK = 1024
 """Windows per matmul + selection chunk: few BLAS calls (multi-threaded BLAS pays per call
 under load), and a (chunk, B) block of resample means that stays small (8 MB at B = 1000)."""
+
+_SAFE_MAGNITUDE = 2.0**100
+"""Centred windows with values in (2^-100, 2^100) are resampled unscaled (no overflow)."""
 
 _GATHER_MAX_ROWS = 4
 """Up to this many windows, resample sums are gathered from the plan instead of a matmul."""
@@ -360,14 +369,20 @@ def interval_with_resampler(
     for start in range(0, rows.shape[0], max(step, 1)):
         part = slice(start, start + step)
         centred = rows[part] - mean[part, None]
-        # A power-of-two scale (exact) keeps squares and sums of huge or tiny values finite.
-        _, exponent = np.frexp(np.abs(centred).max(axis=-1, initial=0.0))
-        scale = np.ldexp(1.0, exponent)
-        zeros = np.zeros_like(scale)  # endpoints are computed as offsets from the mean
-        chunk = _Chunk(centred / scale[:, None], zeros, block_length, n_blocks, resample)
-        low_offset, high_offset = endpoints(chunk, rule)
-        low[part] = mean[part] + scale * low_offset
-        high[part] = mean[part] + scale * high_offset
+        peak = np.abs(centred).max(axis=-1, initial=0.0)
+        zeros = np.zeros_like(peak)  # endpoints are computed as offsets from the mean
+        if peak.size and (peak.max() > _SAFE_MAGNITUDE or peak.min() < 1.0 / _SAFE_MAGNITUDE):
+            # A power-of-two scale (exact) keeps squares and sums of huge or tiny values finite.
+            scale = np.ldexp(1.0, np.frexp(peak)[1])
+            chunk = _Chunk(centred / scale[:, None], zeros, block_length, n_blocks, resample)
+            low_offset, high_offset = endpoints(chunk, rule)
+            low[part] = mean[part] + scale * low_offset
+            high[part] = mean[part] + scale * high_offset
+        else:
+            chunk = _Chunk(centred, zeros, block_length, n_blocks, resample)
+            low_offset, high_offset = endpoints(chunk, rule)
+            low[part] = mean[part] + low_offset
+            high[part] = mean[part] + high_offset
     _collapse_constant(rows, mean, low, high)
     return low, high, mean
 
@@ -376,9 +391,45 @@ def _interval_rows(
     rows: FloatArray, plan: ResamplingPlan, rule: QuantileRule, method: str
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """low, high, center of windows (K, n) resampled with one 2-D plan, chunk by chunk."""
+    if rows.shape[0] == 1 and method in _ONE_WINDOW:
+        one = _one_window(rows[0], plan, rule, method)
+        if one is not None:
+            return one
     return interval_with_resampler(
         rows, plan.block_length, plan.n_blocks, plan_resampler(plan), rule, method
     )
+
+
+_ONE_WINDOW = {"basic": -1.0, "percentile": 1.0}
+"""Sign of the resample-mean offsets in the endpoints: basic reflects them, percentile not."""
+
+
+def _one_window(
+    x: FloatArray, plan: ResamplingPlan, rule: QuantileRule, method: str
+) -> tuple[FloatArray, FloatArray, FloatArray] | None:
+    """The lean path of one window for basic and percentile: the same arithmetic as the
+    batch path with fewer, smaller steps (single-window latency). None: take the batch path.
+    """
+    mean = float(x.mean())
+    centred = x - mean
+    peak = float(np.abs(centred).max())
+    if x.min() == x.max() or not 1.0 / _SAFE_MAGNITUDE < peak < _SAFE_MAGNITUDE:
+        return None  # constant or extreme windows: the batch path handles them
+    length = plan.block_length
+    cums = np.cumsum(centred)
+    sums = cums[length - 1 :].copy()
+    sums[1:] -= cums[: cums.size - length]
+    resample_sums = np.take(sums, plan.starts.T).sum(axis=0)
+    lo, hi = rule.lower_index, rule.upper_index
+    part = np.partition(resample_sums, sorted({lo, lo + 1, hi, hi + 1}))
+    scale = 1.0 / (plan.n_blocks * length)
+    t_low = _lerp_float(float(part[lo]), float(part[lo + 1]), rule.lower_weight, 0.0) * scale
+    t_high = _lerp_float(float(part[hi]), float(part[hi + 1]), rule.upper_weight, 0.0) * scale
+    if _ONE_WINDOW[method] < 0.0:  # basic: mean - (T* - mean) quantiles, reflected
+        low, high = mean - t_high, mean - t_low
+    else:
+        low, high = mean + t_low, mean + t_high
+    return np.array([low]), np.array([high]), np.array([mean])
 
 
 def _collapse_constant(

@@ -28,6 +28,7 @@ from rlci._rng import as_seed_sequence
 from rlci._typing import FloatArray, IntArray, RNGLike
 from rlci.stats._block_length import auto_block_lengths, paper_block_length
 from rlci.stats._interval import (
+    _GATHER_MAX_ROWS,
     BOOTSTRAP_METHODS,
     Interval,
     Resampler,
@@ -205,8 +206,8 @@ def _stacked_resampler(counts_t: FloatArray, runs: IntArray) -> Resampler:
     Many rows per run: rows padded per run, one batched matmul. Few rows per run (padding
     would more than double the work): one small matmul per run with rows.
     """
-    starts = np.flatnonzero(np.r_[True, runs[1:] != runs[:-1]])  # runs sorted ascending
-    sizes = np.diff(np.r_[starts, runs.size])
+    starts = np.flatnonzero(np.diff(runs, prepend=-1))  # runs sorted ascending
+    sizes = np.diff(starts, append=runs.size)
     k_max = int(sizes.max())
     if counts_t.shape[0] * k_max <= 2 * runs.size:
         positions = np.arange(runs.size) - np.repeat(starts, sizes)
@@ -218,7 +219,10 @@ def _stacked_resampler(counts_t: FloatArray, runs: IntArray) -> Resampler:
             return sums
 
         return batched
-    spans = [(int(runs[a]), slice(int(a), int(a + k))) for a, k in zip(starts, sizes, strict=True)]
+    spans = [
+        (run, slice(a, a + k))
+        for run, a, k in zip(runs[starts].tolist(), starts.tolist(), sizes.tolist(), strict=True)
+    ]
 
     def run_by_run(block_values: FloatArray) -> FloatArray:
         sums = np.empty((runs.size, counts_t.shape[-1]))
@@ -273,7 +277,9 @@ def _windows_intervals(
         return normal_endpoints(rows, settings.alpha)
     n = rows.shape[-1]
     cached = n == settings.window or settings.history_grid is not None
-    if cached and settings.block_length != "auto":
+    # A plan used once is cheaper gathered than turned into a count matrix for few rows.
+    few_rows = settings.plan_refresh == 1 and rows.shape[0] <= _GATHER_MAX_ROWS * settings.n_runs
+    if cached and settings.block_length != "auto" and not few_rows:
         length = paper_block_length(n) if settings.block_length is None else settings.block_length
         counts = plans.stacked(np.unique(runs), n, int(length), call)
         rule = quantile_rule(settings.n_resamples, settings.alpha)
@@ -764,7 +770,7 @@ def _occurrence_rank(keys: IntArray) -> IntArray:
     """For each entry, how many earlier entries have the same key (0 for the first)."""
     order = np.argsort(keys, kind="stable")
     sorted_keys = keys[order]
-    starts = np.r_[True, sorted_keys[1:] != sorted_keys[:-1]]
+    starts = np.diff(sorted_keys, prepend=sorted_keys[:1] - 1) != 0
     group_start = np.maximum.accumulate(np.where(starts, np.arange(keys.size), 0))
     rank = np.empty_like(order)
     rank[order] = np.arange(keys.size) - group_start

@@ -22,6 +22,7 @@ too few resamples is a ValueError raised by the callers' validators.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -46,6 +47,7 @@ def quantile_position(n_resamples: int, probability: float) -> float:
     return n_resamples * probability + (probability + 1.0) / 3.0
 
 
+@functools.lru_cache(maxsize=64)
 def min_resamples(alpha: float) -> int:
     """The smallest B for which the alpha/2 and 1 - alpha/2 quantiles exist (j >= 1)."""
     beta = alpha / 2.0
@@ -63,6 +65,7 @@ def _index_and_weight(position: float, n_resamples: int) -> tuple[int, float]:
     return j - 1, position - j
 
 
+@functools.lru_cache(maxsize=64)
 def quantile_rule(n_resamples: int, alpha: float) -> QuantileRule:
     """The type-8 rule of Algorithm 1 for the alpha/2 and 1 - alpha/2 quantiles of B values."""
     beta = alpha / 2.0
@@ -71,22 +74,47 @@ def quantile_rule(n_resamples: int, alpha: float) -> QuantileRule:
     return QuantileRule(lower[0], lower[1], upper[0], upper[1])
 
 
-def _lerp(below: FloatArray, above: FloatArray, weight: float) -> FloatArray:
-    """(1 - r) a + r b, exact at r = 0 and r = 1 and NaN-free for infinite a, b."""
+def _lerp(below: FloatArray, above: FloatArray, weight: float, fallback: FloatArray) -> FloatArray:
+    """(1 - r) a + r b, exact at r = 0 and r = 1 and NaN-free for infinite a, b.
+
+    Equal infinities give that infinity; a = -inf next to b = +inf (only possible for
+    degenerate studentized resamples) gives ``fallback``, the wider of the two.
+    """
     if weight == 0.0:
         return below
     if weight == 1.0:
         return above
-    same = below == above  # inf == inf: avoid inf - inf
-    return np.where(same, below, (1.0 - weight) * below + weight * above)
+    with np.errstate(invalid="ignore"):
+        mixed = (1.0 - weight) * below + weight * above
+    return np.where(below == above, below, np.where(np.isnan(mixed), fallback, mixed))
 
 
-def _select_generic(values: FloatArray, rule: QuantileRule) -> tuple[FloatArray, FloatArray]:
-    """Quantiles by one multi-kth partition (used when the two index pairs overlap)."""
-    kth = sorted({rule.lower_index, rule.lower_index + 1, rule.upper_index, rule.upper_index + 1})
-    part = np.partition(values, kth, axis=-1)
-    low = _lerp(part[:, rule.lower_index], part[:, rule.lower_index + 1], rule.lower_weight)
-    high = _lerp(part[:, rule.upper_index], part[:, rule.upper_index + 1], rule.upper_weight)
+def _lerp_float(below: float, above: float, weight: float, fallback: float) -> float:
+    """:func:`_lerp` for Python floats."""
+    if weight == 0.0 or below == above:
+        return below
+    if weight == 1.0:
+        return above
+    mixed = (1.0 - weight) * below + weight * above
+    return fallback if math.isnan(mixed) else mixed
+
+
+_FEW_ROWS = 4
+"""Up to this many rows, rows are partitioned one by one with all four kth at once."""
+
+
+def _select_generic(
+    values: npt.NDArray[np.floating], rule: QuantileRule
+) -> tuple[FloatArray, FloatArray]:
+    """Quantiles by a multi-kth partition of each row (few rows, or overlapping pairs)."""
+    lo, hi = rule.lower_index, rule.upper_index
+    kth = sorted({lo, lo + 1, hi, hi + 1})
+    low, high = np.empty(values.shape[0]), np.empty(values.shape[0])
+    for k, row in enumerate(values):
+        part = np.partition(row, kth)
+        a, b, c, d = (float(part[i]) for i in (lo, lo + 1, hi, hi + 1))
+        low[k] = _lerp_float(a, b, rule.lower_weight, a)
+        high[k] = _lerp_float(c, d, rule.upper_weight, d)
     return low, high
 
 
@@ -102,8 +130,10 @@ def select_quantiles(
     numpy than one partition with four kth values.
     """
     lo, hi = rule.lower_index, rule.upper_index
-    if hi - lo < 2 or hi + 1 >= values.shape[-1]:
-        return _select_generic(values.astype(np.float64), rule)
+    if values.shape[0] <= _FEW_ROWS or hi - lo < 2:
+        # One multi-kth partition per row: fastest for a few rows (numpy's 2-D multi-kth
+        # partition is the slow one), and correct when the index pairs overlap.
+        return _select_generic(values, rule)
     values.partition(hi, axis=-1)
     upper_a = values[:, hi].astype(np.float64)
     upper_b = values[:, hi + 1 :].min(axis=-1).astype(np.float64)
@@ -112,6 +142,6 @@ def select_quantiles(
     lower_b = below[:, lo + 1].astype(np.float64)
     lower_a = below[:, : lo + 1].max(axis=-1).astype(np.float64)
     return (
-        _lerp(lower_a, lower_b, rule.lower_weight),
-        _lerp(upper_a, upper_b, rule.upper_weight),
+        _lerp(lower_a, lower_b, rule.lower_weight, lower_a),
+        _lerp(upper_a, upper_b, rule.upper_weight, upper_b),
     )
