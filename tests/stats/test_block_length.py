@@ -45,3 +45,13 @@ def test_agrees_with_arch_on_most_series(phi):
     same = np.isclose(ours, theirs, rtol=1e-10)
     assert same.mean() >= 0.9
     assert (np.rint(ours) == np.rint(theirs)).mean() >= 0.9
+
+
+def test_optimal_block_length_validates_and_keeps_leading_shape():
+    x = ar1(np.random.default_rng(3), 6, 50, 0.5).reshape(2, 3, 50)
+    assert optimal_block_length(x).shape == (2, 3)
+    assert optimal_block_length(x[0, 0]).shape == ()
+    with pytest.raises(ValueError, match=r"samples must be finite"):
+        optimal_block_length([1.0, np.nan, 2.0])
+    with pytest.raises(ValueError, match=r"at least 2 samples"):
+        optimal_block_length([1.0])

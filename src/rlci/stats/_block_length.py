@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import numpy.typing as npt
 
 from rlci._typing import FloatArray, IntArray
 
@@ -56,7 +57,7 @@ def _flat_top(t: FloatArray) -> FloatArray:
     return np.clip(2.0 * (1.0 - np.abs(t)), 0.0, 1.0)
 
 
-def optimal_block_length(samples: FloatArray) -> FloatArray:
+def _optimal_block_length_rows(samples: FloatArray) -> FloatArray:
     """Politis-White (2004) optimal block length of the circular/moving block bootstrap.
 
     With the Patton-Politis-White (2009) correction, per row of ``samples`` (K, n):
@@ -101,4 +102,26 @@ def optimal_block_length(samples: FloatArray) -> FloatArray:
 def auto_block_lengths(samples: FloatArray) -> IntArray:
     """Integer block lengths from :func:`optimal_block_length`: rounded, clipped to [1, n]."""
     n = samples.shape[-1]
-    return np.clip(np.rint(optimal_block_length(samples)), 1, n).astype(np.intp)
+    return np.clip(np.rint(_optimal_block_length_rows(samples)), 1, n).astype(np.intp)
+
+
+def optimal_block_length(samples: npt.ArrayLike) -> FloatArray:
+    """Politis-White (2004) block length, Patton-Politis-White (2009) corrected, per series.
+
+    Parameters
+    ----------
+    samples : array_like, shape (..., n)
+        Series with time on the last axis; finite, n >= 2.
+
+    Returns
+    -------
+    ndarray of float64, shape samples.shape[:-1]
+        The real-valued b_opt of the circular/moving block bootstrap (see
+        :func:`_optimal_block_length_rows` for the formula and the tuning constants);
+        ``bootstrap_interval(..., block_length="auto")`` uses it rounded, clipped to [1, n].
+    """
+    from rlci.stats._interval import _samples_iv  # validation lives with the intervals
+
+    array = _samples_iv(samples)
+    rows = array.reshape(-1, array.shape[-1])
+    return _optimal_block_length_rows(rows).reshape(array.shape[:-1])
