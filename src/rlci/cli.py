@@ -13,12 +13,15 @@ import math
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
 import numpy as np
 
 from rlci import __version__
 from rlci._typing import FloatArray
+
+if TYPE_CHECKING:
+    from rlci.stats import Interval
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
@@ -73,7 +76,9 @@ def _read_series(path: Path) -> tuple[list[str], list[FloatArray]]:
                     f"{path}:{line_no}: column {name!r} has a non-numeric cell {cell!r}"
                 ) from None
             if not math.isfinite(value):
-                raise UsageError(f"{path}:{line_no}: column {name!r} has a non-finite cell {cell!r}")
+                raise UsageError(
+                    f"{path}:{line_no}: column {name!r} has a non-finite cell {cell!r}"
+                )
             columns[j].append(value)
     return names, [np.asarray(column, dtype=np.float64) for column in columns]
 
@@ -90,24 +95,33 @@ def _block_length_arg(text: str) -> int | str:
     return value
 
 
-def _cmd_interval(args: argparse.Namespace) -> int:
-    from rlci.stats import bootstrap_interval, normal_interval
+def _interval_of(samples: FloatArray, args: argparse.Namespace) -> Interval:
+    """The interval ``args.method`` asks for, over one series."""
+    from rlci import stats
 
+    if args.method in stats.BOOTSTRAP_METHODS:
+        return stats.bootstrap_interval(
+            samples,
+            alpha=args.alpha,
+            block_length=args.block_length,
+            n_resamples=args.resamples,
+            method=args.method,
+            rng=args.seed,
+        )
+    closed_form: dict[str, Callable[..., Interval]] = {
+        "normal": stats.normal_interval,
+        "hac": stats.hac_interval,
+        "fixed_b": stats.fixed_b_interval,
+    }
+    return closed_form[args.method](samples, alpha=args.alpha)
+
+
+def _cmd_interval(args: argparse.Namespace) -> int:
     names, series = _read_series(Path(args.file))
-    results = []
+    results: list[dict[str, Any]] = []
     for name, samples in zip(names, series, strict=True):
         try:
-            if args.method == "normal":
-                interval = normal_interval(samples, alpha=args.alpha)
-            else:
-                interval = bootstrap_interval(
-                    samples,
-                    alpha=args.alpha,
-                    block_length=args.block_length,
-                    n_resamples=args.resamples,
-                    method=args.method,
-                    rng=args.seed,
-                )
+            interval = _interval_of(samples, args)
         except ValueError as err:
             raise UsageError(f"column {name!r}: {err}") from None
         results.append(
@@ -121,14 +135,14 @@ def _cmd_interval(args: argparse.Namespace) -> int:
         )
     if args.json:
         print(json.dumps(results, indent=2))
-    else:
-        width = max(len(r["name"]) for r in results)
-        print(f"{'name':<{width}}  {'n':>6}  {'mean':>12}  {'low':>12}  {'high':>12}")
-        for r in results:
-            print(
-                f"{r['name']:<{width}}  {r['n']:>6d}  {r['mean']:>12.6g}  "
-                f"{r['low']:>12.6g}  {r['high']:>12.6g}"
-            )
+        return EXIT_OK
+    width = max(len(r["name"]) for r in results)
+    print(f"{'name':<{width}}  {'n':>6}  {'mean':>12}  {'low':>12}  {'high':>12}")
+    for r in results:
+        print(
+            f"{r['name']:<{width}}  {r['n']:>6d}  {r['mean']:>12.6g}  "
+            f"{r['low']:>12.6g}  {r['high']:>12.6g}"
+        )
     return EXIT_OK
 
 
@@ -155,9 +169,12 @@ def _add_interval(commands: argparse._SubParsersAction[_Parser]) -> None:
     parser.add_argument("--resamples", type=int, default=1000, metavar="B", help="resamples B")
     parser.add_argument(
         "--method",
-        choices=[*BOOTSTRAP_METHODS, "normal"],
+        choices=[*BOOTSTRAP_METHODS, "normal", "hac", "fixed_b"],
         default="basic",
-        help="interval method (default: basic, the paper's Algorithm 1)",
+        help=(
+            "interval method (default: basic, the paper's Algorithm 1; fixed_b is the "
+            "method rlci recommends for coverage, see the README)"
+        ),
     )
     parser.add_argument("--seed", type=int, default=None, help="seed of the resampling plan")
     parser.add_argument("--json", action="store_true", help="print a JSON list of objects")
