@@ -6,12 +6,16 @@ B = 1000, the paper's basic interval) agents with tile coding (10 tilings of 10 
 4 actions: R * A * T = 1,200 per-weight bound queries per batch step at R = 30), and the
 vector env alone with random actions for reference. Two figures per agent:
 
-- ``recorded``: env steps that enter the runs' records (``TrainResult.total_steps``) per
-  second of ``train``. Runs finish their episodes at different times and a vector env steps
-  all sub-envs together, so finished runs idle while stragglers finish: this figure is
-  what an experiment gets.
-- ``batch``: R x batch steps per second, the cost of one step of all R runs (what the
-  agent's hot path and the estimator cost; equal to ``recorded`` when no run idles).
+- ``recorded``: env steps that enter the runs' records (``TrainResult.total_steps``: steps
+  of runs still collecting episodes) per second of ``train``. Runs finish their episodes at
+  different times and a vector env steps all sub-envs together, so finished runs idle while
+  stragglers finish: this figure is what an experiment gets.
+- ``batch``: R x batch steps per second, the cost of one step of all R runs (equal to
+  ``recorded`` when no run idles); ``active`` is recorded / batch.
+
+The workload is fixed: a fresh agent (seed 0) trains for ``--episodes`` episodes per run in
+one ``train`` call (as an experiment job does), repeated ``--repeats`` times; the best
+(fastest) repeat is printed, so before/after figures compare the same steps.
 
 Figures on a shared machine are pessimistic; run it two or three times and keep the best.
 
@@ -21,7 +25,7 @@ loaded 2-core machine OpenBLAS's thread pool made them 4-15x slower here (bootst
 agent: 452 steps/s with the default threads, 1,839 with one thread, same load). Run with
 ``OPENBLAS_NUM_THREADS=2`` to see the difference.
 
-    python benchmarks/bench_agents.py [--runs 30] [--seconds 20] [--lam 0.9] [--profile]
+    python benchmarks/bench_agents.py [--runs 30] [--episodes 30] [--repeats 3] [--profile]
 """
 
 from __future__ import annotations
@@ -32,6 +36,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse
 import cProfile
+import platform
 import pstats
 import time
 from typing import Any
@@ -62,10 +67,9 @@ def env_only(runs: int, seconds: float) -> float:
     return steps / (time.perf_counter() - start)
 
 
-def agent_rate(policy: Any, runs: int, seconds: float, lam: float, episodes: int) -> tuple[
-        float, float, int, int]:
-    """(recorded steps/s, batch steps/s x R, steps, episodes per run) of ``train``, calling it
-    for ``episodes`` episodes at a time (learning continues) until ``seconds`` have passed."""
+def agent_rate(policy: Any, runs: int, lam: float, episodes: int) -> tuple[float, float, int]:
+    """(recorded steps/s, batch steps/s x R, recorded steps) of one ``train`` call of a fresh
+    agent for ``episodes`` episodes per run."""
     env = make_env(runs)
     batch_steps = [0]
     step = env.step
@@ -77,21 +81,39 @@ def agent_rate(policy: Any, runs: int, seconds: float, lam: float, episodes: int
     env.step = counted_step  # type: ignore[method-assign]
     agent = SarsaLambda.for_env(env, num_tilings=10, tiles_per_dim=10, policy=policy,
                                 alpha=0.5, lam=lam, seed=0)
-    steps, rounds, start = 0, 0, time.perf_counter()
-    while time.perf_counter() - start < seconds:
-        result = train(agent, env, episodes)
-        steps += result.total_steps
-        rounds += 1
+    start = time.perf_counter()
+    result = train(agent, env, episodes)
     elapsed = time.perf_counter() - start
-    return steps / elapsed, batch_steps[0] * runs / elapsed, steps, rounds * episodes
+    return result.total_steps / elapsed, batch_steps[0] * runs / elapsed, result.total_steps
+
+
+def machine() -> str:
+    """CPU model, cores, load, numpy and its BLAS, for the header line."""
+    model = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as info:
+            names = [line.split(":", 1)[1].strip() for line in info
+                     if line.startswith("model name")]
+        model = names[0] if names else model
+    except OSError:
+        pass
+    load = ", ".join(f"{x:.1f}" for x in os.getloadavg()) if hasattr(os, "getloadavg") else "?"
+    blas = "?"
+    try:
+        config = np.show_config(mode="dicts")["Build Dependencies"]["blas"]  # type: ignore[index]
+        blas = f"{config.get('name', '?')} {config.get('version', '')}".strip()
+    except Exception:  # informational only
+        pass
+    return (f"{model}, {os.cpu_count()} cores, load {load}; Python {platform.python_version()}, "
+            f"numpy {np.__version__} ({blas})")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=30, help="R, runs stepped together")
-    parser.add_argument("--seconds", type=float, default=20.0, help="time budget per agent")
+    parser.add_argument("--episodes", type=int, default=30, help="episodes per run")
+    parser.add_argument("--repeats", type=int, default=3, help="repeats (best is printed)")
     parser.add_argument("--lam", type=float, default=0.9, help="fixed lambda of the agents")
-    parser.add_argument("--episodes", type=int, default=5, help="episodes per train() call")
     parser.add_argument("--only", choices=["env", "epsilon", "normal", "bootstrap"],
                         help="run one line only")
     parser.add_argument("--profile", action="store_true", help="cProfile the chosen agent")
@@ -102,11 +124,12 @@ def main() -> None:
         "bootstrap": ("bootstrap-UCB (w=100, B=1000, basic)",
                       BootstrapUCB(window=100, n_resamples=1000)),
     }
+    print(machine())
     print(f"{ENV_ID}, R = {args.runs} runs, 10 tilings x 10x10 tiles, lambda = {args.lam}, "
-          f"{args.seconds:g} s per line, OPENBLAS_NUM_THREADS="
+          f"{args.episodes} episodes per run, best of {args.repeats}, OPENBLAS_NUM_THREADS="
           f"{os.environ['OPENBLAS_NUM_THREADS']}")
     if args.only in (None, "env"):
-        rate = env_only(args.runs, 3.0)
+        rate = max(env_only(args.runs, 2.0) for _ in range(args.repeats))
         print(f"  {'vector env alone, random actions':40s} {rate:>10,.0f} steps/s")
     for key, (label, policy) in policies.items():
         if args.only not in (None, key):
@@ -114,10 +137,10 @@ def main() -> None:
         if args.profile:
             profile = cProfile.Profile()
             profile.enable()
-        rate, batch, steps, episodes = agent_rate(policy, args.runs, args.seconds, args.lam,
-                                                  args.episodes)
-        print(f"  {label:40s} {rate:>10,.0f} steps/s recorded, {batch:>10,.0f} batch "
-              f"({steps:,} steps, {episodes} episodes per run)")
+        rate, batch, steps = max(agent_rate(policy, args.runs, args.lam, args.episodes)
+                                 for _ in range(args.repeats))
+        print(f"  {label:40s} {rate:>10,.0f} steps/s recorded, {batch:>10,.0f} batch, "
+              f"active {rate / batch:.0%} ({steps:,} recorded steps)")
         if args.profile:
             profile.disable()
             pstats.Stats(profile).sort_stats("tottime").print_stats(15)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import json
 
 import pytest
@@ -114,3 +115,34 @@ def test_a_failing_analysis_is_reported_and_does_not_hide_the_others(tmp_path, c
     assert main(["report", "--out", str(tmp_path)]) == 1
     assert "reference: analysis failed: RuntimeError: no figure today" in capsys.readouterr().err
     assert "RuntimeError: no figure today" in (tmp_path / "report.md").read_text()
+
+
+def test_an_experiment_whose_jobs_all_failed_gets_an_inconclusive_section(tmp_path, capsys):
+    args = ["run", *QUICK, "--set", "fail_run=0", "--set", "runs_per_job=6",
+            "--out", str(tmp_path)]
+    assert main(args) == 1
+    assert main(["report", "--out", str(tmp_path)]) == 0
+    report = (tmp_path / "report.md").read_text()
+    assert "| reference |" in report and "**inconclusive**" in report
+    assert "No finished job. Failed or diverged: reference/walk/barrier=3/runs=0-5@" in report
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["reference.verdict"] == "inconclusive"
+
+
+def test_the_progress_bar_is_quiet_off_a_terminal_and_shows_on_one(tmp_path, capsys,
+                                                                   monkeypatch):
+    args = ["run", "reference", "--quick", "--workers", "1", "--out", str(tmp_path)]
+    assert main(args) == 0
+    assert capsys.readouterr().err == ""  # stderr is not a terminal under pytest
+
+    class Terminal(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    terminal = Terminal()
+    monkeypatch.setattr("sys.stderr", terminal)
+    assert main([*args, "--set", "barrier=4"]) == 0
+    assert "reference (2/2 jobs, 0 failed): 100%" in terminal.getvalue()
+    terminal.truncate(0)
+    assert main([*args, "--set", "barrier=6", "--quiet"]) == 0
+    assert terminal.getvalue() == ""

@@ -430,13 +430,32 @@ class SarsaLambda:
         """
         return self._act(self._represent(obs))
 
-    def _act(self, tiles: IntArray) -> IntArray:
-        """Actions from tiles (the training loop's path)."""
-        ucb = self._policy_estimator is not None
-        values = self._ucb_all(tiles) if ucb else self._q_all(tiles)
+    def _act(self, tiles: IntArray, active: BoolArray | None = None) -> IntArray:
+        """Actions from tiles (the training loop's path).
+
+        ``active`` (R,), optional: the runs whose actions matter. The bounds of the other
+        runs (finished runs idling in a vector env) are not computed: their values are 0,
+        as for diverged runs, and every run still consumes its uniforms, so the active
+        runs' actions are those of a call without ``active``.
+        """
+        if self._policy_estimator is None:
+            values = self._q_all(tiles)
+        elif active is not None and isinstance(self._policy_estimator, SparseWeightEstimator):
+            values = self._ucb_rows(tiles, np.flatnonzero(active & ~self.diverged))
+        else:
+            values = self._ucb_all(tiles)
         if self.diverged.any():
             values = np.where(self.diverged[:, None], 0.0, values)
         return select_actions(self.policy, values, self._uniforms.take(self._k))
+
+    def _ucb_rows(self, tiles: IntArray, rows: IntArray) -> FloatArray:
+        """ucb(s, a) (R, A) for the runs ``rows`` only (0 elsewhere), one estimator call."""
+        assert isinstance(self._policy_estimator, SparseWeightEstimator)
+        ucb = np.zeros((self.n_runs, self.n_actions))
+        if rows.size:
+            idx = self._all_actions(tiles[rows])
+            ucb[rows] = self._policy_estimator._upper_unchecked(idx, rows).sum(axis=-1)
+        return ucb
 
     def eligibility_traces(self) -> FloatArray:
         """The current traces as a dense copy (R, A, d) (for inspection and tests)."""

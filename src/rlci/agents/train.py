@@ -353,7 +353,7 @@ def train(
         terminated = np.asarray(terminated, dtype=bool)
         truncated = np.asarray(truncated, dtype=bool)
         tiles_tp1 = agent._encode(obs_tp1)
-        actions_tp1 = agent._act(tiles_tp1)
+        actions_tp1 = agent._act(tiles_tp1, book.running)  # finished runs: no bounds
         learn = book.running & ~resetting
         newly_diverged = agent._update(tiles, actions, reward, tiles_tp1, actions_tp1,
                                        terminated, learn)

@@ -182,23 +182,6 @@ def rl_cost(setting: Setting) -> float:
     return max(costs)
 
 
-QUICK_RESAMPLES = 200
-"""B of the bootstrap settings in the ``--quick`` variants (full variants: 1000)."""
-
-
-def quick_settings(settings: tuple[Setting, ...]) -> tuple[Setting, ...]:
-    """The settings of a ``--quick`` variant: bootstrap ones with B = QUICK_RESAMPLES.
-
-    The bootstrap's cost is nearly proportional to B, and the quick variants exist to
-    check the whole pipeline in minutes. With B = 200 the 2.5% quantile of Algorithm 1
-    still interpolates between the 5th and 6th order statistics of the resample means.
-    Setting ids do not change (B is not a sweep key); the changed B gives the quick jobs
-    their own keys, so quick and full results never mix in one store.
-    """
-    return tuple(s.replace(n_resamples=QUICK_RESAMPLES) if "n_resamples" in dict(s.params)
-                 else s for s in settings)
-
-
 def per_run_last(values: np.ndarray, last: int) -> np.ndarray:
     """The last ``last`` columns of an (R, E) array (all if fewer)."""
     return values[:, -min(last, values.shape[1]):]

@@ -47,7 +47,6 @@ from rlci.experiments._estimates import fraction_estimate, mean_band, mean_estim
 from rlci.experiments._rl import (
     check_agent_setting,
     per_run_last,
-    quick_settings,
     rl_cost,
     train_job,
 )
@@ -290,6 +289,5 @@ EXPLORATION = Experiment(
     check_setting=check_agent_setting,
     cost=rl_cost,
     notes="Best setting per policy: highest mean cumulative reward.",
-).with_quick(runs=6, episodes=60, runs_per_job=6,
-             settings=quick_settings(_settings(SWEEPS)))
+).with_quick(runs=6, episodes=60, runs_per_job=6)
 """The exploration experiment: 13 settings x 30 runs x 200 episodes (quick: 6 x 60)."""

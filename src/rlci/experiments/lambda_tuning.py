@@ -45,7 +45,6 @@ from rlci.experiments import _plotting
 from rlci.experiments._estimates import mean_band, mean_estimate
 from rlci.experiments._rl import (
     check_agent_setting,
-    quick_settings,
     rl_cost,
     train_job,
 )
@@ -231,6 +230,5 @@ LAMBDA = Experiment(
     check_setting=check_agent_setting,
     cost=rl_cost,
     notes="Episodes per run: 50 (the paper does not say).",
-).with_quick(runs=6, episodes=15, runs_per_job=6,
-             settings=quick_settings(_settings()))
+).with_quick(runs=6, episodes=15, runs_per_job=6)
 """The lambda experiment: 13 settings x 30 runs x 50 episodes (quick: 6 x 15)."""

@@ -103,7 +103,10 @@ def write_report(out_dir: str | os.PathLike[str]) -> Report:
         names = [n for n in EXPERIMENTS if n in recorded]
         for name in names:
             data = store.load(name)
-            if data is None or not data.settings:
+            if data is None:
+                continue
+            if not data.settings:
+                analysed.append((_empty_section(EXPERIMENTS[name], data), data))
                 continue
             try:
                 analysed.append((EXPERIMENTS[name].analyse(data, out), data))
@@ -138,6 +141,15 @@ def write_report(out_dir: str | os.PathLike[str]) -> Report:
     seconds = {section.experiment: data.elapsed_seconds for section, data in analysed}
     return Report(report_path, summary_path, tuple(s for s, _ in analysed), figures, seconds,
                   tuple(errors))
+
+
+def _empty_section(experiment: Experiment, data: ExperimentData) -> Section:
+    """The section of an experiment with no finished job: what failed, no numbers."""
+    failed = ", ".join(data.failed_jobs) or "none"
+    return Section(experiment=experiment.name, title=experiment.title, claim=experiment.claim,
+                   verdict="inconclusive", verdict_rule="no verdict: no job finished",
+                   measured="no job finished yet",
+                   markdown=f"No finished job. Failed or diverged: {failed}.")
 
 
 def _failed_section(experiment: Experiment, error: str, trace: str) -> Section:

@@ -119,8 +119,7 @@ def _progress(total: float, desc: str, quiet: bool) -> Any:
 
     disable = quiet or not sys.stderr.isatty()
     return tqdm(total=total, desc=desc, disable=disable, dynamic_ncols=True, file=sys.stderr,
-                bar_format="{desc}: {percentage:3.0f}%|{bar}| {postfix} "
-                           "[{elapsed}<{remaining}]")
+                bar_format="{desc}: {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}]")
 
 
 @dataclass
@@ -195,7 +194,7 @@ def run_experiments(
         try:
             futures: dict[FutureLike, tuple[Job, _Tally]] = {
                 executor.submit(execute_job, job): (job, tally) for job, tally in work}
-            bar.set_postfix_str(f"0/{len(work)} jobs", refresh=False)
+            bar.set_description_str(f"{names} (0/{len(work)} jobs)", refresh=False)
             completed = executor.as_completed(list(futures))
             for n_finished, future in enumerate(completed, start=1):
                 job, tally = futures[future]
@@ -213,8 +212,8 @@ def run_experiments(
                 if tally.pending == 0:
                     _finish(store, tally, clock)
                 failed = sum(len(t.failures) for t in tallies)
-                bar.set_postfix_str(f"{n_finished}/{len(work)} jobs, {failed} failed",
-                                    refresh=False)
+                bar.set_description_str(
+                    f"{names} ({n_finished}/{len(work)} jobs, {failed} failed)", refresh=False)
                 bar.update(tally.experiment.job_weight(job))
         except BaseException:
             abort = getattr(executor, "abort", None)

@@ -37,7 +37,6 @@ from rlci.experiments._estimates import fraction_band, fraction_estimate
 from rlci.experiments._rl import (
     check_agent_setting,
     per_run_last,
-    quick_settings,
     rl_cost,
     train_job,
 )
@@ -226,6 +225,5 @@ TRACKING = Experiment(
     check_setting=check_agent_setting,
     cost=rl_cost,
     notes="Converged: more than half of the last 20 episodes end in the new goal.",
-).with_quick(runs=6, episodes=170, runs_per_job=6,
-             settings=quick_settings(_settings()))
+).with_quick(runs=6, episodes=170, runs_per_job=6)
 """The tracking experiment: 3 settings x 30 runs x 250 episodes (quick: 6 x 170)."""

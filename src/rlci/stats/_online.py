@@ -14,6 +14,7 @@ gives the documented ``unvisited`` interval (possibly infinite), never inf - inf
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 import numbers
 from collections.abc import Sequence
@@ -25,23 +26,25 @@ import numpy as np
 import numpy.typing as npt
 
 from rlci._rng import as_seed_sequence
-from rlci._typing import FloatArray, IntArray, RNGLike
+from rlci._typing import BoolArray, FloatArray, IntArray, RNGLike
 from rlci.stats._block_length import auto_block_lengths, paper_block_length
 from rlci.stats._interval import (
     _GATHER_MAX_ROWS,
+    _SAFE_MAGNITUDE,
     BOOTSTRAP_METHODS,
     Interval,
     Resampler,
     _alpha_iv,
     _as_int,
+    _block_sums,
     _is_int,
     _n_resamples_iv,
     interval_with_plan,
     interval_with_resampler,
     normal_endpoints,
 )
-from rlci.stats._plan import ResamplingPlan, count_matrix, draw_plan
-from rlci.stats._quantile import quantile_rule
+from rlci.stats._plan import ResamplingPlan, draw_plan
+from rlci.stats._quantile import quantile_rule, select_quantiles
 
 EstimatorMethod: TypeAlias = Literal["basic", "percentile", "studentized", "normal"]
 Unvisited: TypeAlias = "float | Literal['inf', 'value']"
@@ -180,11 +183,14 @@ class _PlanCache:
             self._plans[key] = (plan, call)
         return plan
 
-    def stacked(self, runs: IntArray, n: int, block_length: int, call: int) -> FloatArray:
+    def stacked(
+        self, runs: IntArray, n: int, block_length: int, call: int | IntArray
+    ) -> FloatArray:
         """Transposed count matrices (R, n - l + 1, B), rows ``runs`` fresh on call ``call``.
 
-        Stored transposed and contiguous: numpy's batched matmul is several times slower on
-        a transposed view.
+        ``call`` is one call count for all runs, or per-run counts (R,) (the sparse
+        estimator counts the calls that queried each run). Stored transposed and
+        contiguous: numpy's batched matmul is several times slower on a transposed view.
         """
         s = self._settings
         key = (n, block_length)
@@ -192,12 +198,26 @@ class _PlanCache:
             counts = np.zeros((s.n_runs, n - block_length + 1, s.n_resamples))
             self._stacked[key] = (counts, np.full(s.n_runs, -(2**62), dtype=np.int64))
         counts, drawn = self._stacked[key]
-        for run in runs[call - drawn[runs] >= s.plan_refresh]:
+        now = call[runs] if isinstance(call, np.ndarray) else np.full(runs.size, call)
+        due = now - drawn[runs] >= s.plan_refresh
+        for run, at in zip(runs[due].tolist(), now[due].tolist(), strict=True):
             # ascending run order; each draw uses only that run's own stream
             plan = draw_plan(n, block_length, s.n_resamples, rng=self._generators[run])
-            count_matrix(plan.starts, plan.n_starts, out=counts[run].T)
-            drawn[run] = call
+            _transposed_counts(plan, out=counts[run])
+            drawn[run] = at
         return counts
+
+
+def _transposed_counts(plan: ResamplingPlan, *, out: FloatArray) -> None:
+    """The plan's count matrix transposed, (n - l + 1, B), written into contiguous ``out``.
+
+    Counted directly in that layout (index start * B + b): the same integers as
+    ``count_matrix(...).T`` without a strided copy.
+    """
+    b = plan.n_resamples
+    flat = plan.starts.T.astype(np.intp) * b + np.arange(b)  # (M, B)
+    counts = np.bincount(flat.ravel(), minlength=plan.n_starts * b)
+    np.copyto(out, counts.reshape(plan.n_starts, b), casting="unsafe")
 
 
 def _stacked_resampler(counts_t: FloatArray, runs: IntArray) -> Resampler:
@@ -266,7 +286,11 @@ def _run_intervals(
 
 
 def _windows_intervals(
-    rows: FloatArray, runs: IntArray, settings: _Settings, plans: _PlanCache, call: int
+    rows: FloatArray,
+    runs: IntArray,
+    settings: _Settings,
+    plans: _PlanCache,
+    call: int | IntArray,
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """low, high, center of windows (K, n) of one length, row k belonging to run ``runs[k]``.
 
@@ -290,8 +314,10 @@ def _windows_intervals(
     low, high, center = (np.empty(rows.shape[0]) for _ in range(3))
     edges = np.flatnonzero(np.diff(runs)) + 1
     for part in np.split(np.arange(runs.size), edges):
+        run = int(runs[part[0]])
+        run_call = int(call[run]) if isinstance(call, np.ndarray) else call
         low[part], high[part], center[part] = _run_intervals(
-            rows[part], int(runs[part[0]]), settings, plans, call
+            rows[part], run, settings, plans, run_call
         )
     return low, high, center
 
@@ -543,16 +569,24 @@ class SparseWeightEstimator:
             raise ValueError(f"initial must be finite; got {initial!r}")
         self._current = current
         self._slot = np.full(shape, -1, dtype=np.int64)
-        self._history = np.zeros((64, s.window))
-        self._filled = np.zeros(64, dtype=np.int64)
+        # np.zeros maps pages lazily: a generous first capacity costs no memory until used
+        # and saves the early regrowth copies (the pool doubles beyond it).
+        capacity = min(s.n_runs * s.n_weights, max(64, 2**22 // s.window))
+        self._history = np.zeros((capacity, s.window))
+        self._filled = np.zeros(capacity, dtype=np.int64)
+        self._mark = np.zeros(s.n_runs * s.n_weights, dtype=np.intp)  # record's scratch
         self._n_slots = 0
         self._low = np.empty(shape)
         self._high = np.empty(shape)
         self._center = np.empty(shape)
         self._fresh = np.zeros(shape, dtype=np.bool_)
         self._since = np.full(shape, np.iinfo(np.int32).max, dtype=np.int32)  # never bootstrapped
-        self._calls = 0
+        # Query calls per run: a run's plans are refreshed after plan_refresh calls that
+        # queried *that run*, so skipping a finished run (``runs=``) leaves its schedule alone.
+        self._calls = np.zeros(s.n_runs, dtype=np.int64)
+        self._all_runs: IntArray = np.arange(s.n_runs, dtype=np.intp)
         self._plans = _PlanCache(_run_generators(rng, s.n_runs), s)
+        self._fused = _FusedBootstrap.for_settings(s)
 
     # ----------------------------------------------------------------- recording
 
@@ -598,33 +632,45 @@ class SparseWeightEstimator:
         An entry equal to the weight's current value is no change and is skipped. A (run,
         weight) listed more than once is recorded in the given order.
         """
-        runs, weights, vals = self._record_iv(run_idx, weight_idx, values)
-        changed = vals != self._current[runs, weights]
-        runs, weights, vals = runs[changed], weights[changed], vals[changed]
-        if runs.size == 0:
-            return
+        self._record_unchecked(*self._record_iv(run_idx, weight_idx, values))
+
+    def _record_unchecked(self, runs: IntArray, weights: IntArray, vals: FloatArray) -> None:
+        """:meth:`record` for an agent's own valid intp indices and finite values."""
         keys = runs * self.settings.n_weights + weights
-        rank = _occurrence_rank(keys)
-        if not rank.any():
-            self._append(runs, weights, vals)
+        changed = vals != self._current.ravel()[keys]
+        if not changed.all():
+            keys, vals = keys[changed], vals[changed]
+        if keys.size == 0:
             return
+        # Duplicate keys (rare: hashed tiles) are appended in rounds, in the given order.
+        # Detected without sorting: after mark[keys] = position, an entry whose mark is
+        # not its own position shares its key with a later entry.
+        positions = np.arange(keys.size)
+        self._mark[keys] = positions
+        if (self._mark[keys] == positions).all():
+            self._append(keys, vals)
+            return
+        rank = _occurrence_rank(keys)
         for k in range(int(rank.max()) + 1):
             at = rank == k
-            self._append(runs[at], weights[at], vals[at])
+            self._append(keys[at], vals[at])
 
-    def _append(self, runs: IntArray, weights: IntArray, vals: FloatArray) -> None:
-        """Append one value to each (distinct) (run, weight)'s history."""
-        slots = self._slot[runs, weights]
+    def _append(self, keys: IntArray, vals: FloatArray) -> None:
+        """Append one value to each (distinct) flat (run, weight) key's history."""
+        slot_f = self._slot.ravel()
+        slots = slot_f[keys]
         new = slots < 0
         if new.any():
             slots[new] = self._allocate(int(new.sum()))
-            self._slot[runs[new], weights[new]] = slots[new]
-        self._history[slots, self._filled[slots] % self.settings.window] = vals
-        self._filled[slots] += 1
-        self._current[runs, weights] = vals
-        self._fresh[runs, weights] = False
-        since = self._since[runs, weights]
-        self._since[runs, weights] = np.where(since < np.iinfo(np.int32).max, since + 1, since)
+            slot_f[keys[new]] = slots[new]
+        filled = self._filled[slots]
+        self._history[slots, filled % self.settings.window] = vals
+        self._filled[slots] = filled + 1
+        self._current.ravel()[keys] = vals
+        self._fresh.ravel()[keys] = False
+        since_f = self._since.ravel()
+        since = since_f[keys]
+        since_f[keys] = np.where(since < np.iinfo(np.int32).max, since + 1, since)
 
     def _allocate(self, count: int) -> IntArray:
         """``count`` new history rows, growing the pool by doubling."""
@@ -642,32 +688,49 @@ class SparseWeightEstimator:
 
     # ----------------------------------------------------------------- queries
 
-    def _query_iv(self, weight_idx: npt.ArrayLike) -> IntArray:
+    def _query_iv(
+        self, weight_idx: npt.ArrayLike, runs: npt.ArrayLike | None
+    ) -> tuple[IntArray, IntArray]:
         s = self.settings
         idx = np.asarray(weight_idx)
+        if runs is None:
+            rows = self._all_runs
+        else:
+            rows = np.asarray(runs)
+            if rows.ndim != 1 or (rows.size and rows.dtype.kind not in "iu"):
+                raise TypeError(f"runs must be a 1-D integer array; got {runs!r}")
+            if rows.size and (
+                rows.min() < 0 or rows.max() >= s.n_runs or np.any(np.diff(rows) <= 0)
+            ):
+                raise ValueError(
+                    f"runs must be strictly increasing run indices in [0, {s.n_runs}); got {runs!r}"
+                )
+            rows = rows.astype(np.intp, copy=False)
         if idx.dtype.kind not in "iu":
             raise TypeError(f"weight_idx must be an integer array; got dtype {idx.dtype}")
-        if idx.ndim == 0 or idx.shape[0] != s.n_runs:
+        if idx.ndim == 0 or idx.shape[0] != rows.size:
+            name = "n_runs" if runs is None else "len(runs)"
             raise ValueError(
-                f"weight_idx must have shape (n_runs={s.n_runs}, ...); got {idx.shape}"
+                f"weight_idx must have shape ({name}={rows.size}, ...); got {idx.shape}"
             )
         if idx.size and (idx.min() < 0 or idx.max() >= s.n_weights):
             raise ValueError(
                 f"weight_idx must be in [0, {s.n_weights}); got values {idx.min()}..{idx.max()}"
             )
-        return idx.astype(np.intp, copy=False)
+        return idx.astype(np.intp, copy=False), rows
 
-    def _refresh(self, idx: IntArray) -> tuple[IntArray, IntArray]:
-        """Recompute the cached bounds of the dirty queried weights; return flat (run, weight)."""
+    def _refresh(self, idx: IntArray, rows: IntArray) -> IntArray:
+        """Recompute the cached bounds of the dirty queried weights; return the run index
+        of every entry of ``idx`` (row k of ``idx`` belongs to run ``rows[k]``)."""
         s = self.settings
-        self._calls += 1
-        runs: IntArray = np.repeat(np.arange(s.n_runs), idx[0].size if idx.ndim > 1 else 1)
-        runs = runs.reshape(idx.shape)
+        self._calls[rows] += 1
+        per_row = idx[0].size if idx.ndim > 1 else 1
+        runs: IntArray = np.repeat(rows, per_row).reshape(idx.shape)
         stale = ~self._fresh[runs, idx]
         if stale.any():
             keys = np.unique(runs[stale] * s.n_weights + idx[stale])  # sorted: run-major
             self._compute(keys // s.n_weights, keys % s.n_weights)
-        return runs, idx
+        return runs
 
     def _compute(self, runs: IntArray, weights: IntArray) -> None:
         """Bounds of the given distinct (run, weight) pairs into the cache."""
@@ -689,7 +752,8 @@ class SparseWeightEstimator:
         # only weights bootstrapped before (since < width_refresh) can be re-centred
         recentre = ~short & (self._since[runs, weights] < self._width_refresh)
         full = ~short & ~recentre
-        for mask, update in ((recentre, self._recentre), (full, self._bootstrap)):
+        bootstrap = self._bootstrap if self._fused is None else self._bootstrap_fused
+        for mask, update in ((recentre, self._recentre), (full, bootstrap)):
             if mask.any():
                 update(runs[mask], weights[mask], slots[mask], filled[mask])
         self._fresh[runs, weights] = True
@@ -741,6 +805,93 @@ class SparseWeightEstimator:
             self._center[g_runs, g_weights] = center
         self._since[runs, weights] = 0
 
+    def _bootstrap_fused(
+        self, runs: IntArray, weights: IntArray, slots: IntArray, filled: IntArray
+    ) -> None:
+        """:meth:`_bootstrap` for basic/percentile on the grid, with one selection for all.
+
+        The same numbers as :meth:`_bootstrap` (the same windows, plans, products and
+        order statistics; tested bit for bit), with the per-call overhead cut: the groups'
+        resample sums go into one preallocated (K, B) buffer, then one partition, one
+        interpolation and one scatter serve every history length.
+        """
+        fused = self._fused
+        assert fused is not None and self.settings.history_grid is not None
+        s = self.settings
+        grid_index = np.searchsorted(fused.grid, np.minimum(filled, s.window), side="right") - 1
+        order = np.argsort(grid_index, kind="stable")  # groups contiguous, runs ascending
+        sizes = np.bincount(grid_index, minlength=fused.grid.size).tolist()
+        sums = fused.buffer(runs.size)  # row p holds entry order[p]
+        mean = np.empty(runs.size)
+        scale = np.empty(runs.size)
+        constant = np.zeros(runs.size, dtype=np.bool_)
+        first = np.empty(runs.size)
+        done = np.zeros(runs.size, dtype=np.bool_)
+        stop = 0
+        for g, size in enumerate(sizes):
+            if size == 0:
+                continue
+            at = slice(stop, stop + size)
+            stop += size
+            rows = order[at]
+            length = int(fused.grid[g])
+            windows = self._windows(slots[rows], filled[rows], length)
+            g_runs = runs[rows]
+            few_rows = s.plan_refresh == 1 and size <= _GATHER_MAX_ROWS * s.n_runs
+            g_mean = windows.mean(axis=-1)
+            centred = windows - g_mean[:, None]
+            peak = np.abs(centred).max(axis=-1)
+            extreme = (peak > _SAFE_MAGNITUDE) | ((peak < 1.0 / _SAFE_MAGNITUDE) & (peak > 0.0))
+            if few_rows or extreme.any():
+                # the general path (gathered plans, or power-of-two rescaling) for this group
+                low, high, center = _windows_intervals(windows, g_runs, s, self._plans, self._calls)
+                g_weights = weights[rows]
+                self._low[g_runs, g_weights] = low
+                self._high[g_runs, g_weights] = high
+                self._center[g_runs, g_weights] = center
+                done[at] = True
+                continue
+            block = int(fused.block_lengths[g])
+            counts = self._plans.stacked(np.unique(g_runs), length, block, self._calls)
+            _resample_into(_block_sums(centred, block), counts, g_runs, sums[at])
+            mean[at] = g_mean
+            scale[at] = fused.scales[g]
+            constant[at] = (windows == windows[:, :1]).all(axis=-1)
+            first[at] = windows[:, 0]
+        if done.any():
+            fast = np.flatnonzero(~done)
+            order = order[fast]
+            sums, mean, scale = sums[fast], mean[fast], scale[fast]
+            constant, first = constant[fast], first[fast]
+        if order.size:
+            self._fused_endpoints(runs[order], weights[order], sums, mean, scale, constant, first)
+        self._since[runs, weights] = 0
+
+    def _fused_endpoints(
+        self,
+        runs: IntArray,
+        weights: IntArray,
+        sums: FloatArray,
+        mean: FloatArray,
+        scale: FloatArray,
+        constant: BoolArray,
+        first: FloatArray,
+    ) -> None:
+        """Endpoints from the (K, B) centred resample sums: one selection for every row."""
+        t_low, t_high = select_quantiles(
+            sums, quantile_rule(self.settings.n_resamples, self.settings.alpha)
+        )
+        t_low, t_high = t_low * scale, t_high * scale
+        if self.settings.method == "basic":  # mean - (T* - mean) quantiles, reflected
+            low, high = mean - t_high, mean - t_low
+        else:
+            low, high = mean + t_low, mean + t_high
+        if constant.any():  # a constant history: the exact zero-width interval at its value
+            low[constant] = high[constant] = mean[constant] = first[constant]
+        self._low[runs, weights] = low
+        self._high[runs, weights] = high
+        self._center[runs, weights] = mean
+
     def _recentre(
         self, runs: IntArray, weights: IntArray, slots: IntArray, filled: IntArray
     ) -> None:
@@ -755,15 +906,102 @@ class SparseWeightEstimator:
             self._high[g_runs, g_weights] += shift
             self._center[g_runs, g_weights] = center
 
-    def upper(self, weight_idx: npt.ArrayLike) -> FloatArray:
-        """Upper bounds ucb_i of the weights ``weight_idx`` (R, ...), of the same shape."""
-        runs, idx = self._refresh(self._query_iv(weight_idx))
-        return self._high[runs, idx]
+    def upper(self, weight_idx: npt.ArrayLike, *, runs: npt.ArrayLike | None = None) -> FloatArray:
+        """Upper bounds ucb_i of the weights ``weight_idx`` (R, ...), of the same shape.
 
-    def interval(self, weight_idx: npt.ArrayLike) -> Interval:
-        """Intervals of the weights ``weight_idx`` (R, ...), each field of the same shape."""
-        runs, idx = self._refresh(self._query_iv(weight_idx))
-        return Interval(self._low[runs, idx], self._high[runs, idx], self._center[runs, idx])
+        ``runs`` (optional, strictly increasing run indices): query only these runs, with
+        ``weight_idx`` of shape (len(runs), ...); the other runs are left untouched (their
+        plan schedules count only the calls that queried them). An agent passes the runs
+        still learning so that finished runs cost nothing.
+        """
+        idx, rows = self._query_iv(weight_idx, runs)
+        return self._high[self._refresh(idx, rows), idx]
+
+    def interval(self, weight_idx: npt.ArrayLike, *, runs: npt.ArrayLike | None = None) -> Interval:
+        """Intervals of the weights ``weight_idx`` (R, ...), each field of the same shape.
+
+        ``runs`` as in :meth:`upper`.
+        """
+        idx, rows = self._query_iv(weight_idx, runs)
+        run_idx = self._refresh(idx, rows)
+        return Interval(
+            self._low[run_idx, idx], self._high[run_idx, idx], self._center[run_idx, idx]
+        )
+
+    def _upper_unchecked(self, weight_idx: IntArray, runs: IntArray) -> FloatArray:
+        """:meth:`upper` for an agent's own intp indices (validated once, at construction)."""
+        return self._high[self._refresh(weight_idx, runs), weight_idx]
+
+    def _interval_unchecked(self, weight_idx: IntArray, runs: IntArray) -> Interval:
+        """:meth:`interval` for an agent's own intp indices."""
+        run_idx = self._refresh(weight_idx, runs)
+        return Interval(
+            self._low[run_idx, weight_idx],
+            self._high[run_idx, weight_idx],
+            self._center[run_idx, weight_idx],
+        )
+
+
+@dataclass(frozen=True)
+class _FusedBootstrap:
+    """Constants and scratch of the sparse estimator's fused basic/percentile path."""
+
+    grid: IntArray
+    block_lengths: IntArray
+    scales: FloatArray
+    n_resamples: int
+    scratch: list[FloatArray]
+
+    @classmethod
+    def for_settings(cls, s: _Settings) -> _FusedBootstrap | None:
+        """The fused path's constants, or None where the general path is needed."""
+        if s.method not in ("basic", "percentile") or s.block_length == "auto":
+            return None
+        if s.history_grid is None:
+            return None
+        grid = np.asarray(s.history_grid, dtype=np.intp)
+        lengths = np.asarray(
+            [
+                paper_block_length(int(n)) if s.block_length is None else int(s.block_length)
+                for n in grid
+            ],
+            dtype=np.intp,
+        )
+        scales = np.asarray(
+            [
+                1.0 / ((int(n) // int(block)) * int(block))
+                for n, block in zip(grid, lengths, strict=True)
+            ]
+        )
+        return cls(grid, lengths, scales, s.n_resamples, [np.empty((0, s.n_resamples))])
+
+    def buffer(self, rows: int) -> FloatArray:
+        """A (rows, B) scratch buffer, reused across calls (grown by doubling)."""
+        if self.scratch[0].shape[0] < rows:
+            self.scratch[0] = np.empty((max(rows, 2 * self.scratch[0].shape[0]), self.n_resamples))
+        return self.scratch[0][:rows]
+
+
+def _resample_into(
+    block_values: FloatArray, counts_t: FloatArray, runs: IntArray, out: FloatArray
+) -> None:
+    """``out`` = resample sums of row k under run ``runs[k]``'s plan (runs sorted).
+
+    The products of :func:`_stacked_resampler` (the same choice between one padded batched
+    matmul and one matmul per run, so the same numbers), written into ``out``.
+    """
+    if runs.size == 1 or runs[0] == runs[-1]:
+        np.matmul(block_values, counts_t[int(runs[0])], out=out)
+        return
+    edges = np.flatnonzero(runs[1:] != runs[:-1]) + 1
+    bounds = [0, *edges.tolist(), runs.size]
+    k_max = max(b - a for a, b in itertools.pairwise(bounds))
+    if counts_t.shape[0] * k_max <= 2 * runs.size:
+        out[:] = _stacked_resampler(counts_t, runs)(block_values)
+        return
+    run_ids = runs[bounds[:-1]].tolist()
+    for run, (a, b) in zip(run_ids, itertools.pairwise(bounds), strict=True):
+        np.matmul(block_values[a:b], counts_t[run], out=out[a:b])
 
 
 def _occurrence_rank(keys: IntArray) -> IntArray:

@@ -1,0 +1,93 @@
+"""The sparse estimator's fast paths compute the same numbers as its general path."""
+
+import numpy as np
+import pytest
+
+from rlci.stats import SparseWeightEstimator
+
+
+def _estimator(general: bool, **kwargs):
+    est = SparseWeightEstimator(3, 12, window=30, rng=4, **kwargs)
+    if general:
+        est._fused = None  # force the per-length path of _bootstrap
+    return est
+
+
+def _scenario(est, seed):
+    """Mixed history lengths, constant and extreme histories, duplicates; queries per step."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for step in range(60):
+        m = 14
+        runs = rng.integers(0, 3, m)
+        weights = rng.integers(0, 12, m)
+        values = rng.standard_normal(m)
+        values[weights == 0] = 1.5  # weight 0: a constant history
+        values[weights == 1] *= 1e-35  # weight 1: tiny values (rescaled general path)
+        if step % 7 == 0:
+            runs[1], weights[1] = runs[0], weights[0]  # a duplicate key, in order
+        est.record(runs, weights, values)
+        query = rng.integers(0, 12, (3, 2, 4))
+        ci = est.interval(query)
+        out.append((ci.low.copy(), ci.high.copy(), ci.center.copy()))
+    return out
+
+
+@pytest.mark.parametrize("method", ["basic", "percentile"])
+@pytest.mark.parametrize("plan_refresh", [1, 5])
+def test_fused_path_equals_general_path_bit_for_bit(method, plan_refresh):
+    fused = _scenario(_estimator(False, method=method, plan_refresh=plan_refresh), 1)
+    general = _scenario(_estimator(True, method=method, plan_refresh=plan_refresh), 1)
+    for a, b in zip(fused, general, strict=True):
+        for x, y in zip(a, b, strict=True):
+            np.testing.assert_array_equal(x, y)
+    low, high, center = fused[-1]
+    assert np.all(low <= center) and np.all(center <= high)
+
+
+def test_fused_path_is_used_for_the_paper_setting():
+    assert SparseWeightEstimator(1, 4)._fused is not None
+    assert SparseWeightEstimator(1, 4, method="studentized")._fused is None
+    assert SparseWeightEstimator(1, 4, partial="exact")._fused is None
+
+
+def _filled(n_runs, seed=2):
+    est = SparseWeightEstimator(n_runs, 6, window=20, plan_refresh=3, rng=11)
+    rng = np.random.default_rng(seed)
+    for _ in range(40):
+        est.record(np.repeat(np.arange(n_runs), 6), np.tile(np.arange(6), n_runs),
+                   rng.standard_normal(6 * n_runs).round(3))
+    return est, rng
+
+
+def test_a_run_skipped_with_runs_is_as_if_those_calls_never_happened():
+    # Each run's plan schedule counts only the calls that queried it: querying runs 0 and 2
+    # for 10 calls leaves run 1 exactly where a never-queried run 1 is.
+    skipping, rng = _filled(3)
+    queried, _ = _filled(3)
+    query = np.arange(6).reshape(1, 6)
+    for _ in range(10):
+        sub = skipping.upper(np.repeat(query, 2, axis=0), runs=np.array([0, 2]))
+        full = queried.upper(np.repeat(query, 3, axis=0))
+        np.testing.assert_array_equal(sub, full[[0, 2]])
+    values = rng.standard_normal(6)
+    for est in (skipping, queried):
+        est.record(np.ones(6, dtype=int), np.arange(6), values)
+    fresh, _ = _filled(3)
+    fresh.record(np.ones(6, dtype=int), np.arange(6), values)
+    np.testing.assert_array_equal(skipping.upper(query, runs=np.array([1])),
+                                  fresh.upper(query, runs=np.array([1])))
+    interval = skipping.interval(query, runs=np.array([1]))
+    np.testing.assert_array_equal(interval.high, fresh.upper(query, runs=np.array([1])))
+
+
+def test_runs_validation():
+    est = SparseWeightEstimator(3, 6)
+    with pytest.raises(ValueError, match=r"weight_idx must have shape \(len\(runs\)=2, ...\)"):
+        est.upper(np.zeros((3, 2), dtype=int), runs=np.array([0, 1]))
+    with pytest.raises(ValueError, match=r"runs must be strictly increasing"):
+        est.upper(np.zeros((2, 2), dtype=int), runs=np.array([1, 0]))
+    with pytest.raises(ValueError, match=r"runs must be strictly increasing"):
+        est.upper(np.zeros((1, 2), dtype=int), runs=np.array([3]))
+    with pytest.raises(TypeError, match=r"runs must be a 1-D integer array"):
+        est.upper(np.zeros((1, 2), dtype=int), runs=np.array([0.5]))
