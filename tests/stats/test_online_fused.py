@@ -91,3 +91,32 @@ def test_runs_validation():
         est.upper(np.zeros((1, 2), dtype=int), runs=np.array([3]))
     with pytest.raises(TypeError, match=r"runs must be a 1-D integer array"):
         est.upper(np.zeros((1, 2), dtype=int), runs=np.array([0.5]))
+
+
+def test_float32_products_stay_within_1e_5_of_the_spread():
+    rng = np.random.default_rng(3)
+    for scale in (1e-3, 1.0, 1e4):
+        exact, single = (SparseWeightEstimator(3, 20, window=40, rng=8, precision=p)
+                         for p in ("float64", "float32"))
+        for _ in range(60):
+            runs = np.repeat(np.arange(3), 20)
+            keep = rng.random(60) < 0.6
+            values = (rng.standard_normal(60) * 0.2 + 5.0) * scale
+            for est in (exact, single):
+                est.record(runs[keep], np.tile(np.arange(20), 3)[keep], values[keep])
+            query = rng.integers(0, 20, (3, 6))
+            a, b = exact.interval(query), single.interval(query)
+            np.testing.assert_array_equal(a.center, b.center)
+            finite = np.isfinite(a.high)
+            spread = (a.high - a.low)[finite]  # a multiple of max|x - mean| (~4 sd at n >= 10)
+            for x, y in ((a.low, b.low), (a.high, b.high)):
+                assert np.all(np.abs(x[finite] - y[finite]) <= 1e-5 * spread + 1e-12 * scale)
+                np.testing.assert_array_equal(x[~finite], y[~finite])  # unvisited: +-inf
+        assert finite.sum() > 10 and not np.array_equal(a.high, b.high)
+
+
+def test_precision_validation():
+    with pytest.raises(ValueError, match=r"precision must be 'float64' or 'float32'; got 'half'"):
+        SparseWeightEstimator(1, 4, precision="half")
+    with pytest.raises(ValueError, match=r"precision='float32' needs method"):
+        SparseWeightEstimator(1, 4, precision="float32", method="studentized")

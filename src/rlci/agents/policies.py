@@ -162,11 +162,18 @@ class BootstrapUCB(_UCBBase):
         Changes a weight needs before its bound is computed.
     unvisited : "inf", "value" or float >= 0, default "inf"
         The interval half-width of a weight with less history (see the attribute).
+    precision : {"float64", "float32"}, default "float64"
+        Arithmetic of the bootstrap's resampling products (tile coding only; see
+        :class:`rlci.stats.SparseWeightEstimator`): "float32" is faster, its bounds within
+        1e-5 of a weight's history spread of the exact ones, but trajectories are no longer
+        identical to "float64" for the same seed. Needs method "basic" or "percentile"
+        and a fixed block-length rule.
     """
 
     block_length: int | Literal["auto"] | None = None
     n_resamples: int = 1000
     method: BootstrapMethod = "basic"
+    precision: Literal["float64", "float32"] = "float64"
 
     def __post_init__(self) -> None:
         self._check()
@@ -180,6 +187,12 @@ class BootstrapUCB(_UCBBase):
             if int(bl) > self.min_history:
                 raise ValueError(f"block_length must be <= min_history ({self.min_history}: "
                                  f"every bootstrapped history has that many values); got {bl!r}")
+        if self.precision not in ("float64", "float32"):
+            raise ValueError(f"precision must be 'float64' or 'float32'; got {self.precision!r}")
+        if self.precision == "float32" and (self.method == "studentized" or bl == "auto"):
+            raise ValueError(f"precision='float32' needs method 'basic' or 'percentile' and a "
+                             f"fixed block length; got method={self.method!r}, "
+                             f"block_length={bl!r}")
 
 
 @dataclass(frozen=True)

@@ -188,6 +188,8 @@ def _estimator_for(settings: UCBPolicy, n_runs: int, n_weights: int, initial: fl
     if isinstance(settings, BootstrapUCB):
         kwargs.update(block_length=settings.block_length, n_resamples=settings.n_resamples,
                       method=settings.method)
+        if settings.precision != "float64":  # the estimator validates the combination
+            kwargs.update(precision=settings.precision)
     else:
         kwargs.update(method="normal")
     kwargs.update(min_history=settings.min_history, unvisited=settings.unvisited)

@@ -9,13 +9,27 @@
 
 Example
 -------
->>> from rlci.experiments import get_experiment, run_experiment, write_report
->>> experiment = get_experiment("reference").variant(quick=True)
->>> outcome = run_experiment(experiment, "out", executor="serial", quiet=True)  # doctest: +SKIP
->>> write_report("out")  # doctest: +SKIP
+>>> from rlci.experiments import get_experiment, make_executor, run_experiment, write_report
+>>> experiment = get_experiment("exploration").variant(quick=True)
+>>> experiment = experiment.with_overrides({"epsilon": "0.05"}, runs=4)
+>>> executor = make_executor(workers=2)  # or scheduler="tcp://HOST:8786"
+>>> try:
+...     outcome = run_experiment(experiment, "results", executor=executor)  # doctest: +SKIP
+... finally:
+...     executor.shutdown()
+>>> report = write_report("results")  # doctest: +SKIP
 """
 
+from rlci.experiments.executors import (
+    DaskExecutor,
+    ProcessExecutor,
+    SchedulerUnreachable,
+    SerialExecutor,
+    make_executor,
+)
 from rlci.experiments.registry import EXPERIMENTS, get_experiment, reproduced_experiments
+from rlci.experiments.report import Report, write_report
+from rlci.experiments.runner import RunOutcome, run_experiment, run_experiments
 from rlci.experiments.spec import (
     Estimate,
     Experiment,
@@ -30,15 +44,25 @@ from rlci.experiments.spec import (
 
 __all__ = [
     "EXPERIMENTS",
+    "DaskExecutor",
     "Estimate",
     "Experiment",
     "ExperimentData",
     "Job",
     "JobResult",
+    "ProcessExecutor",
+    "Report",
+    "RunOutcome",
+    "SchedulerUnreachable",
     "Section",
+    "SerialExecutor",
     "Setting",
     "SettingData",
     "Trajectory",
     "get_experiment",
+    "make_executor",
     "reproduced_experiments",
+    "run_experiment",
+    "run_experiments",
+    "write_report",
 ]

@@ -10,13 +10,22 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import stats as _sps
 
 from rlci._typing import FloatArray
 from rlci.experiments.spec import Estimate
 
 LEVEL = 0.95
 """Confidence level of every across-run interval in the report."""
+
+_Z = 1.959963984540054
+"""z_{0.975}, the normal quantile of a two-sided 95% interval."""
+
+
+def _t_ppf(q: float, df: int) -> float:
+    """Student-t quantile (scipy imported on first use: the CLI need not load it)."""
+    from scipy import stats
+
+    return float(stats.t.ppf(q, df))
 
 
 def mean_estimate(values: np.ndarray) -> Estimate:
@@ -28,7 +37,7 @@ def mean_estimate(values: np.ndarray) -> Estimate:
     mean = float(x.mean())
     if n == 1:
         return Estimate(mean, math.nan, math.nan, 1)
-    half = float(_sps.t.ppf(0.5 + LEVEL / 2, n - 1) * x.std(ddof=1) / math.sqrt(n))
+    half = float(_t_ppf(0.5 + LEVEL / 2, n - 1) * x.std(ddof=1) / math.sqrt(n))
     return Estimate(mean, mean - half, mean + half, n)
 
 
@@ -44,7 +53,7 @@ def fraction_estimate(successes: np.ndarray) -> Estimate:
 
 def wilson_interval(successes: np.ndarray, n: int) -> tuple[FloatArray, FloatArray]:
     """Wilson score interval for ``successes`` out of ``n``, elementwise."""
-    z = float(_sps.norm.ppf(0.5 + LEVEL / 2))
+    z = _Z
     p = np.asarray(successes, dtype=np.float64) / n
     centre = (p + z * z / (2 * n)) / (1 + z * z / n)
     half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
@@ -61,7 +70,7 @@ def mean_band(per_run: np.ndarray) -> tuple[FloatArray, FloatArray, FloatArray]:
     mean = x.mean(axis=0)
     if n < 2:
         return mean, mean.copy(), mean.copy()
-    half = _sps.t.ppf(0.5 + LEVEL / 2, n - 1) * x.std(axis=0, ddof=1) / math.sqrt(n)
+    half = _t_ppf(0.5 + LEVEL / 2, n - 1) * x.std(axis=0, ddof=1) / math.sqrt(n)
     return mean, mean - half, mean + half
 
 

@@ -1,15 +1,14 @@
-"""Shared figure style: Agg backend, readable fonts, one colour per policy everywhere."""
+"""Shared figure style: Agg backend, readable fonts, one colour per policy everywhere.
+
+matplotlib is imported on first use (the CLI imports the experiment modules to list
+them, and should not pay for matplotlib unless it draws).
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")  # no display; must precede pyplot
-
-import matplotlib.pyplot as plt
 import numpy as np
 
 POLICY_COLOURS = {
@@ -64,9 +63,20 @@ def label(group: str) -> str:
     return POLICY_LABELS.get(group, group)
 
 
+def _pyplot() -> Any:
+    """matplotlib.pyplot on the Agg backend (no display needed)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
 def figure(ncols: int = 1, *, width: float = 6.4, height: float = 4.0) -> tuple[Any, Any]:
     """A new figure with ``ncols`` axes in the report style."""
-    with plt.rc_context(STYLE):  # type: ignore[arg-type]
+    plt = _pyplot()
+    with plt.rc_context(STYLE):
         fig, axes = plt.subplots(1, ncols, figsize=(width * ncols if ncols > 1 else width,
                                                     height), squeeze=False)
     for ax in axes.ravel():
@@ -100,7 +110,8 @@ def room_panel(ax: Any, first: bool) -> None:
 def save(fig: Any, out_dir: Path, name: str) -> str:
     """Save ``fig`` as ``out_dir/name`` (PNG) and close it; returns the file name."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    with plt.rc_context(STYLE):  # type: ignore[arg-type]
+    plt = _pyplot()
+    with plt.rc_context(STYLE):
         fig.savefig(out_dir / name)
     plt.close(fig)
     return name

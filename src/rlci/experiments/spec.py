@@ -394,7 +394,14 @@ class ExperimentData:
 
 @dataclass(frozen=True)
 class Section:
-    """An experiment's part of the report (see the module docstring)."""
+    """An experiment's part of the report (see the module docstring).
+
+    ``claim`` is the paper's claim in one sentence; ``measured`` our figure for it in
+    one line (both go in the report's overview table); ``verdict`` follows from the
+    numbers by ``verdict_rule`` (printed beside it); ``markdown`` is the section body
+    (tables, definitions); ``figures`` the PNG file names written into the output
+    folder; ``summary`` the stable ``summary.json`` keys and their estimates.
+    """
 
     experiment: str
     title: str

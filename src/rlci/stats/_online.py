@@ -165,9 +165,15 @@ class _PlanCache:
     plans are cached, plans for other lengths drawn afresh (one per length would be too many).
     """
 
-    def __init__(self, generators: list[np.random.Generator], settings: _Settings) -> None:
+    def __init__(
+        self,
+        generators: list[np.random.Generator],
+        settings: _Settings,
+        dtype: type[np.floating] = np.float64,
+    ) -> None:
         self._generators = generators
         self._settings = settings
+        self._dtype = dtype  # of the stacked count matrices (small integers: exact in float32)
         self._plans: dict[tuple[int, int], tuple[ResamplingPlan, int]] = {}
         self._stacked: dict[tuple[int, int], tuple[FloatArray, IntArray]] = {}
 
@@ -195,7 +201,7 @@ class _PlanCache:
         s = self._settings
         key = (n, block_length)
         if key not in self._stacked:
-            counts = np.zeros((s.n_runs, n - block_length + 1, s.n_resamples))
+            counts = np.zeros((s.n_runs, n - block_length + 1, s.n_resamples), self._dtype)
             self._stacked[key] = (counts, np.full(s.n_runs, -(2**62), dtype=np.int64))
         counts, drawn = self._stacked[key]
         now = call[runs] if isinstance(call, np.ndarray) else np.full(runs.size, call)
@@ -251,6 +257,23 @@ def _stacked_resampler(counts_t: FloatArray, runs: IntArray) -> Resampler:
         return sums
 
     return run_by_run
+
+
+def _precision_iv(precision: object, s: _Settings) -> type[np.floating]:
+    """The dtype of the resampling products: float64, or float32 where the fused path runs."""
+    if precision == "float64":
+        return np.float64
+    if precision != "float32":
+        raise ValueError(f"precision must be 'float64' or 'float32'; got {precision!r}")
+    fused = s.method in ("basic", "percentile") and s.block_length != "auto"
+    if not fused or s.history_grid is None:
+        raise ValueError(
+            "precision='float32' needs method 'basic' or 'percentile', a fixed block-length "
+            f"rule and partial='grid'; got precision={precision!r} with method={s.method!r}, "
+            f"block_length={s.block_length!r}, partial="
+            f"{'exact' if s.history_grid is None else 'grid'!r}"
+        )
+    return np.float32
 
 
 def history_grid(min_history: int, window: int, ratio: float = 1.5) -> tuple[int, ...]:
@@ -509,6 +532,14 @@ class SparseWeightEstimator:
         moved with its history's mean (``low``, ``high`` and ``center`` shift by the change
         of the mean; the width is kept). Under Sarsa(lambda) every weight with a trace
         changes every step, so a value like 5-10 cuts the query cost several-fold.
+    precision : {"float64", "float32"}
+        Arithmetic of the resampling products (block sums times count matrices) and of the
+        selection. "float64" (default): exact as above. "float32" (basic/percentile on the
+        grid with a fixed block-length rule only): about 1.3-2x faster products and half
+        the count-matrix memory; the windows, their means and the interpolation stay
+        float64, so ``center`` is unchanged and each endpoint moves by at most 1e-5 of the
+        window's spread max|x - mean| (tested), but bounds, and so a UCB agent's
+        trajectories, are no longer bit-identical to "float64".
     rng : None, int, SeedSequence, Generator or sequence of R Generators
         Per-run streams (child r of a seed is the same whatever R is).
 
@@ -520,16 +551,27 @@ class SparseWeightEstimator:
     one batched matmul with each run's own count matrix); clean ones are looked up. A
     recomputed bound uses the plan current at that call and is kept, not recomputed,
     when the plan is refreshed. Cost: about B (w - l + 1) multiply-adds plus a partition
-    of B values per dirty query; clean queries cost a lookup.
+    of B values per dirty query; clean queries cost a lookup. For "basic" and
+    "percentile" on the grid with a fixed block-length rule (the paper's setting), the
+    history lengths share one pass after the products: the resample sums of every length
+    go into one reused (K, B) buffer, then one selection and one scatter serve them all
+    (the same numbers as the per-length path, bit for bit; tested).
+
+    Plan schedule: each run counts the query calls that included it, and its plans are
+    redrawn after ``plan_refresh`` of *its* calls. ``upper(..., runs=...)`` queries a subset
+    of runs (an agent skips runs that have finished their episodes); a skipped run is left
+    exactly as if those calls had not happened.
 
     Memory: histories are stored only for weights that have changed at least once, in a
     pool of float64 rows of length w that grows by doubling (8 w bytes per changed
     weight: 30 runs * 4 actions * ~1000 touched tiles at w = 100 is ~100 MB at worst,
-    against 390 MB for a dense (R, n_weights, w) buffer with n_weights = 16384), plus 41
-    bytes per (run, weight) for the current value, the cached bounds, a change counter
-    and the slot index (20 MB for R = 30, n_weights = 16384), plus the cached count
-    matrices: R B (g - l + 1) float64 per grid length g in use (23 MB for the full window
-    at R = 30, B = 1000, w = 100; about 70 MB with every grid length in use).
+    against 390 MB for a dense (R, n_weights, w) buffer with n_weights = 16384; the first
+    2**22 / w rows, 32 MB, are reserved lazily, so pages cost only once written), plus 49
+    bytes per (run, weight) for the current value, the cached bounds, a change counter,
+    the slot index and a scratch index of ``record`` (24 MB for R = 30, n_weights =
+    16384), plus the cached count matrices: R B (g - l + 1) float64 per grid length g in
+    use (23 MB for the full window at R = 30, B = 1000, w = 100; about 70 MB with every
+    grid length in use).
     """
 
     def __init__(
@@ -548,6 +590,7 @@ class SparseWeightEstimator:
         partial: Literal["grid", "exact"] = "grid",
         plan_refresh: int = 100,
         width_refresh: int = 1,
+        precision: Literal["float64", "float32"] = "float64",
         rng: RunRNGs = None,
     ) -> None:
         settings = _settings_iv(
@@ -559,6 +602,7 @@ class SparseWeightEstimator:
         grid = history_grid(settings.min_history, settings.window) if partial == "grid" else None
         self.settings = dataclasses.replace(settings, history_grid=grid)
         self._width_refresh = _positive_int_iv(width_refresh, "width_refresh")
+        dtype = _precision_iv(precision, self.settings)
         s = self.settings
         shape = (s.n_runs, s.n_weights)
         try:
@@ -585,8 +629,8 @@ class SparseWeightEstimator:
         # queried *that run*, so skipping a finished run (``runs=``) leaves its schedule alone.
         self._calls = np.zeros(s.n_runs, dtype=np.int64)
         self._all_runs: IntArray = np.arange(s.n_runs, dtype=np.intp)
-        self._plans = _PlanCache(_run_generators(rng, s.n_runs), s)
-        self._fused = _FusedBootstrap.for_settings(s)
+        self._plans = _PlanCache(_run_generators(rng, s.n_runs), s, dtype)
+        self._fused = _FusedBootstrap.for_settings(s, dtype)
 
     # ----------------------------------------------------------------- recording
 
@@ -852,8 +896,10 @@ class SparseWeightEstimator:
                 done[at] = True
                 continue
             block = int(fused.block_lengths[g])
-            counts = self._plans.stacked(np.unique(g_runs), length, block, self._calls)
-            _resample_into(_block_sums(centred, block), counts, g_runs, sums[at])
+            present = g_runs[:1] if g_runs[0] == g_runs[-1] else np.unique(g_runs)
+            counts = self._plans.stacked(present, length, block, self._calls)
+            block_sums = _block_sums(centred, block).astype(sums.dtype, copy=False)
+            _resample_into(block_sums, counts, g_runs, sums[at])
             mean[at] = g_mean
             scale[at] = fused.scales[g]
             constant[at] = (windows == windows[:, :1]).all(axis=-1)
@@ -871,7 +917,7 @@ class SparseWeightEstimator:
         self,
         runs: IntArray,
         weights: IntArray,
-        sums: FloatArray,
+        sums: npt.NDArray[np.floating],
         mean: FloatArray,
         scale: FloatArray,
         constant: BoolArray,
@@ -950,10 +996,12 @@ class _FusedBootstrap:
     block_lengths: IntArray
     scales: FloatArray
     n_resamples: int
-    scratch: list[FloatArray]
+    scratch: list[npt.NDArray[np.floating]]
 
     @classmethod
-    def for_settings(cls, s: _Settings) -> _FusedBootstrap | None:
+    def for_settings(
+        cls, s: _Settings, dtype: type[np.floating] = np.float64
+    ) -> _FusedBootstrap | None:
         """The fused path's constants, or None where the general path is needed."""
         if s.method not in ("basic", "percentile") or s.block_length == "auto":
             return None
@@ -973,12 +1021,13 @@ class _FusedBootstrap:
                 for n, block in zip(grid, lengths, strict=True)
             ]
         )
-        return cls(grid, lengths, scales, s.n_resamples, [np.empty((0, s.n_resamples))])
+        return cls(grid, lengths, scales, s.n_resamples, [np.empty((0, s.n_resamples), dtype)])
 
-    def buffer(self, rows: int) -> FloatArray:
+    def buffer(self, rows: int) -> npt.NDArray[np.floating]:
         """A (rows, B) scratch buffer, reused across calls (grown by doubling)."""
         if self.scratch[0].shape[0] < rows:
-            self.scratch[0] = np.empty((max(rows, 2 * self.scratch[0].shape[0]), self.n_resamples))
+            shape = (max(rows, 2 * self.scratch[0].shape[0]), self.n_resamples)
+            self.scratch[0] = np.empty(shape, self.scratch[0].dtype)
         return self.scratch[0][:rows]
 
 
