@@ -114,7 +114,7 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=30, help="episodes per run")
     parser.add_argument("--repeats", type=int, default=3, help="repeats (best is printed)")
     parser.add_argument("--lam", type=float, default=0.9, help="fixed lambda of the agents")
-    parser.add_argument("--only", choices=["env", "epsilon", "normal", "bootstrap"],
+    parser.add_argument("--only", choices=["env", "epsilon", "normal", "bootstrap", "bootstrap32"],
                         help="run one line only")
     parser.add_argument("--profile", action="store_true", help="cProfile the chosen agent")
     args = parser.parse_args()
@@ -123,6 +123,8 @@ def main() -> None:
         "normal": ("normal-UCB (w=100)", NormalUCB(window=100)),
         "bootstrap": ("bootstrap-UCB (w=100, B=1000, basic)",
                       BootstrapUCB(window=100, n_resamples=1000)),
+        "bootstrap32": ("bootstrap-UCB, precision='float32'",
+                        BootstrapUCB(window=100, n_resamples=1000, precision="float32")),
     }
     print(machine())
     print(f"{ENV_ID}, R = {args.runs} runs, 10 tilings x 10x10 tiles, lambda = {args.lam}, "

@@ -7,6 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from rlci.experiments.executors import ProcessExecutor
 from rlci.experiments.exploration import EXPLORATION
 from rlci.experiments.lambda_tuning import LAMBDA
 from rlci.experiments.spec import Experiment, Job
@@ -62,3 +63,21 @@ def test_bad_agent_parameters_are_refused_before_any_job_runs():
         EXPLORATION.with_overrides({"window": "1"})
     with pytest.raises(ValueError, match=r"lam must be in \[0, 1\]; got 2.0"):
         LAMBDA.with_overrides({"lam": "2"})
+
+
+def test_a_bootstrap_ucb_job_is_bitwise_identical_in_this_process_and_in_a_worker():
+    # The runner tests compare executors on a toy experiment; this one sends a real
+    # bootstrap-UCB job (env, tile coder, Sarsa, per-run bootstrap streams) to a spawned
+    # worker, whose BLAS runs one thread where this process may run several.
+    job = _job(EXPLORATION, "exploration/bootstrap_ucb/window=50", (0, 1), 4, n_resamples=100)
+    here = job.fn(job)
+    pool = ProcessExecutor(1)
+    try:
+        there = pool.submit(job.fn, job).result()
+    finally:
+        pool.shutdown()
+    assert set(there.records) == set(here.records)
+    for name in here.records:
+        np.testing.assert_array_equal(there.records[name], here.records[name])
+    assert [t.positions.tobytes() for t in there.trajectories] == [
+        t.positions.tobytes() for t in here.trajectories]

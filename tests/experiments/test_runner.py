@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sqlite3
 
 import pytest
@@ -104,3 +105,17 @@ def test_an_unreachable_scheduler_is_one_clear_error():
     with pytest.raises(SchedulerUnreachable, match=r"cannot reach the Dask scheduler at "
                                                    r"'tcp://127.0.0.1:9' within 0.5 s"):
         DaskExecutor("tcp://127.0.0.1:9", timeout=0.5)
+
+
+def test_pool_workers_run_one_blas_thread_and_the_environment_is_restored(monkeypatch):
+    monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
+    monkeypatch.setenv("OMP_NUM_THREADS", "3")  # a user's own setting is respected
+    pool = ProcessExecutor(1)
+    try:
+        openblas = pool.submit(os.getenv, "OPENBLAS_NUM_THREADS").result()
+        omp = pool.submit(os.getenv, "OMP_NUM_THREADS").result()
+    finally:
+        pool.shutdown()
+    assert (openblas, omp) == ("1", "3")
+    assert "OPENBLAS_NUM_THREADS" not in os.environ
+    assert os.environ["OMP_NUM_THREADS"] == "3"

@@ -164,8 +164,8 @@ class BootstrapUCB(_UCBBase):
         The interval half-width of a weight with less history (see the attribute).
     precision : {"float64", "float32"}, default "float64"
         Arithmetic of the bootstrap's resampling products (tile coding only; see
-        :class:`rlci.stats.SparseWeightEstimator`): "float32" is faster, its bounds within
-        1e-5 of a weight's history spread of the exact ones, but trajectories are no longer
+        :class:`rlci.stats.SparseWeightEstimator`): "float32" is faster, each per-weight
+        bound within 1e-5 of its interval's width of the exact one, but trajectories are no longer
         identical to "float64" for the same seed. Needs method "basic" or "percentile"
         and a fixed block-length rule.
     """

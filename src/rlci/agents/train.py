@@ -19,7 +19,12 @@ Semantics the loop fixes (where Gymnasium leaves a choice):
 - **Finished runs.** A run that has completed its ``n_episodes`` (or diverged) stops learning
   and recording; its sub-env keeps stepping (a vector env steps all sub-envs together) but
   nothing of it reaches the agent's weights or the result. So run ``r``'s records are the same
-  whatever other runs share the batch.
+  whatever other runs share the batch. Its policy bounds are not computed either (its idle
+  actions are random tie-breaks; it still consumes its uniforms in lockstep), so a step
+  costs in proportion to the runs still running. The records of a ``train`` call are the
+  same as when every run's bounds were computed; on a *later* ``train`` call of the same
+  agent, a run that had finished early resumes with its own plan schedule (the estimator
+  counts the calls that queried that run), not one advanced by the idle steps.
 - **Returns** are undiscounted sums of rewards; ``steps`` counts the env steps of the episode.
 - **Seeds.** The env is reset once, at the start, with ``agent.env_seeds()`` (one seed per
   run, from the run's SeedSequence); automatic resets continue each sub-env's own stream.

@@ -112,16 +112,35 @@ def _init_worker(parent_pid: int) -> None:
             os._exit(1)
 
 
+WORKER_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+"""BLAS thread settings that pool workers start with (each set to 1 unless the user set it)."""
+
+
 class ProcessExecutor:
-    """A local process pool of ``n_workers`` processes (default: the number of cores)."""
+    """A local process pool of ``n_workers`` processes (default: the number of cores).
+
+    Workers run one BLAS thread each (as loky does for joblib): with one worker per core,
+    a multi-threaded BLAS only oversubscribes the cores, and the bootstrap's small matrix
+    products were measured 3-10x slower that way on this project's 2-core machine. The
+    variables in :data:`WORKER_THREAD_VARIABLES` that the user has not set are set to 1 in
+    this process's environment while the pool lives (spawned workers inherit it; numpy in
+    this process has already read its own), and restored by :meth:`shutdown`.
+    """
 
     name = "process"
 
     def __init__(self, n_workers: int | None = None) -> None:
         self.n_workers = n_workers or default_workers()
+        self._set_variables = [v for v in WORKER_THREAD_VARIABLES if v not in os.environ]
+        os.environ.update(dict.fromkeys(self._set_variables, "1"))
         self._pool = cf.ProcessPoolExecutor(
             max_workers=self.n_workers, mp_context=multiprocessing.get_context("spawn"),
             initializer=_init_worker, initargs=(os.getpid(),))
+
+    def _restore_environment(self) -> None:
+        for variable in self._set_variables:
+            os.environ.pop(variable, None)
+        self._set_variables = []
 
     def submit(self, fn: Callable[[Any], Any], arg: Any) -> FutureLike:
         """Submit ``fn(arg)`` to the pool."""
@@ -134,6 +153,7 @@ class ProcessExecutor:
     def shutdown(self) -> None:
         """Stop the pool (pending calls are cancelled)."""
         self._pool.shutdown(wait=True, cancel_futures=True)
+        self._restore_environment()
 
     def abort(self) -> None:
         """Stop now: cancel pending calls and terminate the workers (after an interrupt)."""
@@ -142,6 +162,7 @@ class ProcessExecutor:
         for process in list(getattr(self._pool, "_processes", {}).values()):
             process.terminate()
         self._pool.shutdown(wait=True, cancel_futures=True)
+        self._restore_environment()
 
 
 class DaskExecutor:

@@ -538,7 +538,7 @@ class SparseWeightEstimator:
         grid with a fixed block-length rule only): about 1.3-2x faster products and half
         the count-matrix memory; the windows, their means and the interpolation stay
         float64, so ``center`` is unchanged and each endpoint moves by at most 1e-5 of the
-        window's spread max|x - mean| (tested), but bounds, and so a UCB agent's
+        interval's width (tested; about 1e-7 measured), but bounds, and so a UCB agent's
         trajectories, are no longer bit-identical to "float64".
     rng : None, int, SeedSequence, Generator or sequence of R Generators
         Per-run streams (child r of a seed is the same whatever R is).
