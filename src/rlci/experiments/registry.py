@@ -8,7 +8,6 @@ The paper's experiments (``exploration``, ``lambda``, ``tracking``), the coverag
 from __future__ import annotations
 
 import importlib
-import importlib.util
 from collections.abc import Mapping
 from types import MappingProxyType
 
@@ -25,11 +24,9 @@ _MODULES: tuple[tuple[str, str], ...] = (
 
 
 def _load() -> Mapping[str, Experiment]:
-    """Import every experiment module that exists (import errors inside one propagate)."""
+    """Import every experiment module."""
     found: dict[str, Experiment] = {}
     for module_name, attribute in _MODULES:
-        if importlib.util.find_spec(module_name) is None:
-            continue
         experiment = getattr(importlib.import_module(module_name), attribute)
         if not isinstance(experiment, Experiment):
             raise TypeError(f"{module_name}.{attribute} must be an Experiment; "
