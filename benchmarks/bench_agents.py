@@ -1,8 +1,8 @@
 """Environment steps per second of batched Sarsa(lambda) agents on rlci/FlashingGoal-v0.
 
-A script, not a test: it prints one line per agent, for the epsilon-greedy, normal-UCB and
-bootstrap-UCB (w = 100,
-B = 1000, the paper's basic interval) agents with tile coding (10 tilings of 10 x 10 tiles,
+A script, not a test: it prints the machine, then one line per agent, for the epsilon-greedy,
+normal-UCB and bootstrap-UCB (w = 100, B = 1000, the paper's basic interval; also with
+``precision="float32"``) agents with tile coding (10 tilings of 10 x 10 tiles,
 4 actions: R * A * T = 1,200 per-weight bound queries per batch step at R = 30), and the
 vector env alone with random actions for reference. Two figures per agent:
 
@@ -21,9 +21,11 @@ Figures on a shared machine are pessimistic; run it two or three times and keep 
 
 BLAS threads: the script pins OpenBLAS to one thread (``OPENBLAS_NUM_THREADS=1`` unless set)
 before numpy loads. The bootstrap's resampling is many small matrix products, and on a
-loaded 2-core machine OpenBLAS's thread pool made them 4-15x slower here (bootstrap-UCB
-agent: 452 steps/s with the default threads, 1,839 with one thread, same load). Run with
-``OPENBLAS_NUM_THREADS=2`` to see the difference.
+loaded 2-core machine OpenBLAS's thread pool made them several times slower before the
+sparse estimator's fused path (bootstrap-UCB: 452 steps/s with the default threads, 1,839
+with one thread, same load); with it, the two are within the machine's noise (2 threads:
+5,028 recorded steps/s, 1 thread 3,662-5,784 across runs). Run with
+``OPENBLAS_NUM_THREADS=2`` to compare.
 
     python benchmarks/bench_agents.py [--runs 30] [--episodes 30] [--repeats 3] [--profile]
 """

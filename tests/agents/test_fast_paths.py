@@ -38,3 +38,18 @@ def test_skipping_finished_runs_changes_no_record(policy: Any, lam: Any,
     np.testing.assert_array_equal(fast.steps, reference.steps)
     np.testing.assert_array_equal(fast.returns, reference.returns)
     np.testing.assert_array_equal(fast.outcomes, reference.outcomes)
+
+
+def test_float32_precision_reaches_the_estimator_and_is_validated() -> None:
+    env = gym.make_vec("rlci/FlashingGoal-v0", num_envs=2,
+                       vectorization_mode="vector_entry_point")
+    policy = BootstrapUCB(n_resamples=200, precision="float32")
+    agent = SarsaLambda.for_env(env, num_tilings=4, tiles_per_dim=6, policy=policy,
+                                alpha=0.5, lam=0.9, seed=5)
+    assert agent._policy_estimator._fused.scratch[0].dtype == np.float32
+    result = train(agent, env, 2)
+    assert result.steps.shape == (2, 2) and (result.steps > 0).all()
+    with pytest.raises(ValueError, match=r"precision must be 'float64' or 'float32'; got 'x'"):
+        BootstrapUCB(precision="x")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match=r"precision='float32' needs method 'basic'"):
+        BootstrapUCB(method="studentized", precision="float32")

@@ -20,7 +20,7 @@ import numbers
 from collections.abc import Sequence
 from dataclasses import dataclass
 from statistics import NormalDist
-from typing import Literal, TypeAlias
+from typing import Literal, TypeAlias, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -1032,7 +1032,10 @@ class _FusedBootstrap:
 
 
 def _resample_into(
-    block_values: FloatArray, counts_t: FloatArray, runs: IntArray, out: FloatArray
+    block_values: npt.NDArray[np.floating],
+    counts_t: npt.NDArray[np.floating],
+    runs: IntArray,
+    out: npt.NDArray[np.floating],
 ) -> None:
     """``out`` = resample sums of row k under run ``runs[k]``'s plan (runs sorted).
 
@@ -1046,7 +1049,9 @@ def _resample_into(
     bounds = [0, *edges.tolist(), runs.size]
     k_max = max(b - a for a, b in itertools.pairwise(bounds))
     if counts_t.shape[0] * k_max <= 2 * runs.size:
-        out[:] = _stacked_resampler(counts_t, runs)(block_values)
+        # float32 rows (precision="float32") are resampled in float64 here: same counts
+        resample = _stacked_resampler(cast(FloatArray, counts_t), runs)
+        out[:] = resample(cast(FloatArray, block_values))
         return
     run_ids = runs[bounds[:-1]].tolist()
     for run, (a, b) in zip(run_ids, itertools.pairwise(bounds), strict=True):
