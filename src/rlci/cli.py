@@ -1,7 +1,14 @@
 """The ``rlci`` command line: the only module of rlci that reads argv.
 
 Every command is a small function from parsed arguments to an exit status. Bad input of
-any kind ends in one line on stderr and exit status 2, never a traceback.
+any kind ends in one line on stderr and exit status 2, never a traceback: argument
+errors, validators' errors (converted to :class:`UsageError` where the validation
+happens: argument parsing, the experiment lookup, ``--set``, the executor flags, the
+interval command's per-column checks), and errors of the file system or of the results
+database (``OSError``, ``sqlite3.Error``: a folder that cannot be created, a file that
+is not a database, a locked database). Anything else is a bug in rlci: it prints one
+line ``rlci: internal error: <type>: <message>`` and exits with status 1, so it is not
+mistaken for bad input (run ``python -m rlci ...`` under a debugger to see the trace).
 """
 
 from __future__ import annotations
@@ -10,6 +17,7 @@ import argparse
 import csv
 import json
 import math
+import sqlite3
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -84,6 +92,7 @@ def _read_series(path: Path) -> tuple[list[str], list[FloatArray]]:
 
 
 def _block_length_arg(text: str) -> int | str:
+    """``--block-length``: a positive integer or ``auto`` (the range is checked by stats)."""
     if text == "auto":
         return text
     try:
@@ -117,12 +126,13 @@ def _interval_of(samples: FloatArray, args: argparse.Namespace) -> Interval:
 
 
 def _cmd_interval(args: argparse.Namespace) -> int:
+    """``rlci interval``: one interval per CSV column, as a table or JSON."""
     names, series = _read_series(Path(args.file))
     results: list[dict[str, Any]] = []
     for name, samples in zip(names, series, strict=True):
         try:
             interval = _interval_of(samples, args)
-        except ValueError as err:
+        except (ValueError, TypeError) as err:
             raise UsageError(f"column {name!r}: {err}") from None
         results.append(
             {
@@ -147,6 +157,7 @@ def _cmd_interval(args: argparse.Namespace) -> int:
 
 
 def _add_interval(commands: argparse._SubParsersAction[_Parser]) -> None:
+    """Add the ``interval`` sub-command."""
     from rlci.stats import BOOTSTRAP_METHODS
 
     parser = commands.add_parser(
@@ -233,8 +244,8 @@ def _add_execution(parser: _Parser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
-def _unreachable(err: Exception) -> UsageError:
-    """An unreachable scheduler is bad input: one line, exit status 2."""
+def _bad_input(err: Exception) -> UsageError:
+    """A rejected argument or an unreachable scheduler is bad input: one line, exit 2."""
     return UsageError(str(err))
 
 
@@ -245,7 +256,7 @@ def _recorded_args(args: argparse.Namespace) -> list[str]:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     """``rlci run``: see :func:`rlci.experiments.commands.run_command`."""
-    from rlci.experiments.commands import run_command
+    from rlci.experiments.commands import BadInput, run_command
     from rlci.experiments.executors import SchedulerUnreachable
 
     overrides = dict(args.set or [])
@@ -253,11 +264,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
         return run_command(args.experiment, quick=args.quick, runs=args.runs, out=args.out,
                            workers=args.workers, scheduler=args.scheduler, seed=args.seed,
                            overrides=overrides, quiet=args.quiet, argv=_recorded_args(args))
-    except SchedulerUnreachable as err:
-        raise _unreachable(err) from None
+    except (BadInput, SchedulerUnreachable) as err:
+        raise _bad_input(err) from None
 
 
 def _add_run(commands: argparse._SubParsersAction[_Parser]) -> None:
+    """Add the ``run`` sub-command."""
     from rlci.experiments.registry import EXPERIMENTS
 
     parser = commands.add_parser(
@@ -288,6 +300,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 
 def _add_report(commands: argparse._SubParsersAction[_Parser]) -> None:
+    """Add the ``report`` sub-command."""
     parser = commands.add_parser(
         "report",
         help="write DIR/report.md, figures and summary.json from DIR/results.sqlite",
@@ -300,18 +313,19 @@ def _add_report(commands: argparse._SubParsersAction[_Parser]) -> None:
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     """``rlci reproduce``: see :func:`rlci.experiments.commands.reproduce_command`."""
-    from rlci.experiments.commands import reproduce_command
+    from rlci.experiments.commands import BadInput, reproduce_command
     from rlci.experiments.executors import SchedulerUnreachable
 
     try:
         return reproduce_command(quick=args.quick, out=args.out, workers=args.workers,
                                  scheduler=args.scheduler, seed=args.seed, quiet=args.quiet,
                                  argv=_recorded_args(args))
-    except SchedulerUnreachable as err:
-        raise _unreachable(err) from None
+    except (BadInput, SchedulerUnreachable) as err:
+        raise _bad_input(err) from None
 
 
 def _add_reproduce(commands: argparse._SubParsersAction[_Parser]) -> None:
+    """Add the ``reproduce`` sub-command."""
     parser = commands.add_parser(
         "reproduce",
         help="run every experiment of the paper, then write the report",
@@ -358,13 +372,25 @@ def main(argv: Sequence[str] | None = None) -> int:
     except UsageError as err:
         print(f"rlci: error: {err}", file=sys.stderr)
         return EXIT_USAGE
-    except (ValueError, TypeError) as err:
-        print(f"rlci: error: {err}", file=sys.stderr)
+    except (OSError, sqlite3.Error) as err:
+        print(f"rlci: error: {_one_line(err)}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print("rlci: interrupted", file=sys.stderr)
         return 130
+    except Exception as err:  # a bug in rlci, not bad input: one line, exit 1
+        print(f"rlci: internal error: {type(err).__name__}: {_one_line(err)}",
+              file=sys.stderr)
+        return EXIT_FAILURE
     return status
+
+
+def _one_line(err: BaseException) -> str:
+    """The first line of an exception's message (its type name if it has none)."""
+    text = str(err).strip()
+    if isinstance(err, sqlite3.DatabaseError) and not isinstance(err, sqlite3.OperationalError):
+        text = f"{text} (is it an rlci results database?)"
+    return text.splitlines()[0] if text else type(err).__name__
 
 
 def console_main() -> NoReturn:

@@ -138,3 +138,55 @@ def test_tracking_verdict_rule():
     assert tracking_verdict(Estimate(0.7, 0.52, 0.83, 30), Estimate(0.3, 0.17, 0.48, 30)) == (
         "partly")
     assert tracking_verdict(None, Estimate(0.0, 0.0, 0.11, 30)) == "inconclusive"
+
+
+def test_a_diverged_run_does_not_enter_the_exploration_numbers(tmp_path):
+    # Run 9 diverged in the first episode: its placeholder returns (0 per episode) would
+    # raise the mean cumulative reward of a policy whose live runs lose reward.
+    runs, episodes = 10, 30
+    settings = []
+    for setting in EXPLORATION.settings:
+        outcome = np.full((runs, episodes), "timeout")
+        reward = np.full((runs, episodes), -5.0)
+        reward[9] = 0.0
+        outcome[9] = "diverged"
+        data = _setting_data(setting, outcome, reward)
+        settings.append(SettingData(setting, data.records, (), runs - 1, diverged=(9,)))
+    section = EXPLORATION.analyse(_data(EXPLORATION, settings, episodes), tmp_path)
+    reward = section.summary["exploration.bootstrap_ucb.cumulative_reward"]
+    assert (reward.value, reward.n) == (-150.0, 9)
+    assert section.summary["exploration.softmax.flashing_goal_fraction"].n == 9
+
+
+def test_the_tracking_analysis_uses_the_environments_move_episode():
+    from rlci.envs import MovingGoalEnv
+    from rlci.envs.moving_goal import MOVE_AFTER_EPISODES
+    from rlci.experiments import tracking
+
+    assert tracking.MOVE_AFTER == MOVE_AFTER_EPISODES == 150
+    assert MovingGoalEnv().params.move_after_episodes == MOVE_AFTER_EPISODES
+
+
+def test_bands_of_one_run_are_nan_and_of_no_run_raise_no_warning():
+    from rlci.experiments._estimates import fraction_band, mean_band, wilson_interval
+
+    mean, low, high = mean_band(np.array([[1.0, 2.0]]))
+    np.testing.assert_array_equal(mean, [1.0, 2.0])
+    assert np.isnan(low).all() and np.isnan(high).all()
+    for band in (mean_band(np.zeros((0, 3))), fraction_band(np.zeros((0, 3), dtype=bool))):
+        assert all(part.shape == (3,) and np.isnan(part).all() for part in band)
+    low, high = wilson_interval(np.array([0]), 0)
+    assert np.isnan(low).all() and np.isnan(high).all()
+
+
+def test_a_nan_band_is_not_drawn(tmp_path):
+    from rlci.experiments import _plotting
+
+    fig, ax = _plotting.figure(width=3, height=3)
+    x = np.arange(3.0)
+    nan = np.full(3, np.nan)
+    _plotting.band(ax, x, np.ones(3), nan, nan, "softmax")
+    assert len(ax.collections) == 0 and len(ax.lines) == 1
+    _plotting.band(ax, x, np.ones(3), np.zeros(3), np.full(3, 2.0), "softmax")
+    assert len(ax.collections) == 1
+    _plotting.save(fig, tmp_path, "band.png")

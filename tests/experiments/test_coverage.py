@@ -200,3 +200,21 @@ def test_quick_pipeline_runs_and_reports(tmp_path) -> None:  # type: ignore[no-u
     assert "coverage.sarsa.50.mbb_basic.miss_low" in summary
     assert (tmp_path / "coverage.png").stat().st_size > 10_000
     assert "| ar1_0.9 | 50 |" in (tmp_path / "report.md").read_text()
+
+
+def test_tables_and_figure_show_the_window_lengths_that_were_run(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    from rlci.experiments.coverage.experiment import analyse_coverage
+    from rlci.experiments.spec import ExperimentData, SettingData
+
+    overridden = COVERAGE.with_overrides({"n": "200"})
+    settings = []
+    for setting in overridden.settings:
+        records = _records([-1.0] * 4, [1.0] * 4, [0.0, 0.0, 0.0, 2.0])
+        records["center"] = np.array([0.1, -0.2, 0.3, 0.0])
+        settings.append(SettingData(setting, records, (), 4))
+    data = ExperimentData("coverage", overridden.config(), tuple(settings), 1.0)
+    section = analyse_coverage(data, tmp_path)
+    for process in ("ar1_0.3", "drift", "sarsa"):
+        assert section.markdown.count(f"| {process} | 200 |") == 3  # coverage, tails, widths
+    assert "coverage.ar1_0.3.200.normal.coverage" in section.summary
+    assert section.figures == ("coverage.png",)

@@ -124,3 +124,45 @@ def test_estimate_json_turns_non_finite_numbers_into_null():
     assert Estimate(1.0, float("nan"), 2.0, 1).to_json() == {
         "value": 1.0, "low": None, "high": 2.0, "n": 1}
     assert Estimate(0.9, 0.8, 1.0, 1000, se=0.01).to_json()["se"] == 0.01
+
+
+def test_records_with_nan_are_refused_naming_the_column():
+    with pytest.raises(ValueError, match=r"records column 'return' contains NaN at rows \[1\]"):
+        JobResult.from_arrays({"run": [0, 0], "return": [1.0, float("nan")]})
+    ok = JobResult.from_arrays({"run": [0, 0], "return": [1.0, float("inf")]})
+    assert ok.n_rows == 2
+
+
+@pytest.mark.parametrize(
+    ("experiment", "key", "value"),
+    [("exploration", "policy", "greedy"), ("lambda", "lambda_rule", "normal"),
+     ("tracking", "policy", "optimistic"), ("coverage", "process", "drift")],
+)
+def test_a_parameter_that_defines_the_groups_cannot_be_overridden(experiment, key, value):
+    from rlci.experiments.registry import get_experiment
+
+    with pytest.raises(ValueError, match=(
+            rf"'{key}' defines the settings' groups .* cannot be overridden; "
+            rf"got {key}='{value}'")):
+        get_experiment(experiment).with_overrides({key: value})
+
+
+def test_sweep_keys_and_shared_parameters_stay_overridable():
+    from rlci.experiments.registry import get_experiment
+
+    exploration = get_experiment("exploration").with_overrides({"window": "60"})
+    assert {s.id for s in exploration.settings} >= {"exploration/bootstrap_ucb/window=60"}
+    coverage = get_experiment("coverage").with_overrides({"n": "200", "alpha": "0.1"})
+    assert {s.param("n") for s in coverage.settings} == {200}
+
+
+def test_coverage_needs_two_runs_for_its_leave_one_out_target():
+    from rlci.experiments.registry import get_experiment
+
+    coverage = get_experiment("coverage")
+    with pytest.raises(ValueError, match=r"runs must be >= 2 for experiment 'coverage'; got 1"):
+        coverage.with_overrides(runs=1)
+    with pytest.raises(ValueError, match=r"runs must be >= 2 .*got 1"):
+        coverage.variant(quick=True).with_overrides(runs=1)
+    assert coverage.with_overrides(runs=2).runs == 2
+    assert REFERENCE.with_overrides(runs=1).runs == 1

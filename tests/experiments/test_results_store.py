@@ -108,3 +108,48 @@ def test_loading_uses_the_latest_configuration_only(tmp_path):
 def test_open_existing_names_the_missing_database(tmp_path):
     with pytest.raises(FileNotFoundError, match="no results database at"):
         ResultsStore.open_existing(tmp_path / "nothing")
+
+
+def test_a_float_column_comes_back_as_float64_even_with_a_null(tmp_path):
+    job = REFERENCE.variant(quick=True).jobs()[0]
+    result = JobResult.from_arrays({"run": [0, 0, 0], "x": [1.0, 2.0, 3.5]})
+    record = JobRecord(job.key, job.experiment, job.setting, job.runs, job.seed, job.episodes,
+                       "done", 0.0, 0.0, "test", None, result)
+    with ResultsStore.open(tmp_path) as store:
+        store.write_job(record)
+        (job_id,), = store._db.execute("SELECT job_id FROM jobs").fetchall()
+        # A store written before NaN was refused holds NULL where a NaN was.
+        store._db.execute("UPDATE records SET value = NULL WHERE name = 'x' AND row = 1")
+        columns = store.job_records(job_id)
+    assert columns["x"].dtype == np.float64
+    np.testing.assert_array_equal(columns["x"], [1.0, np.nan, 3.5])
+    assert columns["run"].dtype.kind == "i"
+
+
+def test_the_report_warns_when_a_setting_mixes_rlci_versions(tmp_path):
+    from rlci.experiments.report import write_report
+
+    run_experiment(REFERENCE.variant(quick=True), tmp_path, quiet=True)
+    db = sqlite3.connect(tmp_path / "results.sqlite")
+    db.execute("UPDATE jobs SET rlci_version = '0.0.1' WHERE job_id = "
+               "(SELECT MIN(job_id) FROM jobs)")
+    db.commit()
+    db.close()
+    with ResultsStore.open_existing(tmp_path) as store:
+        data = store.load("reference")
+    assert data is not None
+    assert list(data.mixed_versions) == ["reference/walk/barrier=3"]
+    text = write_report(tmp_path).path.read_text()
+    assert "jobs of one setting were computed by different rlci versions" in text
+    assert "0.0.1" in text
+
+
+def test_wall_seconds_counts_overlapping_sessions_once(tmp_path):
+    with ResultsStore.open(tmp_path) as store:
+        db = store._db
+        db.execute("INSERT INTO configs VALUES ('c', 'e', '{}', 'v', 'p', 'n', 0)")
+        for started, finished in ((0.0, 10.0), (5.0, 12.0), (20.0, 21.0)):
+            db.execute("INSERT INTO sessions (config_id, experiment, executor, argv, host, "
+                       "started_at, finished_at) VALUES ('c', 'e', 's', '[]', 'h', ?, ?)",
+                       (started, finished))
+        assert store.wall_seconds() == pytest.approx(13.0)

@@ -81,3 +81,40 @@ def test_a_bootstrap_ucb_job_is_bitwise_identical_in_this_process_and_in_a_worke
         np.testing.assert_array_equal(there.records[name], here.records[name])
     assert [t.positions.tobytes() for t in there.trajectories] == [
         t.positions.tobytes() for t in here.trajectories]
+
+
+def test_a_misspelt_lambda_rule_is_refused():
+    from rlci.experiments._rl import check_agent_setting
+
+    setting = next(s for s in LAMBDA.settings if s.group == "bootstrap")
+    with pytest.raises(ValueError, match=(
+            r"lambda_rule must be one of \['bootstrap', 'fixed', 'normal'\]; got 'bootsrap'")):
+        check_agent_setting(setting.replace(lambda_rule="bootsrap"))
+    check_agent_setting(setting)
+
+
+def test_a_misspelt_policy_is_refused():
+    from rlci.experiments._rl import check_agent_setting
+
+    setting = EXPLORATION.settings[0]
+    with pytest.raises(ValueError, match=r"policy must be one of .*; got 'softmx'"):
+        check_agent_setting(setting.replace(policy="softmx"))
+
+
+def test_diverged_runs_are_stored_without_nan_and_named():
+    # alpha = 1e300 makes the weights overflow in the first episode of every run.
+    job = _job(LAMBDA, "lambda/fixed/lam=0.5", (0, 1), 3, alpha=1e300)
+    result = job.fn(job)
+    assert result.diverged == (0, 1)
+    assert np.isfinite(result.records["return"]).all()
+    assert set(result.records["outcome"]) == {"diverged"}
+
+
+def test_converged_runs_need_more_than_half_of_the_last_episodes():
+    from rlci.experiments._rl import converged_runs
+
+    hits = np.array([[0, 0, 1, 1, 1], [1, 1, 1, 0, 0], [1, 0, 1, 0, 1], [0, 0, 0, 1, 1]],
+                    dtype=bool)
+    np.testing.assert_array_equal(converged_runs(hits, 3), [True, False, True, True])
+    np.testing.assert_array_equal(converged_runs(hits, 4), [True, False, False, False])  # 1/2 is not more
+    np.testing.assert_array_equal(converged_runs(hits, 50), [True, True, True, False])

@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import sqlite3
 
+import numpy as np
 import pytest
 
 from rlci.experiments.executors import (
@@ -119,3 +120,33 @@ def test_pool_workers_run_one_blas_thread_and_the_environment_is_restored(monkey
     assert (openblas, omp) == ("1", "3")
     assert "OPENBLAS_NUM_THREADS" not in os.environ
     assert os.environ["OMP_NUM_THREADS"] == "3"
+
+
+def test_diverged_runs_are_left_out_of_every_number_and_counted_in_the_report(tmp_path):
+    from rlci.experiments.report import write_report
+    from rlci.experiments.store import ResultsStore
+
+    diverging = SMALL.with_overrides({"diverge_run": "5"})
+    run_experiment(diverging, tmp_path, quiet=True)
+    with ResultsStore.open_existing(tmp_path) as store:
+        data = store.load("reference")
+    assert data is not None
+    for setting_data in data.settings:
+        assert setting_data.diverged == (5,)
+        assert setting_data.n_runs == 5  # 6 runs, 1 diverged
+        steps = setting_data.per_run("steps", data.episodes)
+        assert steps.shape == (5, 30)
+        rows = setting_data.column("run") != 5
+        np.testing.assert_array_equal(steps.ravel(), setting_data.column("steps")[rows])
+    assert (data.diverged_runs, data.total_runs) == (2, 12)
+    report = write_report(tmp_path)
+    assert all(e.n == 5 for e in report.sections[0].summary.values())
+    assert "diverged runs excluded (2 of 12)" in report.path.read_text()
+
+
+def test_every_executor_can_be_aborted():
+    SerialExecutor().abort()
+    pool = ProcessExecutor(1)
+    pool.abort()
+    with pytest.raises(RuntimeError):  # the aborted pool accepts no new work
+        pool.submit(abs, -1)

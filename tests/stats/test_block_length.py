@@ -2,8 +2,7 @@ import numpy as np
 import pytest
 from stats_oracles import ar1, politis_white
 
-from rlci.stats import optimal_block_length, paper_block_length
-from rlci.stats._block_length import auto_block_lengths
+from rlci.stats import auto_block_lengths, optimal_block_length, paper_block_length
 
 
 @pytest.mark.parametrize(
@@ -55,3 +54,13 @@ def test_optimal_block_length_validates_and_keeps_leading_shape():
         optimal_block_length([1.0, np.nan, 2.0])
     with pytest.raises(ValueError, match=r"at least 2 samples"):
         optimal_block_length([1.0])
+
+
+def test_auto_block_lengths_round_and_clip_the_optimal_length():
+    x = ar1(np.random.default_rng(4), 12, 60, 0.9).reshape(3, 4, 60)
+    lengths = auto_block_lengths(x)
+    assert lengths.shape == (3, 4) and lengths.dtype == np.intp
+    np.testing.assert_array_equal(lengths, np.clip(np.rint(optimal_block_length(x)), 1, 60))
+    assert auto_block_lengths(x[0, 0]).shape == ()
+    with pytest.raises(ValueError, match=r"samples must be finite"):
+        auto_block_lengths([1.0, np.inf, 2.0])

@@ -145,6 +145,14 @@ def test_fixed_b_limit_matches_kiefer_vogelsang_bunzel() -> None:
         assert fixed_b_critical_value(300, b=b) == pytest.approx(poly, rel=0.015)
 
 
+def test_small_b_on_a_long_window_does_not_overflow() -> None:
+    # 499 eigenvalues with M = 5: Imhof's rho(u) passes 1e308 in the tail of the integral.
+    c = fixed_b_critical_value(600, b=0.01)
+    poly = 1.96 + 2.9694 * 0.01 + 0.4160 * 0.01**2 - 0.5324 * 0.01**3  # Kiefer & Vogelsang
+    assert c == pytest.approx(poly, rel=0.015)
+    assert sps.norm.ppf(0.975) < c < fixed_b_critical_value(600, b=0.02)
+
+
 def test_critical_value_grows_with_b_and_confidence() -> None:
     cvs = [fixed_b_critical_value(200, b=b) for b in (0.05, 0.2, 0.5, 1.0)]
     assert all(a < b for a, b in itertools.pairwise(cvs))

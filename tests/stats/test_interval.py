@@ -10,6 +10,7 @@ from rlci.stats import (
     BOOTSTRAP_METHODS,
     Interval,
     ResamplingPlan,
+    auto_block_lengths,
     bootstrap_interval,
     draw_plan,
     normal_interval,
@@ -163,8 +164,6 @@ def test_auto_groups_windows_by_block_length():
     white = rng.standard_normal((1, 200))
     persistent = np.cumsum(rng.standard_normal((1, 200)), axis=-1)
     windows = np.concatenate([white, persistent])
-    from rlci.stats._block_length import auto_block_lengths
-
     lengths = auto_block_lengths(windows)
     assert lengths[0] < lengths[1]
     ci = bootstrap_interval(windows, block_length="auto", rng=20)
@@ -181,6 +180,15 @@ def test_result_is_a_frozen_float64_dataclass():
     assert float(ci.width) == float(ci.high) - float(ci.low)
     with pytest.raises(AttributeError):
         ci.low = ci.high  # type: ignore[misc]
+
+
+def test_results_and_plans_compare_by_identity_without_raising():
+    # A generated field-wise __eq__ would compare arrays and raise on their truth value.
+    windows = _windows(21, (3, 40))
+    first, second = normal_interval(windows), normal_interval(windows)
+    assert first == first and first != second
+    plan = draw_plan(40, 3, 30, rng=np.random.default_rng(0))
+    assert plan == plan and plan != draw_plan(40, 3, 30, rng=np.random.default_rng(0))
 
 
 def test_studentized_degenerate_resamples_give_infinite_endpoints_not_nan():

@@ -1,3 +1,5 @@
+import inspect
+
 import numpy as np
 import pytest
 
@@ -320,3 +322,15 @@ def test_global_stacked_path_with_reused_plans_matches_bootstrap_interval(method
         np.testing.assert_allclose(first.high[r], expected.high, rtol=1e-10)
         np.testing.assert_allclose(first.low[r], expected.low, rtol=1e-10)
     np.testing.assert_array_equal(first.high, second.high)  # the plan is reused
+
+
+def test_both_estimators_take_the_shared_settings_with_the_same_defaults():
+    # The two signatures repeat the shared settings (each class documents its own
+    # parameters); _settings_iv validates them once. Their defaults must not drift apart.
+    shared = ("window", "alpha", "block_length", "n_resamples", "method", "min_history",
+              "unvisited")  # fmt: skip
+    dense = inspect.signature(GlobalWindowEstimator).parameters
+    sparse = inspect.signature(SparseWeightEstimator).parameters
+    for name in shared:
+        assert dense[name].default == sparse[name].default, name
+        assert dense[name].kind is sparse[name].kind is inspect.Parameter.KEYWORD_ONLY

@@ -51,6 +51,14 @@ def test_min_resamples_for_alpha_005_is_27():
     assert min_resamples(0.05) == 27
 
 
+@pytest.mark.parametrize("alpha", [0.01, 0.05, 0.5])
+def test_rule_refuses_too_few_resamples_instead_of_taking_the_maximum(alpha):
+    # One resample short of min_resamples, j = 0: index j - 1 = -1 would be T_(B).
+    too_few = min_resamples(alpha) - 1
+    with pytest.raises(ValueError, match=rf"n_resamples={too_few}\b.*position"):
+        quantile_rule(too_few, alpha)
+
+
 def test_edge_where_positions_hit_1_and_b_uses_min_and_max():
     # alpha = 0.4, beta = 0.2, B = 3: x(0.2) = 0.6 + 0.4 = 1 and x(0.8) = 2.4 + 0.6 = 3 = B.
     assert min_resamples(0.4) == 3

@@ -14,8 +14,8 @@ the dynamics cannot drift apart between the two forms.
 from __future__ import annotations
 
 import abc
-from collections.abc import Sequence
-from typing import Any, ClassVar, SupportsFloat
+from collections.abc import Callable, Sequence
+from typing import Any, ClassVar, SupportsFloat, TypeVar
 
 import gymnasium as gym
 import numpy as np
@@ -28,6 +28,9 @@ from gymnasium.vector.utils import batch_space
 from rlci._typing import BoolArray, FloatArray, IntArray
 
 UInt8Array = npt.NDArray[np.uint8]
+
+_TaskT = TypeVar("_TaskT", bound="BatchTask")
+_ParamsT = TypeVar("_ParamsT")
 
 
 def draw_uniforms(rng: np.random.Generator, n: int) -> FloatArray:
@@ -147,6 +150,8 @@ class TaskEnv(gym.Env[FloatArray, np.int64]):
         self.action_space = spaces.Discrete(n_actions)
         self.render_mode = render_mode_iv(render_mode, self.metadata["render_modes"])
         self.metadata = {**type(self).metadata, **extra_metadata}
+        self._observation_box = observation_space
+        self._extra_metadata = extra_metadata
         self._n_actions = n_actions
         self._one = np.ones(1, dtype=np.bool_)
         self._needs_reset = True
@@ -270,6 +275,36 @@ class TaskVectorEnv(VectorEnv[FloatArray, IntArray, npt.NDArray[Any]]):
         self._autoreset = np.zeros(num_envs, dtype=np.bool_)
         self._all = np.ones(num_envs, dtype=np.bool_)
         self._needs_reset = True
+
+    def _init_as_copies(
+        self,
+        template: TaskEnv,
+        make_task: Callable[[_ParamsT, int], _TaskT],
+        params: _ParamsT,
+        *,
+        num_envs: object,
+        max_episode_steps: object,
+        render_mode: str | None,
+    ) -> _TaskT:
+        """Initialise as ``num_envs`` copies of the single env ``template``; returns the task.
+
+        The task is ``make_task(params, num_envs)`` with the template's validated
+        ``params``; the observation space, the number of actions and the task metadata
+        are the template's, so the vector form cannot drift from the single one.
+        """
+        n_copies, time_limit = vector_iv(num_envs, max_episode_steps)
+        task = make_task(params, n_copies)
+        TaskVectorEnv.__init__(
+            self,
+            task,
+            num_envs=n_copies,
+            max_episode_steps=time_limit,
+            observation_space=template._observation_box,
+            n_actions=template._n_actions,
+            render_mode=render_mode,
+            extra_metadata=template._extra_metadata,
+        )
+        return task
 
     @property
     def sub_env_rngs(self) -> tuple[np.random.Generator, ...]:

@@ -11,7 +11,7 @@ import numpy.typing as npt
 
 from rlci._typing import BoolArray, FloatArray, IntArray
 from rlci.envs import _navigation as nav
-from rlci.envs._core import BatchTask, TaskEnv, TaskVectorEnv, UInt8Array, vector_iv
+from rlci.envs._core import BatchTask, TaskEnv, TaskVectorEnv, UInt8Array
 from rlci.envs.rendering import trajectory_rgb
 
 GOAL_NAMES: tuple[str, ...] = ("none", "small", "flashing")
@@ -366,18 +366,12 @@ class FlashingGoalVectorEnv(TaskVectorEnv):
         render_mode: str | None = None,
         **constants: Any,
     ) -> None:
-        num_envs, max_episode_steps = vector_iv(num_envs, max_episode_steps)
         template = FlashingGoalEnv(**constants)
         self.params = template.params
-        super().__init__(
-            FlashingGoalTask(self.params, num_envs),
-            num_envs=num_envs,
-            max_episode_steps=max_episode_steps,
-            observation_space=nav.room_space(self.params.room_low, self.params.room_high),
-            n_actions=len(nav.ACTION_NAMES),
-            render_mode=render_mode,
-            extra_metadata=_extra_metadata(self.params),
-        )
+        self._init_as_copies(
+            template, FlashingGoalTask, self.params, num_envs=num_envs,
+            max_episode_steps=max_episode_steps, render_mode=render_mode,
+        )  # fmt: skip
 
     @property
     def layout(self) -> nav.RoomLayout:

@@ -10,7 +10,7 @@ import numpy.typing as npt
 
 from rlci._typing import BoolArray, FloatArray, IntArray
 from rlci.envs import _navigation as nav
-from rlci.envs._core import BatchTask, TaskEnv, TaskVectorEnv, UInt8Array, vector_iv
+from rlci.envs._core import BatchTask, TaskEnv, TaskVectorEnv, UInt8Array
 from rlci.envs.rendering import trajectory_rgb
 
 GOAL_NAMES: tuple[str, ...] = ("none", "old", "new")
@@ -20,6 +20,8 @@ _GOAL_NAMES = np.array(GOAL_NAMES, dtype=object)
 
 MAX_EPISODE_STEPS = 200
 """Registered time limit (``max_episode_steps``) of ``rlci/MovingGoal-v0``."""
+MOVE_AFTER_EPISODES = 150
+"""Default ``move_after_episodes``: the goal moves after this many episodes (section 6.3)."""
 
 
 @dataclass(frozen=True)
@@ -319,7 +321,7 @@ class MovingGoalEnv(TaskEnv):
         step_reward: float = -1.0,
         goal_reward: float = 10.0,
         old_goal_reward: float = 0.0,
-        move_after_episodes: int = 150,
+        move_after_episodes: int = MOVE_AFTER_EPISODES,
         max_move_steps: float = 50.0,
         gamma: float = 1.0,
     ) -> None:
@@ -390,19 +392,12 @@ class MovingGoalVectorEnv(TaskVectorEnv):
         render_mode: str | None = None,
         **constants: Any,
     ) -> None:
-        num_envs, max_episode_steps = vector_iv(num_envs, max_episode_steps)
         template = MovingGoalEnv(**constants)
         self.params = template.params
-        self._batch = MovingGoalTask(self.params, num_envs)
-        super().__init__(
-            self._batch,
-            num_envs=num_envs,
-            max_episode_steps=max_episode_steps,
-            observation_space=nav.room_space(self.params.room_low, self.params.room_high),
-            n_actions=len(nav.ACTION_NAMES),
-            render_mode=render_mode,
-            extra_metadata=_extra_metadata(self.params),
-        )
+        self._batch = self._init_as_copies(
+            template, MovingGoalTask, self.params, num_envs=num_envs,
+            max_episode_steps=max_episode_steps, render_mode=render_mode,
+        )  # fmt: skip
 
     @property
     def episode(self) -> npt.NDArray[np.int64]:

@@ -12,7 +12,7 @@ from gymnasium import spaces
 
 from rlci._typing import BoolArray, FloatArray, IntArray
 from rlci.envs import _navigation as nav
-from rlci.envs._core import BatchTask, TaskEnv, TaskVectorEnv, vector_iv
+from rlci.envs._core import BatchTask, TaskEnv, TaskVectorEnv
 
 MAX_EPISODE_STEPS = 1000
 """Registered time limit (``max_episode_steps``) of ``rlci/PoleBalancing-v0``: 20 s."""
@@ -314,15 +314,9 @@ class PoleBalancingVectorEnv(TaskVectorEnv):
         render_mode: str | None = None,
         **constants: Any,
     ) -> None:
-        num_envs, max_episode_steps = vector_iv(num_envs, max_episode_steps)
         template = PoleBalancingEnv(**constants)
         self.params = template.params
-        super().__init__(
-            PoleBalancingTask(self.params, num_envs),
-            num_envs=num_envs,
-            max_episode_steps=max_episode_steps,
-            observation_space=_observation_space(self.params),
-            n_actions=2,
-            render_mode=render_mode,
-            extra_metadata=_extra_metadata(self.params),
-        )
+        self._init_as_copies(
+            template, PoleBalancingTask, self.params, num_envs=num_envs,
+            max_episode_steps=max_episode_steps, render_mode=render_mode,
+        )  # fmt: skip

@@ -52,7 +52,10 @@ def fraction_estimate(successes: np.ndarray) -> Estimate:
 
 
 def wilson_interval(successes: np.ndarray, n: int) -> tuple[FloatArray, FloatArray]:
-    """Wilson score interval for ``successes`` out of ``n``, elementwise."""
+    """Wilson score interval for ``successes`` out of ``n``, elementwise (NaN if n = 0)."""
+    if n == 0:
+        nan = np.full(np.shape(successes), math.nan)
+        return nan, nan.copy()
     z = _Z
     p = np.asarray(successes, dtype=np.float64) / n
     centre = (p + z * z / (2 * n)) / (1 + z * z / n)
@@ -64,19 +67,30 @@ def wilson_interval(successes: np.ndarray, n: int) -> tuple[FloatArray, FloatArr
 
 
 def mean_band(per_run: np.ndarray) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Mean over runs (axis 0) of an (R, T) array with a Student-t 95% band per column."""
+    """Mean over runs (axis 0) of an (R, T) array with a Student-t 95% band per column.
+
+    With fewer than two runs there is no spread to estimate: the band is NaN (plots draw
+    no band), and with no run the mean is NaN too.
+    """
     x = np.asarray(per_run, dtype=np.float64)
     n = x.shape[0]
+    if n == 0:
+        nan = np.full(x.shape[1:], math.nan)
+        return nan, nan.copy(), nan.copy()
     mean = x.mean(axis=0)
     if n < 2:
-        return mean, mean.copy(), mean.copy()
+        nan = np.full_like(mean, math.nan)
+        return mean, nan, nan.copy()
     half = _t_ppf(0.5 + LEVEL / 2, n - 1) * x.std(axis=0, ddof=1) / math.sqrt(n)
     return mean, mean - half, mean + half
 
 
 def fraction_band(per_run: np.ndarray) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Fraction of runs (axis 0) that are True per column, with a Wilson 95% band."""
+    """Fraction of runs (axis 0) that are True per column, with a Wilson 95% band
+    (all NaN when there is no run)."""
     x = np.asarray(per_run, dtype=bool)
     n = x.shape[0]
     low, high = wilson_interval(x.sum(axis=0), n)
+    if n == 0:
+        return np.full(x.shape[1:], math.nan), low, high
     return x.mean(axis=0), low, high

@@ -93,9 +93,13 @@ def _apply_style(ax: Any) -> None:
 
 def band(ax: Any, x: np.ndarray, mean: np.ndarray, low: np.ndarray, high: np.ndarray,
          group: str, text: str | None = None, **kwargs: Any) -> None:
-    """A mean line with a shaded 95% band in the group's colour."""
+    """A mean line with a shaded 95% band in the group's colour (no band where it is NaN,
+    e.g. from a single run)."""
     ax.plot(x, mean, color=colour(group), label=text or label(group), lw=1.8, **kwargs)
-    ax.fill_between(x, low, high, color=colour(group), alpha=0.15, lw=0)
+    finite = np.isfinite(low) & np.isfinite(high)
+    if finite.any():
+        ax.fill_between(x, np.where(finite, low, 0.0), np.where(finite, high, 0.0),
+                        where=finite, color=colour(group), alpha=0.15, lw=0)
 
 
 def room_panel(ax: Any, first: bool) -> None:

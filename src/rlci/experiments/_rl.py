@@ -48,30 +48,35 @@ def _interval_kwargs(params: Params) -> dict[str, Any]:
 
 
 def _greedy(params: Params) -> Any:
+    """Greedy policy (optimistic initialisation sets ``initial_value`` instead)."""
     from rlci.agents import Greedy
 
     return Greedy()
 
 
 def _epsilon_greedy(params: Params) -> Any:
+    """Epsilon-greedy policy from ``epsilon``."""
     from rlci.agents import EpsilonGreedy
 
     return EpsilonGreedy(epsilon=_f(params, "epsilon", 0.1))
 
 
 def _softmax(params: Params) -> Any:
+    """Softmax (Boltzmann) policy from ``temperature``."""
     from rlci.agents import Softmax
 
     return Softmax(temperature=_f(params, "temperature", 1.0))
 
 
 def _normal_ucb(params: Params) -> Any:
+    """Greedy on the upper normal-interval bound (``window``, ``interval_alpha``)."""
     from rlci.agents import NormalUCB
 
     return NormalUCB(**_interval_kwargs(params))
 
 
 def _bootstrap_ucb(params: Params) -> Any:
+    """Greedy on the upper bootstrap bound (``window``, ``interval_alpha``, ``n_resamples``)."""
     from rlci.agents import BootstrapUCB
 
     return BootstrapUCB(**_interval_kwargs(params), n_resamples=_i(params, "n_resamples", 1000))
@@ -88,15 +93,36 @@ POLICY_BUILDERS: dict[str, Callable[[Params], Any]] = {
 """Policy name -> builder from a setting's parameters."""
 
 
-def _lambda(params: Params) -> Any:
-    """A fixed lambda or a ConfidenceLambda (section 6.2) from ``lambda_rule``."""
-    from rlci.agents import ConfidenceLambda
+def _fixed_lambda(params: Params) -> Any:
+    """The fixed lambda ``lam`` (default 0.9)."""
+    return _f(params, "lam", 0.9)
 
+
+def _confidence_lambda(interval: Callable[[Params], Any]) -> Callable[[Params], Any]:
+    """A builder of a ConfidenceLambda (section 6.2) over the intervals of ``interval``."""
+    def build(params: Params) -> Any:
+        """ConfidenceLambda over the setting's interval policy."""
+        from rlci.agents import ConfidenceLambda
+
+        return ConfidenceLambda(interval=interval(params))
+
+    return build
+
+
+LAMBDA_BUILDERS: dict[str, Callable[[Params], Any]] = {
+    "fixed": _fixed_lambda,
+    "bootstrap": _confidence_lambda(_bootstrap_ucb),
+    "normal": _confidence_lambda(_normal_ucb),
+}
+"""Lambda rule name -> builder of the agent's ``lam`` argument."""
+
+
+def _lambda(params: Params) -> Any:
+    """A fixed lambda or a ConfidenceLambda from ``lambda_rule`` (ValueError if unknown)."""
     rule = params.get("lambda_rule", "fixed")
-    if rule == "fixed":
-        return _f(params, "lam", 0.9)
-    interval = _bootstrap_ucb(params) if rule == "bootstrap" else _normal_ucb(params)
-    return ConfidenceLambda(interval=interval)
+    if not isinstance(rule, str) or rule not in LAMBDA_BUILDERS:
+        raise ValueError(f"lambda_rule must be one of {sorted(LAMBDA_BUILDERS)}; got {rule!r}")
+    return LAMBDA_BUILDERS[rule](params)
 
 
 def build_agent(env: Any, job: Job) -> Any:
@@ -139,10 +165,17 @@ def train_job(job: Job, env_id: str, *, record_episodes: tuple[int, ...] = ()) -
         for t in result.trajectories if int(t.run) == first)
     diverged = tuple(int(r) for r, d in zip(result.run_ids, result.diverged, strict=True) if d)
     records = result.records()
+    run = records["run"].astype(np.int64)
+    # A diverged run's episodes after the divergence were never run (train gives 0 steps
+    # and NaN return). SQLite would store NaN as NULL, so those returns become 0; the run
+    # is named in ``diverged`` and every analysis leaves it out (SettingData.per_run).
+    # A NaN anywhere else is a bug and JobResult.from_arrays refuses it.
+    placeholder = np.isin(run, np.asarray(diverged, dtype=np.int64)) & np.isnan(
+        records["return"])
+    returns = np.where(placeholder, 0.0, records["return"])
     return JobResult.from_arrays(
-        {"run": records["run"].astype(np.int64), "episode": records["episode"].astype(np.int64),
-         "steps": records["steps"], "return": np.nan_to_num(records["return"], nan=0.0),
-         "outcome": records["outcome"]},
+        {"run": run, "episode": records["episode"].astype(np.int64),
+         "steps": records["steps"], "return": returns, "outcome": records["outcome"]},
         trajectories, diverged)
 
 
@@ -185,3 +218,9 @@ def rl_cost(setting: Setting) -> float:
 def per_run_last(values: np.ndarray, last: int) -> np.ndarray:
     """The last ``last`` columns of an (R, E) array (all if fewer)."""
     return values[:, -min(last, values.shape[1]):]
+
+
+def converged_runs(hits: np.ndarray, last: int) -> np.ndarray:
+    """Runs (rows of the (R, E) bool array ``hits``) whose last ``last`` episodes are
+    mostly (more than half) hits: the one "converged" rule of exploration and tracking."""
+    return np.asarray(per_run_last(np.asarray(hits, dtype=bool), last).mean(axis=1) > 0.5)

@@ -2,9 +2,11 @@
 
 Each function takes plain values, does the work, prints a short summary to ``stdout``
 and failures to ``stderr``, and returns the exit status: 0 when every job is done, 1
-when a job failed or diverged (the failures are named). Bad input raises ValueError
-(unknown experiment, bad ``--set``) or :class:`SchedulerUnreachable`; the CLI turns
-those into one line and exit status 2.
+when a job failed or diverged (the failures are named). Bad input raises
+:class:`BadInput` (unknown experiment, bad ``--runs``/``--seed``/``--set``/``--workers``)
+or :class:`SchedulerUnreachable`; the CLI turns those into one line and exit status 2.
+Only the validation steps convert their ValueError/TypeError into BadInput, so a bug
+raising ValueError while running or reporting is not mistaken for bad input.
 """
 
 from __future__ import annotations
@@ -12,8 +14,9 @@ from __future__ import annotations
 import os
 import sys
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
+from typing import TypeVar
 
 from rlci.experiments.executors import Executor, make_executor
 from rlci.experiments.registry import get_experiment, reproduced_experiments
@@ -21,11 +24,25 @@ from rlci.experiments.runner import RunOutcome, run_experiment, run_experiments
 from rlci.experiments.spec import Experiment
 from rlci.experiments.store import db_path
 
+T = TypeVar("T")
+
 DEFAULT_OUT = "rlci-results"
 """Default output folder of every command."""
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
+
+
+class BadInput(ValueError):
+    """A command's arguments were rejected by a validator (the message says which)."""
+
+
+def _validated(make: Callable[[], T]) -> T:
+    """``make()``, with its ValueError/TypeError (a validator's) re-raised as BadInput."""
+    try:
+        return make()
+    except (ValueError, TypeError) as err:
+        raise BadInput(str(err)) from None
 
 
 def _print_outcome(outcome: RunOutcome, out_dir: str | os.PathLike[str]) -> None:
@@ -39,7 +56,13 @@ def _print_outcome(outcome: RunOutcome, out_dir: str | os.PathLike[str]) -> None
 
 def _run_iv(name: str, quick: bool, runs: int | None, seed: int | None,
             overrides: Mapping[str, str]) -> Experiment:
-    """The experiment variant to run, with flags and ``--set`` applied (ValueError if bad)."""
+    """The experiment variant to run, with flags and ``--set`` applied (BadInput if bad)."""
+    return _validated(lambda: _run_experiment_iv(name, quick, runs, seed, overrides))
+
+
+def _run_experiment_iv(name: str, quick: bool, runs: int | None, seed: int | None,
+                       overrides: Mapping[str, str]) -> Experiment:
+    """:func:`_run_iv` without the conversion of its errors."""
     if runs is not None and runs < 1:
         raise ValueError(f"--runs must be a positive integer; got {runs!r}")
     if seed is not None and seed < 0:
@@ -65,7 +88,7 @@ def run_command(
 ) -> int:
     """``rlci run``: run (or resume) one experiment into ``out/results.sqlite``."""
     experiment = _run_iv(name, quick, runs, seed, overrides or {})
-    executor = make_executor(workers=workers, scheduler=scheduler)
+    executor = _validated(lambda: make_executor(workers=workers, scheduler=scheduler))
     try:
         outcome = run_experiment(experiment, out, executor=executor, quiet=quiet, argv=argv)
     finally:
@@ -99,7 +122,8 @@ def reproduce_command(
     """``rlci reproduce``: run every experiment of the paper (and coverage), then report."""
     experiments = [_run_iv(e.name, quick, None, seed, {}) for e in reproduced_experiments()]
     clock = time.perf_counter()
-    executor: Executor = make_executor(workers=workers, scheduler=scheduler)
+    executor: Executor = _validated(lambda: make_executor(workers=workers,
+                                                          scheduler=scheduler))
     try:
         outcomes = run_experiments(experiments, out, executor=executor, quiet=quiet, argv=argv)
     finally:

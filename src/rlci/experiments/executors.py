@@ -40,7 +40,9 @@ class SchedulerUnreachable(RuntimeError):
 class FutureLike(Protocol):
     """What the runner needs of a future (concurrent.futures and Dask futures both fit)."""
 
-    def result(self) -> Any: ...
+    def result(self) -> Any:
+        """The call's return value (re-raises the exception the call raised)."""
+        ...
 
 
 class Executor(Protocol):
@@ -49,11 +51,21 @@ class Executor(Protocol):
     name: str
     n_workers: int
 
-    def submit(self, fn: Callable[[Any], Any], arg: Any) -> FutureLike: ...
+    def submit(self, fn: Callable[[Any], Any], arg: Any) -> FutureLike:
+        """Schedule ``fn(arg)`` and return its future (``fn`` pickled by reference)."""
+        ...
 
-    def as_completed(self, futures: Iterable[FutureLike]) -> Iterator[FutureLike]: ...
+    def as_completed(self, futures: Iterable[FutureLike]) -> Iterator[FutureLike]:
+        """Yield ``futures`` as they finish (their results are ready when yielded)."""
+        ...
 
-    def shutdown(self) -> None: ...
+    def shutdown(self) -> None:
+        """Release the executor's workers or connection after a normal end."""
+        ...
+
+    def abort(self) -> None:
+        """Stop at once after an interrupt or error (a no-op where nothing runs alone)."""
+        ...
 
 
 class _Deferred(cf.Future):  # type: ignore[type-arg]
@@ -93,6 +105,9 @@ class SerialExecutor:
 
     def shutdown(self) -> None:
         """Nothing to release."""
+
+    def abort(self) -> None:
+        """Nothing to stop: a call runs only while the runner waits for it."""
 
 
 _PR_SET_PDEATHSIG = 1
@@ -138,6 +153,7 @@ class ProcessExecutor:
             initializer=_init_worker, initargs=(os.getpid(),))
 
     def _restore_environment(self) -> None:
+        """Unset the BLAS thread variables this executor set."""
         for variable in self._set_variables:
             os.environ.pop(variable, None)
         self._set_variables = []
@@ -178,6 +194,7 @@ class DaskExecutor:
             raise SchedulerUnreachable(
                 "--scheduler needs Dask distributed: pip install 'rlci[cluster]'") from None
         self._distributed = distributed
+        self._submitted: list[FutureLike] = []
         try:
             self._client = distributed.Client(  # type: ignore[no-untyped-call]
                 address, timeout=timeout, set_as_default=False)
@@ -192,6 +209,7 @@ class DaskExecutor:
     def submit(self, fn: Callable[[Any], Any], arg: Any) -> FutureLike:
         """Submit ``fn(arg)`` (``pure=False``: every submission runs)."""
         future: FutureLike = self._client.submit(fn, arg, pure=False)
+        self._submitted.append(future)
         return future
 
     def as_completed(self, futures: Iterable[FutureLike]) -> Iterator[FutureLike]:
@@ -204,6 +222,14 @@ class DaskExecutor:
     def shutdown(self) -> None:
         """Close the client (the cluster keeps running)."""
         self._client.close()  # type: ignore[no-untyped-call]
+
+    def abort(self) -> None:
+        """Cancel this client's pending and running futures, then close the client."""
+        try:
+            self._client.cancel(self._submitted, force=True)  # type: ignore[no-untyped-call]
+        finally:
+            self._submitted = []
+            self._client.close()  # type: ignore[no-untyped-call]
 
 
 def default_workers() -> int:

@@ -46,7 +46,7 @@ from rlci.experiments import _plotting
 from rlci.experiments._estimates import fraction_estimate, mean_band, mean_estimate
 from rlci.experiments._rl import (
     check_agent_setting,
-    per_run_last,
+    converged_runs,
     rl_cost,
     train_job,
 )
@@ -114,17 +114,11 @@ def _per_run(data: SettingData, episodes: int) -> dict[str, np.ndarray]:
     return {"returns": returns, "flashing": flashing}
 
 
-def _converged(flashing: np.ndarray) -> np.ndarray:
-    """Runs whose last episodes mostly (more than half) end at the flashing goal."""
-    last = per_run_last(flashing, LAST_EPISODES)
-    return np.asarray(last.mean(axis=1) > 0.5)
-
-
 def _score(data: SettingData, episodes: int) -> tuple[Estimate, Estimate]:
     """(cumulative reward, flashing-goal fraction) of a setting."""
     arrays = _per_run(data, episodes)
     return (mean_estimate(arrays["returns"].sum(axis=1)),
-            fraction_estimate(_converged(arrays["flashing"])))
+            fraction_estimate(converged_runs(arrays["flashing"], LAST_EPISODES)))
 
 
 def _best(settings: list[SettingData], episodes: int) -> tuple[SettingData, Estimate, Estimate]:

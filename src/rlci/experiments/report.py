@@ -8,7 +8,9 @@ and calls the experiment's analysis, which returns a
 ``summary.json`` is one flat JSON object: each headline number under its stable dotted
 key (``exploration.bootstrap_ucb.flashing_goal_fraction``, ...) as
 ``{"value", "low", "high", "n"}`` (a 95% interval and the number of runs), plus
-``<experiment>.verdict``, ``<experiment>.seconds`` and a ``meta`` object.
+``<experiment>.verdict``, ``<experiment>.seconds`` (wall time of its sessions, which
+overlap other experiments' in ``rlci reproduce``), ``<experiment>.compute_seconds``,
+``wall_seconds`` (union of all sessions) and a ``meta`` object.
 """
 
 from __future__ import annotations
@@ -75,18 +77,36 @@ def _section_markdown(section: Section, data: ExperimentData) -> str:
         lines += [f"> Warning: {len(data.failed_jobs)} job(s) failed or diverged and "
                   f"{len(data.missing_jobs)} are missing; the numbers use the finished jobs "
                   "only. Rerun the same `rlci run` command to resume.", ""]
+    if data.diverged_runs:
+        lines += [f"> Warning: diverged runs excluded ({data.diverged_runs} of "
+                  f"{data.total_runs}); every number and run count uses the other runs.", ""]
+    if data.mixed_versions:
+        mixed = "; ".join(f"`{sid}`: {', '.join(versions)}"
+                          for sid, versions in data.mixed_versions.items())
+        lines += [f"> Warning: jobs of one setting were computed by different rlci versions "
+                  f"({mixed}); rerun into a fresh folder for numbers from one version.", ""]
     lines += [f"![{name}]({name})\n" for name in section.figures]
     lines += [section.markdown, "", *notes]
     return "\n".join(lines)
 
 
-def _overview(sections: list[tuple[Section, ExperimentData]]) -> str:
-    """The table at the top: claim, measured, verdict and time per experiment."""
-    rows = ["| experiment | paper's claim | measured | verdict | time |",
+def _overview(sections: list[tuple[Section, ExperimentData]], wall_seconds: float) -> str:
+    """The table at the top: claim, measured, verdict and compute time per experiment.
+
+    The time column is compute (the sum of the experiment's job times): ``rlci
+    reproduce`` runs every experiment's jobs in one pool, so per-experiment wall times
+    overlap and would not add up; the wall time of all sessions is given once below.
+    """
+    rows = ["| experiment | paper's claim | measured | verdict | compute time |",
             "|---|---|---|---|---:|"]
     for section, data in sections:
         rows.append(f"| {section.experiment} | {section.claim} | {section.measured} | "
-                    f"**{section.verdict}** | {_format_seconds(data.elapsed_seconds)} |")
+                    f"**{section.verdict}** | {_format_seconds(data.compute_seconds)} |")
+    compute = sum(data.compute_seconds for _, data in sections)
+    rows += ["", f"Compute time is the sum of an experiment's job times on all workers; "
+                 f"total compute {_format_seconds(compute)}, total wall time of the recorded "
+                 f"sessions {_format_seconds(wall_seconds)} (experiments run side by side "
+                 "share it)."]
     return "\n".join(rows)
 
 
@@ -100,6 +120,7 @@ def write_report(out_dir: str | os.PathLike[str]) -> Report:
     errors: list[str] = []
     with ResultsStore.open_existing(out) as store:
         recorded = store.experiments()
+        wall_seconds = store.wall_seconds()
         names = [n for n in EXPERIMENTS if n in recorded]
         for name in names:
             data = store.load(name)
@@ -119,6 +140,7 @@ def write_report(out_dir: str | os.PathLike[str]) -> Report:
                  "generated_at": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
                  "interval": "95%; Student-t across runs for means, Wilson for fractions"},
     }
+    summary["wall_seconds"] = round(wall_seconds, 3)
     for section, data in analysed:
         summary[f"{section.experiment}.verdict"] = section.verdict
         summary[f"{section.experiment}.seconds"] = round(data.elapsed_seconds, 3)
@@ -131,7 +153,7 @@ def write_report(out_dir: str | os.PathLike[str]) -> Report:
             f"{__version__}. Every number comes from `{db_path(out).name}`; every interval "
             "is a 95% interval across independent runs (Student-t for means, Wilson for "
             "fractions). Verdicts are computed from the numbers by the rule printed with them.",
-            "", _overview(analysed), ""]
+            "", _overview(analysed, wall_seconds), ""]
     text += [_section_markdown(section, data) for section, data in analysed]
     report_path = out / REPORT_NAME
     report_path.write_text("\n".join(text))

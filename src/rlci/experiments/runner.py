@@ -216,9 +216,7 @@ def run_experiments(
                     f"{names} ({n_finished}/{len(work)} jobs, {failed} failed)", refresh=False)
                 bar.update(tally.experiment.job_weight(job))
         except BaseException:
-            abort = getattr(executor, "abort", None)
-            if abort is not None:  # stop the workers now rather than after their jobs
-                abort()
+            executor.abort()  # stop the workers now rather than after their jobs
             raise
         finally:
             bar.close()

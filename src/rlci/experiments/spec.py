@@ -243,6 +243,11 @@ class JobResult:
         for name, col in columns.items():
             if col.dtype.kind not in "biufU":
                 raise TypeError(f"records column {name!r} has unsupported dtype {col.dtype}")
+            # SQLite stores a NaN as NULL: a NaN would silently become a missing value.
+            if col.dtype.kind == "f" and bool(np.isnan(col).any()):
+                raise ValueError(f"records column {name!r} contains NaN at rows "
+                                 f"{np.flatnonzero(np.isnan(col))[:5].tolist()!r}; fill or "
+                                 "drop them in the job function (SQLite stores NaN as NULL)")
         return cls(columns, tuple(trajectories),
                    tuple(int(r) for r in diverged))
 
@@ -333,7 +338,12 @@ class Estimate:
 
 @dataclass(frozen=True)
 class SettingData:
-    """The stored results of one setting: its records (all runs concatenated) and more."""
+    """The stored results of one setting: its records (all runs concatenated) and more.
+
+    ``n_runs`` counts the runs kept for the analysis (diverged runs excluded);
+    ``diverged`` names the diverged runs, whose records are stored but left out of
+    :meth:`per_run`.
+    """
 
     setting: Setting
     records: Mapping[str, np.ndarray]
@@ -350,9 +360,15 @@ class SettingData:
     def per_run(self, name: str, episodes: int) -> np.ndarray:
         """A per-episode column as an (n_runs, episodes) array, rows in run order.
 
-        Requires the ``run`` and ``episode`` columns (RL experiments).
+        Requires the ``run`` and ``episode`` columns (RL experiments). Diverged runs are
+        left out: their episodes after the divergence hold placeholders (0 steps, 0
+        return), which would drag every mean towards 0; the report says how many runs
+        were excluded.
         """
         run, episode, values = self.column("run"), self.column("episode"), self.column(name)
+        if self.diverged:
+            kept = ~np.isin(run, np.asarray(self.diverged, dtype=run.dtype))
+            run, episode, values = run[kept], episode[kept], values[kept]
         runs = np.unique(run)
         table = np.zeros((runs.size, episodes), dtype=values.dtype)
         table[np.searchsorted(runs, run), episode] = values
@@ -368,7 +384,10 @@ class ExperimentData:
     ``elapsed_seconds`` is the wall time of the run sessions of this configuration
     (from the start of the command to its last job) and ``compute_seconds`` the sum of
     its jobs' own times (on any number of workers);
-    ``failed_jobs`` names the jobs that failed or diverged.
+    ``failed_jobs`` names the jobs that failed or diverged; ``mixed_versions`` maps the
+    id of each setting whose jobs were computed by different rlci versions to those
+    versions (a job's key does not include the version, so a resume after an upgrade
+    mixes them).
     """
 
     experiment: str
@@ -378,6 +397,17 @@ class ExperimentData:
     failed_jobs: tuple[str, ...] = ()
     missing_jobs: tuple[str, ...] = ()
     compute_seconds: float = 0.0
+    mixed_versions: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
+
+    @property
+    def diverged_runs(self) -> int:
+        """How many runs diverged (and are excluded from every headline number)."""
+        return sum(len(data.diverged) for data in self.settings)
+
+    @property
+    def total_runs(self) -> int:
+        """Runs of the finished jobs, diverged ones included."""
+        return sum(data.n_runs for data in self.settings) + self.diverged_runs
 
     @property
     def episodes(self) -> int:
@@ -509,6 +539,9 @@ class Experiment:
     cost : callable
         Relative cost of one run-episode of a setting (default 1): the runner starts
         the most expensive jobs first and weights the progress bar's ETA by it.
+    min_runs : int
+        Fewest runs per setting the analysis can use (the coverage study's
+        leave-one-out target needs 2); ``--runs`` below it is refused.
     """
 
     name: str
@@ -527,12 +560,16 @@ class Experiment:
     notes: str = ""
     is_quick: bool = False
     cost: Callable[[Setting], float] = _unit_cost
+    min_runs: int = 1
 
     def __post_init__(self) -> None:
-        for name in ("runs", "episodes", "runs_per_job"):
+        for name in ("runs", "episodes", "runs_per_job", "min_runs"):
             value = getattr(self, name)
             if not isinstance(value, int) or isinstance(value, bool) or value < 1:
                 raise ValueError(f"{name} must be a positive integer; got {value!r}")
+        if self.runs < self.min_runs:
+            raise ValueError(f"runs must be >= {self.min_runs} for experiment {self.name!r}; "
+                             f"got {self.runs!r}")
         if not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed must be a non-negative integer; got {self.seed!r}")
         if not self.settings:
@@ -585,7 +622,10 @@ class Experiment:
 
         A setting parameter is replaced in every setting that has it; settings that
         become identical are merged (the first kept). Raises ValueError naming the key
-        and value for an unknown key or a value of the wrong type or range.
+        and value for an unknown key or a value of the wrong type or range, and for a
+        key that defines the settings' groups (a parameter that is no setting's sweep
+        key yet differs between settings, such as ``policy`` or ``lambda_rule``):
+        overriding it would run one thing under the ids of another.
         """
         changes: dict[str, Any] = {}
         if runs is not None:
@@ -605,6 +645,10 @@ class Experiment:
                     f"--set: unknown key {key!r} for experiment {self.name!r}; known: {known}"
                 )
             value = _coerce(key, text, likes[0])
+            if self._defines_groups(key):
+                raise ValueError(
+                    f"--set {key}: {key!r} defines the settings' groups of experiment "
+                    f"{self.name!r} and cannot be overridden; got {key}={value!r}")
             settings = [s.replace(**{key: value}) if key in dict(s.params) else s
                         for s in settings]
         for setting in settings:
@@ -613,6 +657,13 @@ class Experiment:
         for setting in settings:
             unique.setdefault(setting.id, setting)
         return dataclasses.replace(self, settings=tuple(unique.values()), quick=None, **changes)
+
+    def _defines_groups(self, key: str) -> bool:
+        """Whether ``key`` is no setting's sweep key but differs between settings."""
+        if any(key in setting.sweep_keys for setting in self.settings):
+            return False
+        values = {setting.param(key) for setting in self.settings if key in dict(setting.params)}
+        return len(values) > 1
 
     def config(self) -> dict[str, Any]:
         """The full configuration as JSON-ready data (recorded before the first job)."""

@@ -34,6 +34,7 @@ were in flight; resuming skips every job whose key has status ``done`` or ``dive
 from __future__ import annotations
 
 import json
+import math
 import os
 import platform
 import socket
@@ -297,6 +298,25 @@ class ResultsStore:
             total += max(0.0, finished - started)
         return total
 
+    def wall_seconds(self) -> float:
+        """Wall time covered by all recorded sessions: the union of their intervals, so
+        experiments run side by side in one pool (``rlci reproduce``) count once."""
+        spans = []
+        for session_id, started, finished in self._db.execute(
+                "SELECT session_id, started_at, finished_at FROM sessions").fetchall():
+            if finished is None:
+                last = self._db.execute(
+                    "SELECT MAX(started_at + seconds) FROM jobs WHERE session_id = ?",
+                    (session_id,)).fetchone()[0]
+                finished = last if last is not None else started
+            spans.append((float(started), max(float(started), float(finished))))
+        total, end = 0.0, -math.inf
+        for start, stop in sorted(spans):
+            if stop > end:
+                total += stop - max(start, end)
+                end = stop
+        return total
+
     def job_rows(self, experiment: str | None = None) -> list[dict[str, Any]]:
         """Every job row (optionally of one experiment) as dicts, in job_id order."""
         query = "SELECT * FROM jobs" + (" WHERE experiment = ?" if experiment else "")
@@ -311,7 +331,7 @@ class ResultsStore:
                 "SELECT name, value FROM records WHERE job_id = ? ORDER BY name, row",
                 (job_id,)):
             columns.setdefault(name, []).append(value)
-        return {name: np.asarray(values) for name, values in columns.items()}
+        return {name: _column_array(values) for name, values in columns.items()}
 
     def job_trajectories(self, job_id: int) -> tuple[Trajectory, ...]:
         """One job's stored trajectories."""
@@ -327,10 +347,11 @@ class ResultsStore:
         if latest is None:
             return None
         config_id, config = latest
-        wanted = list(config["jobs"])
+        order = list(config["jobs"])
+        wanted = set(order)
         rows = {row["key"]: row for row in self.job_rows(experiment) if row["key"] in wanted}
         by_setting: dict[str, list[dict[str, Any]]] = {}
-        for key in wanted:
+        for key in order:
             if key in rows and rows[key]["status"] in DONE_STATUSES:
                 by_setting.setdefault(rows[key]["setting_id"], []).append(rows[key])
         settings = []
@@ -338,12 +359,19 @@ class ResultsStore:
             jobs = by_setting.get(setting_json["id"], [])
             if jobs:
                 settings.append(self._setting_data(Setting.from_json(setting_json), jobs))
-        failed = tuple(rows[k]["key"] for k in wanted if k in rows and rows[k]["status"] != "done")
-        missing = tuple(k for k in wanted if k not in rows)
-        compute = sum(float(rows[k]["seconds"]) for k in wanted
+        failed_or_diverged = tuple(rows[k]["key"] for k in order
+                                   if k in rows and rows[k]["status"] != "done")
+        missing = tuple(k for k in order if k not in rows)
+        compute = sum(float(rows[k]["seconds"]) for k in order
                       if k in rows and rows[k]["status"] in DONE_STATUSES)
+        versions: dict[str, set[str]] = {}
+        for jobs in by_setting.values():
+            for row in jobs:
+                versions.setdefault(row["setting_id"], set()).add(str(row["rlci_version"]))
+        mixed = {sid: tuple(sorted(v)) for sid, v in versions.items() if len(v) > 1}
         return ExperimentData(experiment, config, tuple(settings),
-                              self.elapsed_seconds(config_id), failed, missing, compute)
+                              self.elapsed_seconds(config_id), failed_or_diverged, missing,
+                              compute, mixed)
 
     def _setting_data(self, setting: Setting, jobs: list[dict[str, Any]]) -> SettingData:
         """Concatenate the records of a setting's jobs (in run order)."""
@@ -351,10 +379,19 @@ class ResultsStore:
         parts = [self.job_records(row["job_id"]) for row in jobs]
         names = list(parts[0]) if parts else []
         records = {name: np.concatenate([part[name] for part in parts]) for name in names}
-        trajectories = tuple(t for row in jobs for t in self.job_trajectories(row["job_id"]))
-        n_runs = sum(len(json.loads(row["runs"])) for row in jobs)
-        diverged = tuple(r for row in jobs for r in json.loads(row["diverged"]))
+        diverged = tuple(int(r) for row in jobs for r in json.loads(row["diverged"]))
+        trajectories = tuple(t for row in jobs for t in self.job_trajectories(row["job_id"])
+                             if t.run not in diverged)
+        # n_runs counts the runs the analysis keeps: diverged runs are excluded.
+        n_runs = sum(len(json.loads(row["runs"])) for row in jobs) - len(set(diverged))
         return SettingData(setting, records, trajectories, n_runs, diverged)
+
+
+def _column_array(values: list[Any]) -> np.ndarray:
+    """A stored column as an array: float64 whenever it holds a float (a NULL becomes NaN)."""
+    if any(isinstance(value, float) for value in values):
+        return np.asarray([math.nan if v is None else v for v in values], dtype=np.float64)
+    return np.asarray(values)
 
 
 def _connect(path: Path) -> sqlite3.Connection:

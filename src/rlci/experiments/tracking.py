@@ -32,11 +32,12 @@ from pathlib import Path
 
 import numpy as np
 
+from rlci.envs.moving_goal import MOVE_AFTER_EPISODES
 from rlci.experiments import _plotting
 from rlci.experiments._estimates import fraction_band, fraction_estimate
 from rlci.experiments._rl import (
     check_agent_setting,
-    per_run_last,
+    converged_runs,
     rl_cost,
     train_job,
 )
@@ -54,7 +55,7 @@ from rlci.experiments.spec import (
 
 NAME = "tracking"
 ENV_ID = "rlci/MovingGoal-v0"
-MOVE_AFTER = 150
+MOVE_AFTER = MOVE_AFTER_EPISODES
 """The env's ``move_after_episodes``: episode index 150 (0-based) is the first after."""
 LAST_EPISODES = 20
 POLICIES = ("optimistic", "bootstrap_ucb")
@@ -94,8 +95,7 @@ def _old_goal(data: SettingData, episodes: int) -> np.ndarray:
 
 def _fraction(data: SettingData, episodes: int) -> Estimate:
     """Fraction of runs that converged to the new goal (module docstring)."""
-    converged = per_run_last(_new_goal(data, episodes), LAST_EPISODES).mean(axis=1) > 0.5
-    return fraction_estimate(converged)
+    return fraction_estimate(converged_runs(_new_goal(data, episodes), LAST_EPISODES))
 
 
 def tracking_verdict(bootstrap: Estimate | None, optimistic: Estimate | None) -> Verdict:

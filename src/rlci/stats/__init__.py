@@ -4,7 +4,9 @@
   (method "basic"), and the percentile and block-studentized percentile-t intervals;
 - :func:`normal_interval`: the iid normal baseline;
 - :class:`ResamplingPlan` and :func:`draw_plan`: explicit resampling plans;
-- :func:`optimal_block_length`: Politis-White (2004/2009) block-length selection;
+- block lengths: :func:`paper_block_length`, the paper's round(n^(1/3)) (the default);
+  :func:`optimal_block_length`, Politis-White (2004/2009) selection; and
+  :func:`auto_block_lengths`, its integer lengths, the ones ``block_length="auto"`` uses;
 - the online estimators of section 4: :class:`GlobalWindowEstimator` (4.1) and
   :class:`SparseWeightEstimator` (4.2);
 - HAC intervals (:func:`hac_interval`, :func:`fixed_b_interval`, :func:`long_run_variance`,
@@ -19,7 +21,11 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
-from rlci.stats._block_length import optimal_block_length, paper_block_length
+from rlci.stats._block_length import (
+    auto_block_lengths,
+    optimal_block_length,
+    paper_block_length,
+)
 from rlci.stats._interval import (
     BOOTSTRAP_METHODS,
     Interval,
@@ -64,6 +70,7 @@ __all__ = [
     "Interval",
     "ResamplingPlan",
     "SparseWeightEstimator",
+    "auto_block_lengths",
     "bootstrap_interval",
     "draw_plan",
     "fixed_b_critical_value",

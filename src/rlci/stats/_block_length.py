@@ -99,10 +99,41 @@ def _optimal_block_length_rows(samples: FloatArray) -> FloatArray:
     return capped
 
 
-def auto_block_lengths(samples: FloatArray) -> IntArray:
-    """Integer block lengths from :func:`optimal_block_length`: rounded, clipped to [1, n]."""
-    n = samples.shape[-1]
-    return np.clip(np.rint(_optimal_block_length_rows(samples)), 1, n).astype(np.intp)
+def _auto_block_lengths_rows(rows: FloatArray) -> IntArray:
+    """:func:`auto_block_lengths` of validated windows (K, n), without the checks."""
+    n = rows.shape[-1]
+    return np.clip(np.rint(_optimal_block_length_rows(rows)), 1, n).astype(np.intp)
+
+
+def auto_block_lengths(samples: npt.ArrayLike) -> IntArray:
+    """The integer block lengths ``bootstrap_interval(..., block_length="auto")`` uses.
+
+    ``clip(round(b_opt), 1, n)`` per series, with ``b_opt`` the Politis-White (2004)
+    length with the Patton-Politis-White (2009) correction of
+    :func:`optimal_block_length`; a constant series (``b_opt = 0``) gets 1.
+
+    Parameters
+    ----------
+    samples : array_like, shape (..., n)
+        Series with time on the last axis; finite, n >= 2.
+
+    Returns
+    -------
+    ndarray of intp, shape samples.shape[:-1]
+        Block lengths in [1, n].
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rlci.stats import auto_block_lengths
+    >>> auto_block_lengths(np.ones((2, 50))).tolist()
+    [1, 1]
+    """
+    from rlci.stats._interval import _samples_iv  # validation lives with the intervals
+
+    array = _samples_iv(samples)
+    rows = array.reshape(-1, array.shape[-1])
+    return _auto_block_lengths_rows(rows).reshape(array.shape[:-1])
 
 
 def optimal_block_length(samples: npt.ArrayLike) -> FloatArray:
@@ -118,7 +149,8 @@ def optimal_block_length(samples: npt.ArrayLike) -> FloatArray:
     ndarray of float64, shape samples.shape[:-1]
         The real-valued b_opt of the circular/moving block bootstrap (see
         :func:`_optimal_block_length_rows` for the formula and the tuning constants);
-        ``bootstrap_interval(..., block_length="auto")`` uses it rounded, clipped to [1, n].
+        ``bootstrap_interval(..., block_length="auto")`` uses it rounded, clipped to [1, n]
+        (:func:`auto_block_lengths`).
     """
     from rlci.stats._interval import _samples_iv  # validation lives with the intervals
 

@@ -371,7 +371,7 @@ def fixed_b_interval(
     -----
     Cost: one FFT per series (O(n log n)), vectorised over all leading axes; about
     4 microseconds per window of 100 in a batch. The critical values are computed once
-    per (n, b, alpha) and cached (milliseconds for white noise; for ``"ar1"`` about a
+    per (n, b, alpha) and cached (milliseconds for white noise; for ``"ar1"`` about
     a second for a new n up to 400 on an idle core, once per process;
     longer windows share the n = 400 grid).
 
@@ -437,18 +437,30 @@ def fixed_b_critical_value(n: int, *, b: float = 1.0, alpha: float = 0.05) -> fl
 @functools.lru_cache(maxsize=256)
 def _fixed_b_critical(n: int, b: float, alpha: float) -> float:
     """Cached solve of ``P(|t| > c) = alpha`` (see :func:`fixed_b_critical_value`)."""
-    lambdas = _centred_bartlett_eigenvalues(min(n, _MAX_EXACT_N), b)
-    size = lambdas.size + 1
+    # The eigenproblem's own size, not a count of eigenvalues above a threshold: a tiny
+    # dropped eigenvalue must not change the c^2 / n scaling.
+    size = min(n, _MAX_EXACT_N)
+    lambdas = _centred_bartlett_eigenvalues(size, b)
 
     def excess(c: float) -> float:
         weights = np.concatenate(([1.0], -(c * c / size) * lambdas))
         return _imhof_exceedance(weights) - alpha
 
+    return _solve_critical(excess, alpha, xtol=1e-10, rtol=1e-12)
+
+
+def _solve_critical(excess: Callable[[float], float], alpha: float, *, xtol: float,
+                    rtol: float) -> float:
+    """The root c of the decreasing ``excess(c) = P(|t| > c) - alpha``, bracketed from z/2.
+
+    The bracket starts at ``[z_{1-alpha/2} / 2, z_{1-alpha/2}]`` and its upper end doubles
+    until ``excess`` is no longer positive; Brent's method then solves to ``xtol``/``rtol``.
+    """
     low = float(_sps.norm.ppf(1.0 - alpha / 2.0)) * 0.5
     high = 2.0 * low
     while excess(high) > 0.0:
         high *= 2.0
-    return float(optimize.brentq(excess, low, high, xtol=1e-10, rtol=1e-12))
+    return float(optimize.brentq(excess, low, high, xtol=xtol, rtol=rtol))
 
 
 @functools.lru_cache(maxsize=32)
@@ -473,7 +485,10 @@ def _imhof_exceedance(weights: FloatArray) -> float:
         wu = weights * u
         theta = 0.5 * float(np.sum(np.arctan(wu)))
         log_rho = 0.25 * float(np.sum(np.log1p(wu * wu)))
-        return math.sin(theta) / (u * math.exp(log_rho))
+        try:
+            return math.sin(theta) / (u * math.exp(log_rho))
+        except OverflowError:  # rho(u) > 1e308 (hundreds of weights): the integrand is 0
+            return 0.0
 
     head, _ = integrate.quad(integrand, 0.0, 1.0, limit=200)
     tail, _ = integrate.quad(integrand, 1.0, np.inf, limit=400)
@@ -559,11 +574,7 @@ def _ar1_critical_value(n: int, phi: float, b: float, alpha: float) -> float:
     def excess(c: float) -> float:
         return _rank_one_exceedance(c, *spectrum) - alpha
 
-    low = float(_sps.norm.ppf(1.0 - alpha / 2.0)) * 0.5
-    high = 2.0 * low
-    while excess(high) > 0.0:
-        high *= 2.0
-    return float(optimize.brentq(excess, low, high, xtol=1e-8, rtol=1e-10))
+    return _solve_critical(excess, alpha, xtol=1e-8, rtol=1e-10)
 
 
 @functools.lru_cache(maxsize=128)

@@ -19,7 +19,7 @@ import numpy.typing as npt
 
 from rlci._rng import as_generator
 from rlci._typing import FloatArray, IntArray, RNGLike
-from rlci.stats._block_length import auto_block_lengths, paper_block_length
+from rlci.stats._block_length import _auto_block_lengths_rows, paper_block_length
 from rlci.stats._plan import ResamplingPlan, draw_plan
 from rlci.stats._quantile import (
     QuantileRule,
@@ -46,7 +46,7 @@ _GATHER_MAX_ROWS = 4
 """Up to this many windows, resample sums are gathered from the plan instead of a matmul."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Interval:
     """A confidence interval for the mean of each window.
 
@@ -57,6 +57,11 @@ class Interval:
         Algorithm 1's GetUpperConfidence is ``high`` of the basic interval.
     center : ndarray of float64, same shape
         The window mean, mean(Q_N) of Algorithm 1.
+
+    Notes
+    -----
+    ``==`` is identity (``eq=False``): a field-wise ``==`` of arrays has no truth value,
+    so compare the endpoints themselves (``np.array_equal(a.high, b.high)``).
     """
 
     low: FloatArray
@@ -142,6 +147,7 @@ def _n_resamples_iv(n_resamples: object, alpha: float) -> int:
 
 
 def _method_iv(method: object) -> str:
+    """method as one of :data:`BOOTSTRAP_METHODS`."""
     if method not in _ENDPOINTS:
         raise ValueError(f"method must be one of {BOOTSTRAP_METHODS}; got {method!r}")
     return str(method)
@@ -170,8 +176,10 @@ def _plan_iv(
     return plan
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class _BootstrapArgs:
+    """The validated arguments of :func:`bootstrap_interval`."""
+
     samples: FloatArray
     alpha: float
     block_length: int | Literal["auto"]
@@ -190,6 +198,7 @@ def _bootstrap_interval_iv(
     rng: RNGLike,
     plan: object,
 ) -> _BootstrapArgs:
+    """Validate the arguments of :func:`bootstrap_interval` (a plan fixes l and B)."""
     array = _samples_iv(samples)
     alpha = _alpha_iv(alpha)
     method = _method_iv(method)
@@ -251,7 +260,7 @@ def plan_resampler(plan: ResamplingPlan) -> Resampler:
     return resample
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class _Chunk:
     """Windows (rows, n), centred (and scaled), their means, how to resample their blocks."""
 
@@ -571,7 +580,7 @@ def bootstrap_interval(
     else:
         rows = args.samples.reshape(-1, shape[-1])
         if args.block_length == "auto":
-            low, high, center = _grouped_by_block_length(rows, auto_block_lengths(rows), args)
+            low, high, center = _grouped_by_block_length(rows, _auto_block_lengths_rows(rows), args)
         else:
             plan_ = args.plan
             if plan_ is None:
@@ -586,6 +595,7 @@ def bootstrap_interval(
 
 
 def _normal_interval_iv(samples: npt.ArrayLike, alpha: float) -> tuple[FloatArray, float]:
+    """Validate the arguments of :func:`normal_interval`."""
     return _samples_iv(samples), _alpha_iv(alpha)
 
 

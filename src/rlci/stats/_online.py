@@ -27,7 +27,7 @@ import numpy.typing as npt
 
 from rlci._rng import as_seed_sequence
 from rlci._typing import BoolArray, FloatArray, IntArray, RNGLike
-from rlci.stats._block_length import auto_block_lengths, paper_block_length
+from rlci.stats._block_length import _auto_block_lengths_rows, paper_block_length
 from rlci.stats._interval import (
     _GATHER_MAX_ROWS,
     _SAFE_MAGNITUDE,
@@ -75,6 +75,7 @@ def _run_generators(rng: RunRNGs, n_runs: int) -> list[np.random.Generator]:
 
 
 def _positive_int_iv(value: object, name: str, minimum: int = 1) -> int:
+    """``value`` as an int >= ``minimum``; TypeError for a non-integer, named ``name``."""
     if not _is_int(value):
         raise TypeError(f"{name} must be an integer; got {value!r}")
     if int(value) < minimum:  # type: ignore[call-overload]
@@ -123,6 +124,7 @@ def _settings_iv(
     unvisited: object,
     plan_refresh: object,
 ) -> _Settings:
+    """Validate the settings both estimators share (one message per bad argument)."""
     n_runs = _positive_int_iv(n_runs, "n_runs")
     n_weights = _positive_int_iv(n_weights, "n_weights")
     window = _positive_int_iv(window, "window", 2)
@@ -288,7 +290,7 @@ def _block_lengths_for(rows: FloatArray, block_length: int | str | None) -> IntA
     """The block length of each window (K, n) under the estimator's rule."""
     n = rows.shape[-1]
     if block_length == "auto":
-        return auto_block_lengths(rows)
+        return _auto_block_lengths_rows(rows)
     length = paper_block_length(n) if block_length is None else int(block_length)
     return np.full(rows.shape[0], length, dtype=np.intp)
 
@@ -442,6 +444,7 @@ class GlobalWindowEstimator:
         return ordered
 
     def _phi_iv(self, phi: npt.ArrayLike) -> FloatArray:
+        """phi as a finite float64 array (n_runs, K, n_weights)."""
         s = self.settings
         array = np.asarray(phi, dtype=np.float64)
         if array.ndim != 3 or array.shape[0] != s.n_runs or array.shape[2] != s.n_weights:
@@ -643,6 +646,7 @@ class SparseWeightEstimator:
     def _record_iv(
         self, run_idx: npt.ArrayLike, weight_idx: npt.ArrayLike, values: npt.ArrayLike
     ) -> tuple[IntArray, IntArray, FloatArray]:
+        """1-D run and weight indices in range and finite values, all of one length."""
         s = self.settings
         runs = np.asarray(run_idx)
         weights = np.asarray(weight_idx)
@@ -735,6 +739,7 @@ class SparseWeightEstimator:
     def _query_iv(
         self, weight_idx: npt.ArrayLike, runs: npt.ArrayLike | None
     ) -> tuple[IntArray, IntArray]:
+        """Weight indices in range and the queried runs (strictly increasing; all if None)."""
         s = self.settings
         idx = np.asarray(weight_idx)
         if runs is None:
@@ -988,7 +993,7 @@ class SparseWeightEstimator:
         )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class _FusedBootstrap:
     """Constants and scratch of the sparse estimator's fused basic/percentile path."""
 

@@ -19,7 +19,7 @@ import numpy.typing as npt
 from rlci._typing import FloatArray
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ResamplingPlan:
     """The block picks of B moving-block resamples of windows of length ``n``.
 
@@ -37,7 +37,8 @@ class ResamplingPlan:
     Notes
     -----
     Plans are drawn by :func:`draw_plan`; the count matrix is derived once, lazily, and
-    cached on the plan (so a plan reused for several calls pays for it once).
+    cached on the plan (so a plan reused for several calls pays for it once). ``==`` is
+    identity (``eq=False``: the starts are an array); compare ``starts`` to compare plans.
     """
 
     n: int

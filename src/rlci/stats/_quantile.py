@@ -17,7 +17,8 @@ Edges. The quantile exists only if both order statistics do: j >= 1 requires
 ``B*beta + (beta+1)/3 >= 1`` (equivalently ``B >= (2 - beta) / (3 beta)``, 27 for alpha = 0.05);
 by the symmetry this also gives x(1 - beta) <= B. If x(1 - beta) == B exactly, then r = 0 and
 T*_(B) alone is used (we take j = B - 1, r = 1, the same value). Nothing is clipped silently:
-too few resamples is a ValueError raised by the callers' validators.
+too few resamples is a ValueError raised by the callers' validators (and again by
+:func:`quantile_rule`, so the helper cannot fall back to index -1, the maximum).
 """
 
 from __future__ import annotations
@@ -60,6 +61,11 @@ def min_resamples(alpha: float) -> int:
 def _index_and_weight(position: float, n_resamples: int) -> tuple[int, float]:
     """0-based index i and weight r so that the quantile is (1 - r) T[i] + r T[i + 1]."""
     j = math.floor(position)
+    if j < 1:  # T_(0) does not exist; index -1 would silently take the maximum
+        raise ValueError(
+            f"n_resamples={n_resamples!r} is too few: the quantile position {position!r} "
+            f"lies below the first order statistic (see min_resamples)"
+        )
     if j >= n_resamples:  # position == B exactly: T_(B) alone
         return n_resamples - 2, 1.0
     return j - 1, position - j

@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import math
 import zlib
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -320,59 +320,65 @@ def _coverage_panel(ax: Any, process: str, results: list[CellResult]) -> None:
                     marker=marker, ms=6 if method == RECOMMENDED else 4,
                     lw=2.2 if method == RECOMMENDED else 1.1, capsize=2, label=text)
     ax.set_xscale("log")
-    ax.set_xticks(list(WINDOW_LENGTHS), [str(n) for n in WINDOW_LENGTHS])
+    lengths = _lengths([c for c in results if c.process == process])
+    ax.set_xticks(lengths, [str(n) for n in lengths])
     ax.minorticks_off()
     ax.set_title(PROCESS_TITLES.get(process, process))
     ax.set_xlabel("window length n")
 
 
-def _table(results: list[CellResult]) -> str:
-    """Markdown table: coverage (%) +- 1.96 SE per process, n and method."""
-    methods = list(METHODS)
-    header = "| process | n | " + " | ".join(methods) + " |"
+def _cell_table(results: list[CellResult], methods: tuple[str, ...], header: str,
+                fmt: Callable[[CellResult], str]) -> str:
+    """Markdown table, one row per recorded (process, n), one ``fmt`` cell per method.
+
+    The rows are the window lengths present in ``results`` (so ``--set n=...`` shows up).
+    """
+    head = "| process | n | " + " | ".join(header.format(method=m) for m in methods) + " |"
     rule = "|---|---:|" + "---:|" * len(methods)
     rows = []
     for process in PROCESS_NAMES:
-        for n in WINDOW_LENGTHS:
+        for n in _lengths(results):
             cells = {c.method: c for c in results if c.process == process and c.n == n}
             if not cells:
                 continue
-            values = [f"{100 * cells[m].coverage:.1f} ± {196 * cells[m].coverage_se:.1f}"
-                      for m in methods]
+            values = [fmt(cells[m]) if m in cells else "n/a" for m in methods]
             rows.append(f"| {process} | {n} | " + " | ".join(values) + " |")
-    return "\n".join([header, rule, *rows])
+    return "\n".join([head, rule, *rows])
+
+
+def _lengths(results: list[CellResult]) -> list[int]:
+    """The window lengths n present in ``results``, ascending."""
+    return sorted({c.n for c in results})
+
+
+def _coverage_cell(cell: CellResult) -> str:
+    """Coverage (%) +- 1.96 SE."""
+    return f"{100 * cell.coverage:.1f} ± {196 * cell.coverage_se:.1f}"
+
+
+def _tails_cell(cell: CellResult) -> str:
+    """Miss rate (%) below / above the target."""
+    return f"{100 * cell.miss_high:.1f} / {100 * cell.miss_low:.1f}"
+
+
+def _width_cell(cell: CellResult) -> str:
+    """Median width relative to the oracle width."""
+    return f"{cell.width / cell.oracle_width:.2f}" if cell.oracle_width > 0 else "n/a"
+
+
+def _table(results: list[CellResult]) -> str:
+    """Markdown table: coverage (%) +- 1.96 SE per process, n and method."""
+    return _cell_table(results, tuple(METHODS), "{method}", _coverage_cell)
 
 
 def _tails_table(results: list[CellResult], methods: tuple[str, ...]) -> str:
     """Markdown table of each tail's miss rate (%) for ``methods``."""
-    header = "| process | n | " + " | ".join(f"{m}: below / above" for m in methods) + " |"
-    rule = "|---|---:|" + "---:|" * len(methods)
-    rows = []
-    for process in PROCESS_NAMES:
-        for n in WINDOW_LENGTHS:
-            cells = {c.method: c for c in results if c.process == process and c.n == n}
-            if not cells:
-                continue
-            values = [f"{100 * cells[m].miss_high:.1f} / {100 * cells[m].miss_low:.1f}"
-                      for m in methods]
-            rows.append(f"| {process} | {n} | " + " | ".join(values) + " |")
-    return "\n".join([header, rule, *rows])
+    return _cell_table(results, methods, "{method}: below / above", _tails_cell)
 
 
 def _width_table(results: list[CellResult], methods: tuple[str, ...]) -> str:
     """Markdown table of median width relative to the oracle width for ``methods``."""
-    header = "| process | n | " + " | ".join(methods) + " |"
-    rule = "|---|---:|" + "---:|" * len(methods)
-    rows = []
-    for process in PROCESS_NAMES:
-        for n in WINDOW_LENGTHS:
-            cells = {c.method: c for c in results if c.process == process and c.n == n}
-            if not cells:
-                continue
-            values = [f"{cells[m].width / cells[m].oracle_width:.2f}"
-                      if cells[m].oracle_width > 0 else "n/a" for m in methods]
-            rows.append(f"| {process} | {n} | " + " | ".join(values) + " |")
-    return "\n".join([header, rule, *rows])
+    return _cell_table(results, methods, "{method}", _width_cell)
 
 
 def _verdict(results: list[CellResult]) -> str:
@@ -473,6 +479,7 @@ COVERAGE = Experiment(
     job_fn=run_coverage_job,
     analyse=analyse_coverage,
     check_setting=check_coverage_setting,
+    min_runs=2,  # the Sarsa target is a leave-one-out mean over the other replications
     notes="A run is one replication (one window and every method's interval); episodes "
           "is unused. Targets: 0 for AR(1), closed form for the settling mean, "
           "leave-one-out replication mean for the Sarsa traces.",

@@ -30,9 +30,15 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from rlci._typing import FloatArray
-from rlci.stats import bootstrap_interval, normal_interval, optimal_block_length
-from rlci.stats._hac import fixed_b_interval, hac_interval
+from rlci._typing import FloatArray, IntArray
+from rlci.stats import (
+    auto_block_lengths,
+    bootstrap_interval,
+    fixed_b_interval,
+    hac_interval,
+    normal_interval,
+    paper_block_length,
+)
 
 Endpoints = tuple[FloatArray, FloatArray]
 Method = Callable[[FloatArray, Sequence[np.random.SeedSequence], float, int], Endpoints]
@@ -67,16 +73,9 @@ def _fixed_b_ar1(samples: FloatArray, seeds: Sequence[np.random.SeedSequence], a
     return interval.low, interval.high
 
 
-def auto_block_length(samples: FloatArray) -> FloatArray:
-    """The block length ``block_length="auto"`` uses: Politis-White, rounded, in [1, n]."""
-    n = samples.shape[-1]
-    return np.clip(np.rint(optimal_block_length(samples)), 1, n)
-
-
-def paper_block_length(samples: FloatArray) -> FloatArray:
-    """The paper's block length round(n^(1/3)), at least 1, for every window."""
-    n = samples.shape[-1]
-    return np.full(samples.shape[0], max(1, round(n ** (1.0 / 3.0))), dtype=np.float64)
+def _paper_lengths(samples: FloatArray) -> IntArray:
+    """The paper's block length (:func:`rlci.stats.paper_block_length`) for every window."""
+    return np.full(samples.shape[0], paper_block_length(samples.shape[-1]), dtype=np.intp)
 
 
 def child_seed(seed: np.random.SeedSequence, index: int) -> np.random.SeedSequence:
@@ -85,7 +84,7 @@ def child_seed(seed: np.random.SeedSequence, index: int) -> np.random.SeedSequen
                                   pool_size=seed.pool_size)
 
 
-def _mbb(method: str, rule: Callable[[FloatArray], FloatArray], child: int) -> Method:
+def _mbb(method: str, rule: Callable[[FloatArray], IntArray], child: int) -> Method:
     """MBB ``method`` with block lengths from ``rule``, one call per window."""
 
     def endpoints(samples: FloatArray, seeds: Sequence[np.random.SeedSequence], alpha: float,
@@ -107,12 +106,12 @@ def _mbb(method: str, rule: Callable[[FloatArray], FloatArray], child: int) -> M
 METHODS: dict[str, Method] = {
     "normal": _normal,
     "hac": _hac,
-    "mbb_basic": _mbb("basic", paper_block_length, 0),
-    "mbb_percentile": _mbb("percentile", paper_block_length, 0),
-    "mbb_studentized": _mbb("studentized", paper_block_length, 0),
-    "mbb_basic_auto": _mbb("basic", auto_block_length, 1),
-    "mbb_percentile_auto": _mbb("percentile", auto_block_length, 1),
-    "mbb_studentized_auto": _mbb("studentized", auto_block_length, 1),
+    "mbb_basic": _mbb("basic", _paper_lengths, 0),
+    "mbb_percentile": _mbb("percentile", _paper_lengths, 0),
+    "mbb_studentized": _mbb("studentized", _paper_lengths, 0),
+    "mbb_basic_auto": _mbb("basic", auto_block_lengths, 1),
+    "mbb_percentile_auto": _mbb("percentile", auto_block_lengths, 1),
+    "mbb_studentized_auto": _mbb("studentized", auto_block_lengths, 1),
     "fixed_b": _fixed_b,
     "fixed_b_ar1": _fixed_b_ar1,
 }
