@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import json
+import sqlite3
 
 import pytest
 
@@ -146,3 +147,67 @@ def test_the_progress_bar_is_quiet_off_a_terminal_and_shows_on_one(tmp_path, cap
     terminal.truncate(0)
     assert main([*args, "--set", "barrier=6", "--quiet"]) == 0
     assert terminal.getvalue() == ""
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["run", "lambda", "--set", "lambda_rule=bootsrap"],
+         "'lambda_rule' defines the settings' groups"),
+        (["run", "exploration", "--set", "policy=greedy"],
+         "cannot be overridden; got policy='greedy'"),
+        (["run", "coverage", "--quick", "--runs", "1"],
+         "runs must be >= 2 for experiment 'coverage'; got 1"),
+        (["run", "reference", "--quick", "--workers", "1", "--out", "/proc/rlci-x"],
+         "/proc/rlci-x"),
+    ],
+)
+def test_refused_overrides_and_unusable_folders_are_one_line_and_exit_2(tmp_path, capsys,
+                                                                       args, message):
+    if "--out" not in args:
+        args = [*args, "--out", str(tmp_path)]
+    assert main(args) == 2
+    assert message in _error_line(capsys)
+
+
+def test_a_file_that_is_not_a_database_is_one_line_and_exit_2(tmp_path, capsys):
+    (tmp_path / "results.sqlite").write_text("not a database\n" * 100)
+    assert main(["report", "--out", str(tmp_path)]) == 2
+    line = _error_line(capsys)
+    assert line.startswith("rlci: error: ") and "not a database" in line
+
+
+@pytest.mark.parametrize(
+    "error",
+    [PermissionError(13, "Permission denied"), sqlite3.OperationalError("database is locked")],
+)
+def test_permission_and_locking_errors_are_one_line_and_exit_2(tmp_path, capsys, monkeypatch,
+                                                               error):
+    def fail(**kwargs):
+        raise error
+
+    monkeypatch.setattr(commands, "report_command", fail)
+    assert main(["report", "--out", str(tmp_path)]) == 2
+    assert str(error).splitlines()[0] in _error_line(capsys)
+
+
+def test_a_bug_is_an_internal_error_with_exit_1_not_bad_input(tmp_path, capsys, monkeypatch):
+    def buggy(**kwargs):
+        raise ValueError("operands could not be broadcast together")
+
+    monkeypatch.setattr(commands, "report_command", buggy)
+    assert main(["report", "--out", str(tmp_path)]) == 1
+    line = _error_line(capsys)
+    assert line == ("rlci: internal error: ValueError: operands could not be broadcast "
+                    "together\n")
+
+
+def test_the_overview_gives_compute_time_per_experiment_and_the_wall_time_once(tmp_path,
+                                                                            capsys):
+    assert main(["run", *QUICK, "--out", str(tmp_path)]) == 0
+    assert main(["report", "--out", str(tmp_path)]) == 0
+    report = (tmp_path / "report.md").read_text()
+    assert "| verdict | compute time |" in report
+    assert "total wall time of the recorded sessions" in report
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["wall_seconds"] >= 0.0

@@ -44,6 +44,7 @@ class _Parser(argparse.ArgumentParser):
     """An ArgumentParser whose errors are one line and raise instead of exiting."""
 
     def error(self, message: str) -> NoReturn:
+        """Raise UsageError with argparse's message instead of exiting."""
         raise UsageError(f"{self.prog}: {message}")
 
 

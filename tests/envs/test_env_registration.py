@@ -51,8 +51,17 @@ def test_make_gives_the_env_under_a_time_limit(env_id: str) -> None:
     single_cls, _, max_steps, _ = CLASSES[env_id]
     env = gym.make(env_id)
     assert isinstance(env.unwrapped, single_cls)
-    assert isinstance(env, gym.wrappers.TimeLimit) or env.spec is not None
+    limits = [w for w in _wrapper_chain(env) if isinstance(w, gym.wrappers.TimeLimit)]
+    assert [w._max_episode_steps for w in limits] == [max_steps]  # Gymnasium's attribute
     assert env.spec is not None and env.spec.max_episode_steps == max_steps
+
+
+def _wrapper_chain(env: gym.Env) -> list[gym.Env]:
+    """``env`` and every env it wraps, outermost first, down to the unwrapped one."""
+    chain = [env]
+    while isinstance(chain[-1], gym.Wrapper):
+        chain.append(chain[-1].env)
+    return chain
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)

@@ -116,5 +116,6 @@ def test_converged_runs_need_more_than_half_of_the_last_episodes():
     hits = np.array([[0, 0, 1, 1, 1], [1, 1, 1, 0, 0], [1, 0, 1, 0, 1], [0, 0, 0, 1, 1]],
                     dtype=bool)
     np.testing.assert_array_equal(converged_runs(hits, 3), [True, False, True, True])
-    np.testing.assert_array_equal(converged_runs(hits, 4), [True, False, False, False])  # 1/2 is not more
+    # exactly half is not more than half
+    np.testing.assert_array_equal(converged_runs(hits, 4), [True, False, False, False])
     np.testing.assert_array_equal(converged_runs(hits, 50), [True, True, True, False])

@@ -6,7 +6,8 @@ and a vector env, runs :func:`rlci.agents.train`, and turns the
 :class:`~rlci.agents.TrainResult` into a :class:`~rlci.experiments.spec.JobResult`:
 one row per (run, episode) with ``run``, ``episode``, ``steps``, ``return`` and
 ``outcome``, the trajectories of the recorded episodes of the job's first run, and
-the diverged runs.
+the diverged runs (whose never-run episodes have 0 steps and return 0, outcome
+``"diverged"``; the analyses leave those runs out).
 
 Parameter names (all optional except ``policy``):
 
@@ -14,8 +15,9 @@ Parameter names (all optional except ``policy``):
   (Q_0, optimistic when high), ``num_tilings``, ``tiles_per_dim``, ``table_size``;
 - policy: ``policy`` in :data:`POLICY_BUILDERS`; ``epsilon``; ``temperature``;
   ``window``, ``interval_alpha``, ``n_resamples`` (UCB policies);
-- lambda rule: ``lambda_rule`` in ``fixed`` / ``bootstrap`` / ``normal`` (confidence-
-  tuned lambda, section 6.2, with ``window``, ``interval_alpha``, ``n_resamples``).
+- lambda rule: ``lambda_rule`` in :data:`LAMBDA_BUILDERS`, ``fixed`` / ``bootstrap`` /
+  ``normal`` (confidence-tuned lambda, section 6.2, with ``window``,
+  ``interval_alpha``, ``n_resamples``); any other name is refused.
 """
 
 from __future__ import annotations

@@ -178,6 +178,7 @@ def _figure_1a(best: dict[str, SettingData], episodes: int, out_dir: Path) -> st
 
 
 def _figure_1b(best: dict[str, SettingData], episodes: int, out_dir: Path) -> str:
+    """Figure 1b: mean cumulative reward per episode of each best setting, 95% t bands."""
     fig, ax = _plotting.figure(width=6.4, height=4.0)
     x = np.arange(1, episodes + 1)
     for policy, data in best.items():

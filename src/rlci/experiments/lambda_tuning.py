@@ -116,6 +116,7 @@ def lambda_verdict(fixed: dict[float, Estimate], bootstrap: Estimate | None,
 
 def _figure_2(fixed: dict[float, Estimate], tuned: dict[str, Estimate], n_runs: int,
               cap: float | None, out_dir: Path) -> str:
+    """Figure 2: last-episode balancing time per fixed lambda; tuned rules as lines."""
     fig, ax = _plotting.figure(width=6.4, height=4.2)
     lambdas = np.array(sorted(fixed))
     values = np.array([fixed[lam].value for lam in lambdas])

@@ -70,9 +70,10 @@ def _section_markdown(section: Section, data: ExperimentData) -> str:
              f"**Paper's claim.** {section.claim}", "",
              f"**Measured.** {section.measured}", "",
              f"**Verdict: {section.verdict}.** Rule: {section.verdict_rule}.", "",
-             f"*{_config_line(data)}; took {_format_seconds(data.elapsed_seconds)} "
-             f"(wall clock; {_format_seconds(data.compute_seconds)} of compute in its "
-             "jobs).*", ""]
+             f"*{_config_line(data)}; {_format_seconds(data.compute_seconds)} of compute "
+             f"in its jobs; its sessions took {_format_seconds(data.elapsed_seconds)} of "
+             "wall clock (shared with the experiments run alongside in `rlci "
+             "reproduce`).*", ""]
     if data.failed_jobs or data.missing_jobs:
         lines += [f"> Warning: {len(data.failed_jobs)} job(s) failed or diverged and "
                   f"{len(data.missing_jobs)} are missing; the numbers use the finished jobs "

@@ -27,7 +27,13 @@ job), and free of I/O: the runner, not the job, writes to the results store. It 
 - ``trajectories``: a few :class:`Trajectory` objects (positions of one episode), to
   draw on the room in the report.
 - ``diverged``: the runs whose weights became non-finite. A job with diverged runs is
-  stored with its records and status ``"diverged"``, which counts as a failure.
+  stored with its records and status ``"diverged"``, which counts as a failure. The
+  diverged runs' records stay in the store (with finite placeholders for the episodes
+  never run) but every analysis leaves those runs out (:meth:`SettingData.per_run`,
+  ``SettingData.n_runs``) and the report says how many were excluded: a diverged run
+  says nothing about how well the method learns, and its placeholders would bias the
+  means. Float columns must not hold NaN (SQLite would store NULL):
+  :meth:`JobResult.from_arrays` refuses them.
 
 A job that raises is recorded by the runner with its traceback and does not stop the
 other jobs.
@@ -67,7 +73,11 @@ variants (6 runs; 60, 15 and 170 episodes; same settings, same B = 1000) need ab
 Parameters given on the command line (``--set key=value``) go through
 :meth:`Experiment.with_overrides`: ``key`` is ``episodes``, ``runs_per_job`` or the
 name of a parameter of at least one setting; the value is parsed to that parameter's
-type and checked by the experiment's ``check_setting`` function.
+type and checked by the experiment's ``check_setting`` function. A parameter that
+defines the settings' groups (no setting's sweep key, yet different between settings:
+``policy``, ``lambda_rule``, the coverage ``process``) is refused, since the setting
+ids would then name what was not run; ``--runs`` below :attr:`Experiment.min_runs` is
+refused too.
 """
 
 from __future__ import annotations
@@ -326,6 +336,7 @@ class Estimate:
     def to_json(self) -> dict[str, float | int | None]:
         """JSON-ready dict; non-finite numbers become null; ``se`` only when given."""
         def clean(x: float) -> float | None:
+            """A finite float, or None for JSON null."""
             return float(x) if math.isfinite(x) else None
 
         out: dict[str, float | int | None] = {
@@ -597,6 +608,7 @@ class Experiment:
         return tuple(self._iter_jobs())
 
     def _iter_jobs(self) -> Iterator[Job]:
+        """The jobs of :meth:`jobs`, setting by setting, runs in contiguous batches."""
         for setting in self.settings:
             for start in range(0, self.runs, self.runs_per_job):
                 runs = tuple(range(start, min(start + self.runs_per_job, self.runs)))

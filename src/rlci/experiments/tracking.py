@@ -109,6 +109,7 @@ def tracking_verdict(bootstrap: Estimate | None, optimistic: Estimate | None) ->
 
 def _figure(best: dict[str, SettingData], fractions: dict[str, Estimate], episodes: int,
             out_dir: Path) -> str:
+    """New-goal fractions (bars) and the per-episode goal reached around the move."""
     fig, (left, right) = _plotting.figure(2, width=5.2, height=4.0)
     names = list(best)
     values = [fractions[p].value for p in names]

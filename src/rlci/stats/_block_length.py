@@ -11,11 +11,15 @@ References
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import TypeVar
 
 import numpy as np
 import numpy.typing as npt
 
 from rlci._typing import FloatArray, IntArray
+
+_ArrayT = TypeVar("_ArrayT", FloatArray, IntArray)
 
 
 def paper_block_length(n: int) -> int:
@@ -99,6 +103,15 @@ def _optimal_block_length_rows(samples: FloatArray) -> FloatArray:
     return capped
 
 
+def _per_series(samples: npt.ArrayLike, rule: Callable[[FloatArray], _ArrayT]) -> _ArrayT:
+    """Validate ``samples`` (..., n) and apply the (K, n) -> (K,) ``rule`` per series."""
+    from rlci.stats._interval import _samples_iv  # validation lives with the intervals
+
+    array = _samples_iv(samples)
+    per_row = rule(array.reshape(-1, array.shape[-1]))
+    return per_row.reshape(array.shape[:-1])
+
+
 def _auto_block_lengths_rows(rows: FloatArray) -> IntArray:
     """:func:`auto_block_lengths` of validated windows (K, n), without the checks."""
     n = rows.shape[-1]
@@ -129,11 +142,7 @@ def auto_block_lengths(samples: npt.ArrayLike) -> IntArray:
     >>> auto_block_lengths(np.ones((2, 50))).tolist()
     [1, 1]
     """
-    from rlci.stats._interval import _samples_iv  # validation lives with the intervals
-
-    array = _samples_iv(samples)
-    rows = array.reshape(-1, array.shape[-1])
-    return _auto_block_lengths_rows(rows).reshape(array.shape[:-1])
+    return _per_series(samples, _auto_block_lengths_rows)
 
 
 def optimal_block_length(samples: npt.ArrayLike) -> FloatArray:
@@ -152,8 +161,4 @@ def optimal_block_length(samples: npt.ArrayLike) -> FloatArray:
         ``bootstrap_interval(..., block_length="auto")`` uses it rounded, clipped to [1, n]
         (:func:`auto_block_lengths`).
     """
-    from rlci.stats._interval import _samples_iv  # validation lives with the intervals
-
-    array = _samples_iv(samples)
-    rows = array.reshape(-1, array.shape[-1])
-    return _optimal_block_length_rows(rows).reshape(array.shape[:-1])
+    return _per_series(samples, _optimal_block_length_rows)

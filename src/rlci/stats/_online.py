@@ -124,7 +124,7 @@ def _settings_iv(
     unvisited: object,
     plan_refresh: object,
 ) -> _Settings:
-    """Validate the settings both estimators share (one message per bad argument)."""
+    """Validate the settings both estimators share (see their Parameters sections)."""
     n_runs = _positive_int_iv(n_runs, "n_runs")
     n_weights = _positive_int_iv(n_weights, "n_weights")
     window = _positive_int_iv(window, "window", 2)

@@ -79,6 +79,7 @@ def ar1(phi: float) -> Process:
         raise ValueError(f"phi must be in (-1, 1); got {phi!r}")
 
     def draw(rng: np.random.Generator, replications: int, n: int) -> Draw:
+        """``replications`` AR(1) windows of length ``n`` and their target 0."""
         return Draw(ar1_paths(rng, replications, n, phi), np.zeros(replications))
 
     return draw
