@@ -45,30 +45,25 @@ the summary numbers for ``summary.json`` (flat stable keys to :class:`Estimate`)
 figure file names, the report's markdown body, the paper's claim and a :class:`Verdict`
 computed from the numbers by the rule stated in ``verdict_rule``.
 
-Time budget (measured on this 2-core machine, 2 workers, other engineers' jobs running
-beside, load 2-5; ``benchmarks/bench_runner.py`` repeats the measurement). A job's
-cost is dominated by its environment steps times the cost of a step, which for the
-bootstrap-UCB policy is set by the per-weight bounds recomputed after each update:
+Time budget (measured on this 2-core machine with 2 workers; ``benchmarks/bench_runner.py``
+repeats the measurement). A job's cost is its environment steps times the cost of a step,
+which for the bootstrap-UCB policy is set by the per-weight bounds recomputed after each
+update (about 5,800 env steps/s aggregated over 30 runs, ``benchmarks/bench_agents.py``):
 
 - ``exploration``: 13 settings x 30 runs x 200 episodes (the paper's 200 and 30) in 26
-  jobs of 15 runs. Measured compute: bootstrap UCB 2 x 2 jobs, 47-189 s each (86,000
-  env steps per job, 2,100 steps/s at w = 100, B = 1000); the other 22 jobs 1-11 s
-  each (optimistic agents wander: 470,000 steps per job at 44,000 steps/s). Sum 586 s.
-- ``lambda``: 13 settings x 30 runs x 50 episodes in 26 jobs. Fixed lambda 1-10 s per
-  job (up to 230,000 steps at 23,000 steps/s), bootstrap-tuned about 70 s, normal-tuned
-  about 40 s. Sum 294 s. Fifty episodes (the paper gives no number) are where the fixed
-  lambdas have separated (last-episode balancing time 140 steps at lambda = 0, 420 at
-  0.9) and still cost under five minutes of compute.
-- ``tracking``: 3 settings x 30 runs x 250 episodes in 6 jobs; bootstrap UCB about
-  150 s per job, optimistic 1-3 s. Sum 332 s.
-- ``coverage`` (the coverage engineer's): 178 s.
+  jobs of 15 runs: 183 s of compute, the longest job 24 s.
+- ``lambda``: 13 settings x 30 runs x 50 episodes in 26 jobs: 225 s, the longest 53 s
+  (the confidence-tuned settings). Fifty episodes (the paper gives no number) are where
+  the fixed lambdas have separated (last-episode balancing time 140 steps at lambda = 0,
+  420 at 0.9).
+- ``tracking``: 3 settings x 30 runs x 250 episodes in 6 jobs: 33 s.
+- ``coverage``: 20 cells x 2,000 replications in 160 jobs: 115 s.
 
-Total 1,390 s of compute; jobs start most expensive first (:attr:`Experiment.cost`),
-so two workers finish in 1,390 / 2 = 695 s plus the longest job's tail: the full
-``rlci reproduce`` took 700 s (11 min 40 s) against the 20 min limit. The quick
-variants (6 runs; 60, 15 and 170 episodes; same settings, same B = 1000) need about
-60 s of compute: ``rlci reproduce --quick`` took 37 s, coverage included, against the
-3 min limit.
+Total 556 s of compute; jobs start most expensive first (:attr:`Experiment.cost`), so
+two workers finished the full ``rlci reproduce`` in 280 s (4 min 40 s) against the 20 min
+limit. The quick variants (6 runs; 60, 15 and 170 episodes; 200 coverage replications;
+same settings, same B = 1000): ``rlci reproduce --quick`` took 25 s against the 3 min
+limit. Slower agents would show first in ``lambda``'s confidence-tuned jobs.
 
 Parameters given on the command line (``--set key=value``) go through
 :meth:`Experiment.with_overrides`: ``key`` is ``episodes``, ``runs_per_job`` or the
