@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 from rlci.agents import (
     BootstrapUCB,
     ConfidenceLambda,
+    DenseSarsaLambda,
     Greedy,
     NormalUCB,
     SarsaLambda,
@@ -21,7 +22,7 @@ from rlci.agents import (
     train,
 )
 from rlci.agents.lambda_tuning import smooth, tuned_lambda
-from rlci.features import TileCoder
+from rlci.features import DenseFeatures, TileCoder
 from rlci.stats import SparseWeightEstimator
 
 MakeVec = Callable[..., gym.vector.VectorEnv]
@@ -173,3 +174,44 @@ def test_confidence_lambda_validation() -> None:
         ConfidenceLambda("bootstrap")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match=r"smoothing must be in \(0, 1\]; got 0"):
         ConfidenceLambda(smoothing=0)
+
+
+def test_visits_history_records_only_the_weights_of_the_updated_pair() -> None:
+    coder = TileCoder([0.0, 0.0], [1.0, 1.0], num_tilings=4, tiles_per_dim=4)
+    agents = {history: SarsaLambda(coder, 3, n_runs=2, alpha=0.4, lam=0.7, gamma=0.9,
+                                   policy=NormalUCB(window=20, history=history),
+                                   initial_value=1.0, seed=3)
+              for history in ("changes", "visits")}
+    recorded: dict[str, list[set[tuple[int, int]]]] = {}
+    pairs: list[set[tuple[int, int]]] = []
+    rng = np.random.default_rng(0)
+    steps = [(rng.uniform(0, 1, (2, 2)), rng.uniform(0, 1, (2, 2)), rng.normal(1.0, 2.0, 2))
+             for _ in range(60)]
+    for history, agent in agents.items():
+        assert agent._policy_estimator is not None
+        calls = spy_on_records(agent._policy_estimator)
+        for t, (o, o2, r) in enumerate(steps):
+            a = np.array([t % 3, (t + 1) % 3])
+            agent.update(o, a, r, o2, a, np.zeros(2, dtype=bool))
+            if history == "visits":
+                tiles = agent.tiles(o)
+                pairs.append({(run, int(a[run]) * agent.num_features + int(tile))
+                              for run in range(2) for tile in tiles[run]})
+        recorded[history] = [set(zip(c[0].tolist(), c[1].tolist(), strict=True))
+                             for c in calls]
+    # Both agents learn the same (history only changes what the estimator is told).
+    np.testing.assert_array_equal(agents["changes"].weights, agents["visits"].weights)
+    visits, changes = recorded["visits"], recorded["changes"]
+    assert len(visits) == len(changes) == len(steps)
+    for step, (seen, allowed, every) in enumerate(zip(visits, pairs, changes, strict=True)):
+        assert seen <= allowed, f"step {step}: recorded weights outside (s_t, a_t)"
+        assert seen == allowed & every, f"step {step}: a changed weight of (s_t, a_t) missed"
+    assert sum(len(c - v) for c, v in zip(changes, visits, strict=True)) > 100  # trace tails
+
+
+def test_history_is_validated_and_dense_features_refuse_visits() -> None:
+    with pytest.raises(ValueError, match=r"history must be 'changes' or 'visits'; got 'all'"):
+        BootstrapUCB(history="all")  # type: ignore[arg-type]
+    features = DenseFeatures(lambda x: np.column_stack([np.ones(len(x)), x[:, 0]]), 2)
+    with pytest.raises(ValueError, match=r"history applies to per-weight .* got 'visits'"):
+        DenseSarsaLambda(features, 2, policy=NormalUCB(history="visits"))

@@ -151,7 +151,8 @@ def test_sweep_keys_and_shared_parameters_stay_overridable():
     from rlci.experiments.registry import get_experiment
 
     exploration = get_experiment("exploration").with_overrides({"window": "60"})
-    assert {s.id for s in exploration.settings} >= {"exploration/bootstrap_ucb/window=60"}
+    ids = {s.id for s in exploration.settings}
+    assert "exploration/bootstrap_ucb/window=60/history=visits" in ids
     coverage = get_experiment("coverage").with_overrides({"n": "200", "alpha": "0.1"})
     assert {s.param("n") for s in coverage.settings} == {200}
 

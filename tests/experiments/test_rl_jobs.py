@@ -69,7 +69,8 @@ def test_a_bootstrap_ucb_job_is_bitwise_identical_in_this_process_and_in_a_worke
     # The runner tests compare executors on a toy experiment; this one sends a real
     # bootstrap-UCB job (env, tile coder, Sarsa, per-run bootstrap streams) to a spawned
     # worker, whose BLAS runs one thread where this process may run several.
-    job = _job(EXPLORATION, "exploration/bootstrap_ucb/window=50", (0, 1), 4, n_resamples=100)
+    job = _job(EXPLORATION, "exploration/bootstrap_ucb/window=50/history=visits", (0, 1), 4,
+               n_resamples=100)
     here = job.fn(job)
     pool = ProcessExecutor(1)
     try:

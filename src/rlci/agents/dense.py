@@ -86,6 +86,9 @@ class DenseSarsaLambda(SarsaLambda):
     def _new_estimator(self, settings: UCBPolicy, generators: list[np.random.Generator],
                        initial_weight: float) -> GlobalWindowEstimator:
         """The section-4.1 estimator over whole weight vectors."""
+        if settings.history != "changes":
+            raise ValueError(f"history applies to per-weight (tile coding) estimators; dense "
+                             f"features push whole weight vectors; got {settings.history!r}")
         kwargs: dict[str, Any] = {"window": settings.window, "alpha": settings.alpha}
         if isinstance(settings, BootstrapUCB):
             kwargs.update(block_length=settings.block_length, n_resamples=settings.n_resamples,

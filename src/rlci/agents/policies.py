@@ -121,6 +121,15 @@ class _UCBBase:
     """Half-width of the interval of a weight with less history, around its current value:
     "inf" (a +inf bound: an untried feature is maximally uncertain, so greedy-on-bound tries
     it; ties among infinite bounds are broken at random), "value" (no bonus) or c >= 0."""
+    history: Literal["changes", "visits"] = "changes"
+    """Which values of a weight enter its history (tile coding, section 4.2). "changes", the
+    literal reading of "the last w samples of theta(i) where theta(i) changed": every update
+    that moves the weight, including those its decaying trace causes on later steps (with
+    lambda = 0.9 one visit moves a weight about 40 times, so a window of 100 spans one to
+    three visits and the intervals are narrow). "visits": only the updates of steps on
+    which the weight's feature is active in (s_t, a_t), one sample per visit, so the window
+    spans the last w visits. The paper does not say which it meant; "changes" is the
+    default because it is what the text says."""
 
     def _check(self) -> None:
         _positive_int_iv(self.window, "window", 2)
@@ -137,6 +146,8 @@ class _UCBBase:
             and float(v) >= 0.0
         )):
             raise ValueError(f"unvisited must be 'inf', 'value' or a float >= 0; got {v!r}")
+        if self.history not in ("changes", "visits"):
+            raise ValueError(f"history must be 'changes' or 'visits'; got {self.history!r}")
 
 
 @dataclass(frozen=True)
@@ -162,6 +173,8 @@ class BootstrapUCB(_UCBBase):
         Changes a weight needs before its bound is computed.
     unvisited : "inf", "value" or float >= 0, default "inf"
         The interval half-width of a weight with less history (see the attribute).
+    history : {"changes", "visits"}, default "changes"
+        Which updates of a weight enter its history (see the attribute).
     precision : {"float64", "float32"}, default "float64"
         Arithmetic of the bootstrap's resampling products (tile coding only; see
         :class:`rlci.stats.SparseWeightEstimator`): "float32" is faster, each per-weight
@@ -205,7 +218,7 @@ class NormalUCB(_UCBBase):
     ----------
     window : int, default 100
     alpha : float, default 0.05
-    min_history, unvisited :
+    min_history, unvisited, history :
         As :class:`BootstrapUCB`.
     """
 

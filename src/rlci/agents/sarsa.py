@@ -550,7 +550,8 @@ class SarsaLambda:
             newly[rows[~ok]] = True
             self.diverged |= newly
         if self._policy_estimator is not None or self._lambda_estimator is not None:
-            self._record(rows, slots, (e != 0) & (delta != 0)[:, None] & ok[:, None], new_w)
+            changed = (e != 0) & (delta != 0)[:, None] & ok[:, None]
+            self._record(rows, slots, changed, new_w, g_t)
         self._traces.decay(rows, slots, self.gamma * lam)
         return newly
 
@@ -569,16 +570,31 @@ class SarsaLambda:
             np.add.at(values, g_t, 1.0)
 
     def _record(self, rows: IntArray, slots: IntArray, changed: BoolArray,
-                new_w: FloatArray) -> None:
-        """Tell the estimators every weight that changed and its new value."""
-        estimators = {id(e): e for e in (self._policy_estimator, self._lambda_estimator) if e}
-        if not estimators or not changed.any():
+                new_w: FloatArray, g_t: IntArray) -> None:
+        """Tell the estimators every weight that changed and its new value (for an estimator
+        whose settings say ``history="visits"``, only the weights of (s_t, a_t), ``g_t``)."""
+        if not changed.any():
             return
-        run_idx = np.broadcast_to(rows[:, None], slots.shape)[changed]
-        weight_idx = slots[changed] - self._base[run_idx]
-        values = new_w[changed]
-        for estimator in estimators.values():
-            estimator.record(run_idx, weight_idx, values)
+        visited: BoolArray | None = None
+        for estimator, history in self._estimator_histories():
+            mask = changed
+            if history == "visits":
+                if visited is None:
+                    visited = (slots[:, :, None] == g_t[:, None, :]).any(axis=-1)
+                mask = changed & visited
+            run_idx = np.broadcast_to(rows[:, None], slots.shape)[mask]
+            estimator.record(run_idx, slots[mask] - self._base[run_idx], new_w[mask])
+
+    def _estimator_histories(self) -> list[tuple[Any, str]]:
+        """Each distinct estimator with its settings' ``history`` rule."""
+        pairs: list[tuple[Any, str]] = []
+        policy, lam = self.policy, self.lam
+        if self._policy_estimator is not None and isinstance(policy, (BootstrapUCB, NormalUCB)):
+            pairs.append((self._policy_estimator, policy.history))
+        if (self._lambda_estimator is not None and self._lambda_estimator is not
+                self._policy_estimator and isinstance(lam, ConfidenceLambda)):
+            pairs.append((self._lambda_estimator, lam.interval.history))
+        return pairs
 
     def _chosen_interval(self, tiles: IntArray, actions: IntArray) -> tuple[FloatArray,
                                                                              FloatArray]:

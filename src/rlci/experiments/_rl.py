@@ -45,8 +45,12 @@ def _i(params: Params, key: str, default: int) -> int:
 
 
 def _interval_kwargs(params: Params) -> dict[str, Any]:
-    """Window and level of a UCB interval."""
-    return {"window": _i(params, "window", 100), "alpha": _f(params, "interval_alpha", 0.05)}
+    """Window, level and history rule of a UCB interval."""
+    history = params.get("history", "changes")
+    if history not in ("changes", "visits"):
+        raise ValueError(f"history must be 'changes' or 'visits'; got {history!r}")
+    return {"window": _i(params, "window", 100), "alpha": _f(params, "interval_alpha", 0.05),
+            "history": history}
 
 
 def _greedy(params: Params) -> Any:

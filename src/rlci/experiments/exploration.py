@@ -12,8 +12,12 @@ Sweeps (the paper gives none; small, spanning the usual range of each parameter)
 - ``optimistic``: greedy with Q_0 = initial_value in {2, 10, 50} (above the small goal's
   1, at the flashing goal's mean 10, and far above it);
 - ``normal_ucb`` and ``bootstrap_ucb``: greedy on the upper 95% bound (alpha 0.05) with
-  per-weight windows w in {50, 100}; the bootstrap uses B = ``n_resamples`` resamples and
-  the paper's block length round(w^(1/3)).
+  per-weight windows w in {50, 100}, and both readings of what a weight's history is
+  (section 4.2 says "the last w samples of theta(i) where theta(i) changed"):
+  ``history="changes"`` (the literal reading: every update that moves the weight, trace
+  tails included) and ``history="visits"`` (only the updates of steps on which the
+  weight's feature is active); see :class:`rlci.agents.BootstrapUCB`. The bootstrap uses
+  B = ``n_resamples`` resamples and the paper's block length round(w^(1/3)).
 
 Every setting shares: step size alpha = 0.5 per state (0.5 / 8 per weight), lambda = 0.9,
 replacing traces, gamma = 0.99 (the task's), 8 tilings of 8 x 8 tiles over the room
@@ -38,7 +42,9 @@ not reproduced when neither does.
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
+from typing import TypeAlias
 
 import numpy as np
 
@@ -56,6 +62,7 @@ from rlci.experiments.spec import (
     ExperimentData,
     Job,
     JobResult,
+    Scalar,
     Section,
     Setting,
     SettingData,
@@ -74,28 +81,33 @@ POLICIES: tuple[str, ...] = ("epsilon_greedy", "softmax", "optimistic", "normal_
 _COMMON = {"alpha": 0.5, "lam": 0.9, "num_tilings": 8, "tiles_per_dim": 8, "table_size": 4096,
            "initial_value": 0.0}
 
-SWEEPS: dict[str, tuple[str, tuple[float | int, ...], dict[str, float | int]]] = {
-    "epsilon_greedy": ("epsilon", (0.05, 0.1, 0.2), {}),
-    "softmax": ("temperature", (0.1, 1.0, 10.0), {}),
-    "optimistic": ("initial_value", (2.0, 10.0, 50.0), {}),
-    "normal_ucb": ("window", (50, 100), {"interval_alpha": 0.05}),
-    "bootstrap_ucb": ("window", (50, 100), {"interval_alpha": 0.05, "n_resamples": 1000}),
+Sweep: TypeAlias = tuple[dict[str, tuple[Scalar, ...]], dict[str, Scalar]]
+
+_UCB_SWEEP: dict[str, tuple[Scalar, ...]] = {"window": (50, 100),
+                                             "history": ("changes", "visits")}
+
+SWEEPS: dict[str, Sweep] = {
+    "epsilon_greedy": ({"epsilon": (0.05, 0.1, 0.2)}, {}),
+    "softmax": ({"temperature": (0.1, 1.0, 10.0)}, {}),
+    "optimistic": ({"initial_value": (2.0, 10.0, 50.0)}, {}),
+    "normal_ucb": (_UCB_SWEEP, {"interval_alpha": 0.05}),
+    "bootstrap_ucb": (_UCB_SWEEP, {"interval_alpha": 0.05, "n_resamples": 1000}),
 }
-"""Policy -> (swept parameter, its values, fixed extra parameters)."""
+"""Policy -> (swept parameters and their values, whose product is swept; fixed extras)."""
 
 CLAIM = ("Bootstrap-interval exploration achieves the highest cumulative reward and is the "
          "only policy that converges to the flashing goal (Figure 1).")
 
 
-def _settings(sweeps: dict[str, tuple[str, tuple[float | int, ...], dict[str, float | int]]]
-              ) -> tuple[Setting, ...]:
-    """Every (policy, swept value) setting."""
+def _settings(sweeps: dict[str, Sweep]) -> tuple[Setting, ...]:
+    """Every (policy, combination of swept values) setting."""
     out = []
     for policy in POLICIES:
-        key, values, extra = sweeps[policy]
-        for value in values:
-            params = {**_COMMON, **extra, "policy": policy, key: value}
-            out.append(Setting.make(NAME, policy, params, sweep_keys=(key,)))
+        grid, extra = sweeps[policy]
+        keys = tuple(grid)
+        for values in itertools.product(*grid.values()):
+            params = {**_COMMON, **extra, "policy": policy, **dict(zip(keys, values, strict=True))}
+            out.append(Setting.make(NAME, policy, params, sweep_keys=keys))
     return tuple(out)
 
 
