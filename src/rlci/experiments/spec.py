@@ -50,19 +50,19 @@ repeats the measurement). A job's cost is its environment steps times the cost o
 which for the bootstrap-UCB policy is set by the per-weight bounds recomputed after each
 update (about 5,800 env steps/s aggregated over 30 runs, ``benchmarks/bench_agents.py``):
 
-- ``exploration``: 13 settings x 30 runs x 200 episodes (the paper's 200 and 30) in 26
-  jobs of 15 runs: 183 s of compute, the longest job 24 s.
-- ``lambda``: 13 settings x 30 runs x 50 episodes in 26 jobs: 225 s, the longest 53 s
+- ``exploration``: 17 settings x 30 runs x 200 episodes (the paper's 200 and 30) in 34
+  jobs of 15 runs: 258 s of compute, the longest job 22 s.
+- ``lambda``: 13 settings x 30 runs x 50 episodes in 26 jobs: 216 s, the longest 50 s
   (the confidence-tuned settings). Fifty episodes (the paper gives no number) are where
   the fixed lambdas have separated (last-episode balancing time 140 steps at lambda = 0,
   420 at 0.9).
 - ``tracking``: 3 settings x 30 runs x 250 episodes in 6 jobs: 33 s.
-- ``coverage``: 20 cells x 2,000 replications in 160 jobs: 115 s.
+- ``coverage``: 20 cells x 2,000 replications in 160 jobs: 112 s.
 
-Total 556 s of compute; jobs start most expensive first (:attr:`Experiment.cost`), so
-two workers finished the full ``rlci reproduce`` in 280 s (4 min 40 s) against the 20 min
+Total 619 s of compute; jobs start most expensive first (:attr:`Experiment.cost`), so
+two workers finished the full ``rlci reproduce`` in 314 s (5 min 14 s) against the 20 min
 limit. The quick variants (6 runs; 60, 15 and 170 episodes; 200 coverage replications;
-same settings, same B = 1000): ``rlci reproduce --quick`` took 25 s against the 3 min
+same settings, same B = 1000): ``rlci reproduce --quick`` took 30 s against the 3 min
 limit. Slower agents would show first in ``lambda``'s confidence-tuned jobs.
 
 Parameters given on the command line (``--set key=value``) go through
