@@ -297,4 +297,4 @@ EXPLORATION = Experiment(
     cost=rl_cost,
     notes="Best setting per policy: highest mean cumulative reward.",
 ).with_quick(runs=6, episodes=60, runs_per_job=6)
-"""The exploration experiment: 13 settings x 30 runs x 200 episodes (quick: 6 x 60)."""
+"""The exploration experiment: 17 settings x 30 runs x 200 episodes (quick: 6 x 60)."""
