@@ -41,9 +41,12 @@ runs that diverged in that update (R,);
     ``diverged``, ``diverged_episode`` (R,), ``trajectories``, ``q_track``, ``records()``.
 Policies (frozen dataclasses, :mod:`rlci.agents.policies`):
     ``Greedy()``, ``EpsilonGreedy(epsilon=0.1)``, ``Softmax(temperature=1.0)``, ``Uniform()``,
-    ``NormalUCB(window=100, alpha=0.05, min_history=None, unvisited=None)``,
-    ``BootstrapUCB(window=100, alpha=0.05, min_history=None, unvisited=None,
-    block_length=None, n_resamples=1000, method="basic")``.
+    ``NormalUCB(window=100, alpha=0.05, min_history=10, unvisited="inf", history="changes")``,
+    ``BootstrapUCB(window=100, alpha=0.05, min_history=10, unvisited="inf",
+    history="changes", block_length=None, n_resamples=1000, method="basic",
+    precision="float64")``. ``history`` says which updates of a weight enter its window
+    (section 4.2): every change ("changes", the paper's words) or only those of steps on
+    which its feature is active ("visits"); it matters a great deal for exploration.
 ``ConfidenceLambda(interval=BootstrapUCB(), smoothing=0.1)``: lambda from confidence (6.2),
     see :mod:`rlci.agents.lambda_tuning` for the definition of "normalized".
 
