@@ -13,7 +13,8 @@
   :func:`fixed_b_critical_value`, from :mod:`rlci.stats._hac`, the coverage study's module),
   imported on first use because they need scipy.
 
-Importing :mod:`rlci.stats` needs numpy only (the CLI starts fast).
+The modules of :mod:`rlci.stats` import numpy only, scipy on first use of the HAC names
+(the package's own ``rlci/__init__`` registers the environments with Gymnasium).
 """
 
 from __future__ import annotations
@@ -58,6 +59,7 @@ _LAZY = {
 
 
 def __getattr__(name: str) -> Any:
+    """The lazily imported HAC names (PEP 562)."""
     if name in _LAZY:
         return getattr(importlib.import_module(_LAZY[name]), name)
     raise AttributeError(f"module 'rlci.stats' has no attribute {name!r}")
