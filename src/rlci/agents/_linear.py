@@ -21,6 +21,7 @@ from typing import Any, Literal, Protocol
 import numpy as np
 
 from rlci._typing import BoolArray, FloatArray, IntArray
+from rlci.agents._kernels import OK, learn_rows, q_rows
 from rlci.agents._traces import SparseTraces
 from rlci.agents.policies import BootstrapUCB, UCBPolicy
 from rlci.agents.rules import accumulating_trace, decay_traces
@@ -42,18 +43,10 @@ __all__ = [
 
 @dataclass(frozen=True)
 class Learned:
-    """What one learning step changed, for the divergence check and the estimators.
-
-    ``weights`` (n, m) are the new values of the weights the step may have moved (the traced
-    ones for sparse features, all of them for dense ones); for sparse features ``slots``
-    (n, m) are their flat indices, ``traces`` (n, m) the traces that moved them and
-    ``visited`` (n, T) the flat indices of (s_t, a_t).
-    """
+    """What one learning step of dense features changed: the new weights (n, A d) of its
+    rows, for the divergence check."""
 
     weights: FloatArray
-    slots: IntArray | None = None
-    traces: FloatArray | None = None
-    visited: IntArray | None = None
 
 
 class LinearValues(Protocol):
@@ -65,16 +58,6 @@ class LinearValues(Protocol):
 
     def q_all(self, encoded: Any, rows: IntArray | None = None) -> FloatArray:
         """Q (n, A) of every action from encodings (R, ...), for ``rows`` (default all)."""
-        ...
-
-    def learn(
-        self, rows: IntArray, encoded_t: Any, a_t: IntArray, scaled_delta: FloatArray
-    ) -> Learned:
-        """Update the traces of (s_t, a_t) and step theta by ``scaled_delta`` (n,) z."""
-        ...
-
-    def decay(self, rows: IntArray, gamma_lambda: FloatArray) -> None:
-        """z <- gamma lambda_t z for ``rows``."""
         ...
 
     def clear(self, rows: IntArray) -> None:
@@ -91,7 +74,10 @@ class LinearValues(Protocol):
 
 
 class SparseValues:
-    """Q(s, a) = sum of the T weights of the active tiles; sparse traces (module docstring)."""
+    """Q(s, a) = sum of the T weights of the active tiles; sparse traces (module docstring).
+
+    The arithmetic is compiled (:mod:`rlci.agents._kernels`); this class owns the arrays.
+    """
 
     def __init__(
         self,
@@ -123,38 +109,62 @@ class SparseValues:
         self.base: IntArray = np.arange(n_runs, dtype=np.intp) * self.n_weights
         self.action_offset: IntArray = np.arange(n_actions, dtype=np.intp) * d
 
+    def kernel_settings(self, gamma: float) -> FloatArray:
+        """The constants of :func:`rlci.agents._kernels.learn_rows`."""
+        return np.array(
+            [
+                gamma, self.step_size, self.traces.cutoff, self.n_actions, self.num_features,
+                self.kind == "accumulating", self.clear_other_traces, self.unique,
+            ],
+            dtype=np.float64,
+        )  # fmt: skip
+
     def all_actions(self, tiles: IntArray) -> IntArray:
         """Per-run weight indices (n, A, T) of the tiles (n, T) under every action."""
         return self.action_offset[None, :, None] + tiles[:, None, :]
 
     def q_all(self, encoded: IntArray, rows: IntArray | None = None) -> FloatArray:
         """Q (n, A) from tiles (R, T)."""
-        if rows is None:
-            flat = self.base[:, None, None] + self.all_actions(encoded)
-        else:
-            flat = self.base[rows, None, None] + self.all_actions(encoded[rows])
-        q: FloatArray = self.flat_weights[flat].sum(axis=-1)
-        return q
+        tiles = np.ascontiguousarray(encoded, dtype=np.intp)
+        q = np.empty((self.n_runs, self.n_actions))
+        q_rows(self.flat_weights, self.n_weights, self.num_features, tiles, q)
+        return q if rows is None else q[rows]
 
     def learn(
-        self, rows: IntArray, encoded_t: IntArray, a_t: IntArray, scaled_delta: FloatArray
-    ) -> Learned:
-        """Traces of the visited tiles, then theta <- theta + (alpha / T) delta z."""
-        tiles_t = encoded_t[rows]
-        visited = self.base[rows, None] + self.action_offset[a_t[rows], None] + tiles_t
-        if self.clear_other_traces:
-            self.traces.values[self.base[rows, None, None] + self.all_actions(tiles_t)] = 0.0
-        self.traces.visit(rows, visited, self.kind, self.unique)
-        slots = self.traces.active(rows)
-        z = self.traces.values[slots]
-        w = self.flat_weights
-        w[slots] += scaled_delta[:, None] * z
-        w[-1] = 0.0
-        return Learned(w[slots], slots, z, visited)
+        self,
+        rows: IntArray,
+        step: tuple[IntArray, IntArray, FloatArray, IntArray, IntArray, BoolArray],
+        lam: FloatArray,
+        interval: tuple[FloatArray, ...],
+        gamma: float,
+        diverged: BoolArray,
+    ) -> SparseLearned:
+        """One compiled Sarsa(lambda) step of ``rows`` (:func:`rlci.agents._kernels.learn_rows`).
 
-    def decay(self, rows: IntArray, gamma_lambda: FloatArray) -> None:
-        """z <- gamma lambda_t z, dropping traces below the cutoff."""
-        self.traces.decay(rows, self.traces.active(rows), gamma_lambda)
+        ``step`` is (tiles_t, a_t, r_{t+1}, tiles_{t+1}, a_{t+1}, terminated), one row per
+        run; ``diverged`` is updated in place.
+        """
+        tiles_t, a_t, r_tp1, tiles_tp1, a_tp1, terminated = step
+        tiles_t = np.ascontiguousarray(tiles_t, dtype=np.intp)
+        tiles_tp1 = np.ascontiguousarray(tiles_tp1, dtype=np.intp)
+        ucb, center = (
+            np.ascontiguousarray(v, dtype=np.float64) for v in interval or (_EMPTY, _EMPTY)
+        )
+        lam = np.ascontiguousarray(lam, dtype=np.float64)
+        t = self.traces
+        newly = np.zeros(self.n_runs, dtype=bool)
+        while True:
+            capacity = rows.size * t.slots.shape[1]
+            record = np.empty((capacity, 3), dtype=np.intp)
+            record_values = np.empty(capacity)
+            status, m = learn_rows(
+                rows, tiles_t, a_t, r_tp1, tiles_tp1, a_tp1, terminated, lam, ucb, center,
+                self.kernel_settings(gamma), self.flat_weights, t.values, t.listed, t.slots,
+                t.used, diverged, newly, record, record_values,
+            )  # fmt: skip
+            if status == OK:
+                return SparseLearned(newly, record[:m], record_values[:m])
+            t.grow()
 
     def clear(self, rows: IntArray) -> None:
         """Zero the traces of ``rows``."""
@@ -195,6 +205,19 @@ class SparseValues:
         """Listed (non-dropped) traces per run."""
         listed: IntArray = self.traces.listed[:-1].reshape(self.n_runs, -1).sum(axis=1)
         return listed
+
+
+_EMPTY: FloatArray = np.empty(0)
+
+
+@dataclass(frozen=True)
+class SparseLearned:
+    """What one compiled step of :class:`SparseValues` did: the runs that diverged (R,), and
+    the changed weights (m, 3) (run, weight, visited) with their new values (m,)."""
+
+    newly: BoolArray
+    record: IntArray
+    values: FloatArray
 
 
 class DenseValues:
@@ -300,13 +323,13 @@ class Bounds(Protocol):
         """Upper bound and centre (R,) of Q(s, a) of each run's pair."""
         ...
 
-    def record(self, rows: IntArray, learned: Learned, changed: BoolArray) -> None:
+    def record(self, learned: SparseLearned) -> None:
         """Tell the estimator the weights a learning step changed (per-weight estimators)."""
         ...
 
-    def restart_on_change(self, rows: IntArray, learned: Learned, ok: BoolArray) -> IntArray:
-        """Test the histories of (s_t, a_t) of the ``ok`` rows; forget the runs whose test
-        fired; return them."""
+    def restart_on_change(self, rows: IntArray, visited: IntArray) -> IntArray:
+        """Test the histories of the weights ``visited`` (n, T) of (s_t, a_t) of ``rows``;
+        forget the runs whose test fired; return them."""
         ...
 
     def short(self, encoded: Any, actions: IntArray, min_history: int) -> BoolArray:
@@ -368,29 +391,24 @@ class PerWeightBounds:
         center: FloatArray = interval.center.sum(axis=1)
         return ucb, center
 
-    def record(self, rows: IntArray, learned: Learned, changed: BoolArray) -> None:
+    def record(self, learned: SparseLearned) -> None:
         """Every changed weight's new value (``history="visits"``: those of (s_t, a_t) only)."""
-        assert learned.slots is not None and learned.visited is not None
-        mask = changed
+        record, values = learned.record, learned.values
         if self.history == "visits":
-            visited = (learned.slots[:, :, None] == learned.visited[:, None, :]).any(axis=-1)
-            mask = changed & visited
-        run_idx = np.broadcast_to(rows[:, None], learned.slots.shape)[mask]
-        weight_idx = learned.slots[mask] - self.values.base[run_idx]
-        self.estimator.record(run_idx, weight_idx, learned.weights[mask])
+            visited = record[:, 2] == 1
+            record, values = record[visited], values[visited]
+        if record.shape[0]:
+            self.estimator.record(record[:, 0], record[:, 1], values)
 
-    def restart_on_change(self, rows: IntArray, learned: Learned, ok: BoolArray) -> IntArray:
-        """:class:`rlci.agents.RestartOnChange`: the runs (of the ``ok`` rows) whose detector
-        fired on a weight of the pair just used; their histories are forgotten."""
+    def restart_on_change(self, rows: IntArray, visited: IntArray) -> IntArray:
+        """:class:`rlci.agents.RestartOnChange`: the runs whose detector fired on a weight of
+        the pair just used, ``visited`` (n, T); their histories are forgotten."""
         rule = self.restart
-        if rule is None or not ok.any():
+        if rule is None or not rows.size:
             return np.empty(0, dtype=np.intp)
-        assert learned.visited is not None
-        rows, visited = rows[ok], learned.visited[ok]
         run_idx = np.broadcast_to(rows[:, None], visited.shape)
-        weight_idx = visited - self.values.base[run_idx]
         alarm = self.estimator.level_shift(
-            run_idx.ravel(), weight_idx.ravel(), recent=rule.recent, alpha=rule.alpha,
+            run_idx.ravel(), visited.ravel(), recent=rule.recent, alpha=rule.alpha,
             min_length=rule.min_history,
         ).reshape(visited.shape)  # fmt: skip
         fired: IntArray = rows[alarm.any(axis=1)]
@@ -450,10 +468,10 @@ class GlobalWindowBounds:
         interval = self.estimator.interval(self._blocks(encoded, actions))
         return interval.high[:, 0], interval.center[:, 0]
 
-    def record(self, rows: IntArray, learned: Learned, changed: BoolArray) -> None:
+    def record(self, learned: SparseLearned) -> None:
         """Nothing: whole weight vectors are pushed by :meth:`push`."""
 
-    def restart_on_change(self, rows: IntArray, learned: Learned, ok: BoolArray) -> IntArray:
+    def restart_on_change(self, rows: IntArray, visited: IntArray) -> IntArray:
         """Nothing: a restart rule is refused for dense features at construction."""
         return np.empty(0, dtype=np.intp)
 

@@ -1,25 +1,28 @@
-"""Sparse eligibility traces for R runs: per-run lists of the traced weights.
+"""Sparse eligibility traces for R runs: per-run lists of the traced weights, compiled.
 
 The traces of all runs live in one flat array ``values`` indexed like the agent's flat
 weights (run ``r``, action ``a``, feature ``i`` at ``r * A * d + a * d + i``), plus one extra
 "sink" slot at the end that always holds 0. Which entries are non-zero is kept in a padded
-per-run list ``slots`` (R, capacity) of flat indices; unused slots point at the sink, so the
-update ``w[slots] += alpha * delta * values[slots]`` needs no mask (the sink receives 0).
+per-run list ``slots`` (R, capacity) of flat indices; unused slots point at the sink.
 
 A trace is dropped (its slot freed, its value reset to 0) when it decays below ``cutoff``
 (Sutton's tile-coding Sarsa(lambda) code uses 0.01, the default of the agent); this is what
 makes the cost of a step proportional to the number of traced weights,
 about ``T * log(cutoff) / log(gamma * lambda)`` per run, and not to the table size. Freed
 slots are left as holes (pointing at the sink) and the lists are compacted only when a list
-would overflow, so compaction is rare and amortised.
+might overflow, so compaction is rare and amortised; the order of a run's list never changes
+a number (each weight is listed once).
+
+:class:`SparseTraces` holds the arrays; the per-run rules are numba functions on them, called
+from the agent's compiled step (:mod:`rlci.agents._kernels`).
 """
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from rlci._typing import BoolArray, FloatArray, IntArray
-from rlci.agents.rules import accumulating_trace, decay_traces, replacing_trace
 
 
 class SparseTraces:
@@ -37,73 +40,118 @@ class SparseTraces:
 
     def clear(self, rows: IntArray) -> None:
         """Zero every trace of the runs ``rows`` (a new episode)."""
-        taken = self.slots[rows]
-        self.values[taken] = 0.0
-        self.listed[taken] = False
-        self.listed[self.sink] = False
-        self.slots[rows] = self.sink
-        self.used[rows] = 0
+        clear_rows(rows, self.values, self.listed, self.slots, self.used, self.sink)
 
-    def active(self, rows: IntArray) -> IntArray:
-        """The slots of ``rows`` (n, u) holding traces (holes and padding point at the sink)."""
-        return self.slots[rows, : int(self.used[rows].max(initial=0))]
+    def grow(self) -> None:
+        """Double the capacity of every run's list (when a compaction leaves too little room)."""
+        pad = np.full((self.n_runs, self.slots.shape[1]), self.sink, dtype=np.intp)
+        self.slots = np.concatenate([self.slots, pad], axis=1)
 
-    def add(self, rows: IntArray, flat: IntArray, unique: bool) -> None:
-        """List the weights ``flat`` (n, T) of runs ``rows`` (not yet listed ones only).
 
-        ``unique`` says the entries of each row of ``flat`` are distinct (exact tile coding);
-        otherwise repeated entries of a row are listed once.
-        """
-        if not unique:
-            flat = np.sort(flat, axis=1)
-            repeat = np.zeros(flat.shape, dtype=bool)
-            repeat[:, 1:] = flat[:, 1:] == flat[:, :-1]
-            new = ~(self.listed[flat] | repeat)
-        else:
-            new = ~self.listed[flat]
-        n_new = new.sum(axis=1)
-        if int((self.used[rows] + n_new).max(initial=0)) > self.slots.shape[1]:
-            self._compact(int(n_new.max()))
-        position = self.used[rows][:, None] + np.cumsum(new, axis=1) - 1
-        row_index = np.broadcast_to(rows[:, None], flat.shape)
-        self.slots[row_index[new], position[new]] = flat[new]
-        self.listed[flat[new]] = True
-        self.used[rows] += n_new
+@numba.njit(cache=True)
+def clear_rows(
+    rows: IntArray,
+    values: FloatArray,
+    listed: BoolArray,
+    slots: IntArray,
+    used: IntArray,
+    sink: int,
+) -> None:
+    """Zero and unlist every trace of the runs ``rows``."""
+    for r in rows:
+        for j in range(used[r]):
+            slot = slots[r, j]
+            values[slot] = 0.0
+            listed[slot] = False
+            slots[r, j] = sink
+        used[r] = 0
+    values[sink] = 0.0
+    listed[sink] = False
 
-    def visit(self, rows: IntArray, flat: IntArray, kind: str, unique: bool) -> None:
-        """The trace update of the weights ``flat`` (n, T) of (s_t, a_t) of runs ``rows``:
-        replacing (z_i <- 1) or accumulating (z_i <- z_i + 1, once per occurrence)."""
-        self.add(rows, flat, unique=unique)
-        values = self.values
-        if kind == "replacing":
-            values[flat] = replacing_trace(values[flat])
-        elif unique:
-            values[flat] = accumulating_trace(values[flat], 1.0)
-        else:
-            # A hashed index listed twice is one feature of value 2: add 1 per occurrence.
-            np.add.at(values, flat, 1.0)
 
-    def decay(self, rows: IntArray, slots: IntArray, factor: FloatArray) -> None:
-        """Multiply the traces ``slots`` (n, u) of ``rows`` by ``factor`` (n,), drop small ones."""
-        decayed = decay_traces(self.values[slots], factor[:, None], self.cutoff)
-        # Traces of binary features are >= 0, so the dropped ones are exactly the zeros.
-        drop = decayed == 0.0 if self.cutoff > 0.0 else np.zeros(decayed.shape, dtype=bool)
-        self.values[slots] = decayed
-        self.listed[slots[drop]] = False
-        self.slots[rows, : slots.shape[1]] = np.where(drop, self.sink, slots)
-        self.values[self.sink] = 0.0
-        self.listed[self.sink] = False
+@numba.njit(cache=True)
+def make_room(rows: IntArray, room: int, slots: IntArray, used: IntArray, sink: int) -> bool:
+    """Ensure each of ``rows`` can list ``room`` more weights; False if the lists must grow.
 
-    def _compact(self, room: int) -> None:
-        """Move every run's live slots to the front; grow the lists if still short of ``room``."""
-        live = self.slots != self.sink
-        order = np.argsort(~live, axis=1, kind="stable")
-        self.slots = np.take_along_axis(self.slots, order, axis=1)
-        self.used = live.sum(axis=1).astype(np.intp)
-        need = int(self.used.max(initial=0)) + room
-        capacity = self.slots.shape[1]
-        if 2 * need > capacity:
-            pad = np.full(
-                (self.n_runs, max(2 * need, 2 * capacity) - capacity), self.sink, dtype=np.intp
-            )
-            self.slots = np.concatenate([self.slots, pad], axis=1)
+    When a list might overflow, every run's live slots move to the front, in order (a stable
+    compaction); the lists must grow when the longest then holds more than half the capacity
+    less ``room``.
+    """
+    capacity = slots.shape[1]
+    overflow = False
+    for r in rows:
+        if used[r] + room > capacity:
+            overflow = True
+    if not overflow:
+        return True
+    longest = 0
+    for r in range(slots.shape[0]):
+        live = 0
+        for j in range(used[r]):
+            if slots[r, j] != sink:
+                slots[r, live] = slots[r, j]
+                live += 1
+        for j in range(live, used[r]):
+            slots[r, j] = sink
+        used[r] = live
+        longest = max(longest, live)
+    return 2 * (longest + room) <= capacity
+
+
+@numba.njit(cache=True)
+def visit(
+    r: int,
+    flat: IntArray,
+    accumulating: bool,
+    unique: bool,
+    values: FloatArray,
+    listed: BoolArray,
+    slots: IntArray,
+    used: IntArray,
+) -> None:
+    """The trace update of the weights ``flat`` (T,) of (s_t, a_t) of run ``r``.
+
+    Replacing, z_i <- 1, or accumulating, z_i <- z_i + 1 once per occurrence (a hashed index
+    listed twice is one feature of value 2); Sutton and Barto (2018), section 12.7. New
+    weights are listed in the order of ``flat`` (sorted, if its entries may repeat). The
+    caller has made room (:func:`make_room`).
+    """
+    order = flat if unique else np.sort(flat)
+    for t in range(order.shape[0]):
+        slot = order[t]
+        if not listed[slot]:
+            listed[slot] = True
+            slots[r, used[r]] = slot
+            used[r] += 1
+    for t in range(flat.shape[0]):
+        slot = flat[t]
+        values[slot] = values[slot] + 1.0 if accumulating else 1.0
+
+
+@numba.njit(cache=True)
+def decay(
+    r: int,
+    factor: float,
+    cutoff: float,
+    values: FloatArray,
+    listed: BoolArray,
+    slots: IntArray,
+    used: IntArray,
+    sink: int,
+) -> None:
+    """z <- gamma lambda_t z for run ``r``, dropping the traces below ``cutoff``.
+
+    As :func:`rlci.agents.rules.decay_traces`; traces of binary features are >= 0, so the
+    dropped ones are exactly those that became 0 (none are dropped when ``cutoff`` is 0).
+    """
+    for j in range(used[r]):
+        slot = slots[r, j]
+        if slot == sink:
+            continue
+        z = values[slot] * factor
+        if cutoff > 0.0 and abs(z) < cutoff:
+            z = 0.0
+        values[slot] = z
+        if cutoff > 0.0 and z == 0.0:
+            listed[slot] = False
+            slots[r, j] = sink

@@ -1,12 +1,12 @@
-"""Exploration policies of the paper's section 6.1, as frozen settings plus small pure rules.
+"""Exploration policies of the paper's section 6.1: frozen settings plus a compiled rule each.
 
-A policy object is plain data (its parameters, each with a documented default). The agent
-turns it into actions with :func:`select_actions`, which dispatches through a mapping of
-small functions, one per policy kind. Every rule is batched over runs (axis 0) and takes
-the run's own uniforms ``u`` (R, k), drawn from the run's policy stream, so run ``r``'s
-choice depends only on run ``r``'s values and generator. The number of uniforms ``k`` a
-policy consumes per step is fixed (:func:`uniforms_per_step`), never data dependent, which
-is what keeps each run's random stream independent of the other runs in the batch.
+A policy object is plain data (its parameters, each with a documented default). The agent's
+compiled step turns it into actions: every rule is a small numba function of one run's
+action values ``values`` (A,) and that run's own uniforms ``u`` (k,), drawn from the run's
+policy stream, so run ``r``'s choice depends only on run ``r``'s values and generator. The
+number of uniforms ``k`` a policy consumes per step is fixed (``uniforms_per_step``), never
+data dependent, which is what keeps each run's random stream independent of the other runs
+in the batch.
 
 Ties between equal action values (or equal bounds, e.g. several ``+inf`` bounds of
 unvisited features) are broken uniformly at random: among the tied actions, the one with
@@ -14,14 +14,28 @@ the largest of ``A`` fresh uniforms is taken.
 
 Optimistic initialisation is not a policy but an agent setting (``initial_value`` of
 :class:`rlci.agents.SarsaLambda`), combined with :class:`Greedy` or :class:`EpsilonGreedy`.
+
+Adding a policy (everything is in this module, plus its export and its tests):
+
+1. a frozen dataclass with its parameters (validated in ``__post_init__``), the class
+   attributes ``code`` (the next unused integer) and ``needs_bounds`` (whether it acts on
+   upper confidence bounds instead of Q), and the methods ``uniforms_per_step(n_actions)``
+   and ``kernel_params()`` (its parameters as the float64 vector its rule reads);
+2. its rule, ``@numba.njit(cache=True) def _name_rule(params, values, u) -> int``;
+3. a module constant for its code, one branch ``if code == NAME`` in :func:`select_action`, and the class in
+   :data:`POLICY_CLASSES` (which the agent, its file format and the experiments read);
+4. the export in ``rlci.agents`` and a frequency test in ``tests/agents/test_policies.py``.
+
+A policy with ``needs_bounds`` gets the bounds of the UCB settings it carries (the fields
+of :class:`BootstrapUCB` or :class:`NormalUCB`); any other policy acts on Q.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Literal, TypeAlias
+from typing import ClassVar, Literal, TypeAlias
 
+import numba
 import numpy as np
 
 from rlci._typing import FloatArray, IntArray
@@ -32,6 +46,7 @@ __all__ = [
     "EpsilonGreedy",
     "Greedy",
     "NormalUCB",
+    "POLICY_CLASSES",
     "Policy",
     "RestartOnChange",
     "Softmax",
@@ -40,11 +55,25 @@ __all__ = [
 
 BootstrapMethod: TypeAlias = Literal["basic", "percentile", "studentized"]
 
+# The policies' codes, as module constants: compiled rules can read these, not class attributes.
+GREEDY, EPSILON_GREEDY, SOFTMAX, UNIFORM, BOOTSTRAP_UCB, NORMAL_UCB = range(6)
+
 
 @dataclass(frozen=True)
 class Greedy:
     """Greedy with respect to Q (ties at random); with ``initial_value`` > 0, the paper's
     optimistic-initialisation baseline (section 6.1)."""
+
+    code: ClassVar[int] = GREEDY
+    needs_bounds: ClassVar[bool] = False
+
+    def uniforms_per_step(self, n_actions: int) -> int:
+        """One uniform per action, for tie-breaking."""
+        return n_actions
+
+    def kernel_params(self) -> FloatArray:
+        """No parameters."""
+        return _params()
 
 
 @dataclass(frozen=True)
@@ -59,9 +88,19 @@ class EpsilonGreedy:
     """
 
     epsilon: float = 0.1
+    code: ClassVar[int] = EPSILON_GREEDY
+    needs_bounds: ClassVar[bool] = False
 
     def __post_init__(self) -> None:
         check_probability(self.epsilon, "epsilon")
+
+    def uniforms_per_step(self, n_actions: int) -> int:
+        """u[0] decides exploration, u[1] picks the random action, A more break ties."""
+        return 2 + n_actions
+
+    def kernel_params(self) -> FloatArray:
+        """(epsilon,)."""
+        return _params(self.epsilon)
 
 
 @dataclass(frozen=True)
@@ -77,15 +116,36 @@ class Softmax:
     """
 
     temperature: float = 1.0
+    code: ClassVar[int] = SOFTMAX
+    needs_bounds: ClassVar[bool] = False
 
     def __post_init__(self) -> None:
         check_real(self.temperature, "temperature", low=0.0, low_open=True)
+
+    def uniforms_per_step(self, n_actions: int) -> int:
+        """One uniform for the inverse-CDF draw."""
+        return 1
+
+    def kernel_params(self) -> FloatArray:
+        """(temperature,)."""
+        return _params(self.temperature)
 
 
 @dataclass(frozen=True)
 class Uniform:
     """The uniformly random policy (a fixed policy: for evaluating Q^pi, e.g. the coverage
     study's real Sarsa traces)."""
+
+    code: ClassVar[int] = UNIFORM
+    needs_bounds: ClassVar[bool] = False
+
+    def uniforms_per_step(self, n_actions: int) -> int:
+        """One uniform for the action."""
+        return 1
+
+    def kernel_params(self) -> FloatArray:
+        """No parameters."""
+        return _params()
 
 
 @dataclass(frozen=True)
@@ -172,6 +232,16 @@ class _UCBBase:
     """A change detector and restart rule (:class:`RestartOnChange`; tile coding only):
     None (default, the paper's policy) never forgets a history."""
 
+    needs_bounds: ClassVar[bool] = True
+
+    def uniforms_per_step(self, n_actions: int) -> int:
+        """Greedy on the bounds: one uniform per action, for tie-breaking."""
+        return n_actions
+
+    def kernel_params(self) -> FloatArray:
+        """No parameters: the rule is greedy on the bounds it is given."""
+        return _params()
+
     def _check(self) -> None:
         check_int(self.window, "window", minimum=2)
         check_probability(self.alpha, "alpha", open_ends=True)
@@ -242,6 +312,7 @@ class BootstrapUCB(_UCBBase):
     n_resamples: int | None = 1000
     method: BootstrapMethod = "basic"
     precision: Literal["float64", "float32"] = "float64"
+    code: ClassVar[int] = BOOTSTRAP_UCB
 
     def __post_init__(self) -> None:
         self._check()
@@ -289,6 +360,8 @@ class NormalUCB(_UCBBase):
         As :class:`BootstrapUCB`.
     """
 
+    code: ClassVar[int] = NORMAL_UCB
+
     def __post_init__(self) -> None:
         self._check()
 
@@ -299,63 +372,107 @@ Policy: TypeAlias = Greedy | EpsilonGreedy | Softmax | Uniform | BootstrapUCB | 
 UCBPolicy: TypeAlias = BootstrapUCB | NormalUCB
 
 
+POLICY_CLASSES: tuple[type, ...] = (
+    Greedy,
+    EpsilonGreedy,
+    Softmax,
+    Uniform,
+    BootstrapUCB,
+    NormalUCB,
+)
+"""Every policy class, in the order of their codes."""
+
+
+def _params(*values: float) -> FloatArray:
+    """A rule's parameters as a float64 vector (at least one entry: numba's typing)."""
+    return np.array(values or (0.0,), dtype=np.float64)
+
+
 def uniforms_per_step(policy: Policy, n_actions: int) -> int:
     """How many uniforms per run one action choice consumes (fixed for a policy)."""
-    return {
-        EpsilonGreedy: 2 + n_actions,
-        Softmax: 1,
-        Uniform: 1,
-    }.get(type(policy), n_actions)
+    return policy.uniforms_per_step(n_actions)
 
 
-def argmax_random_ties(values: FloatArray, u: FloatArray) -> IntArray:
-    """argmax over the last axis, ties broken by the largest of the uniforms ``u``."""
-    best = values.max(axis=-1, keepdims=True)
-    choice: IntArray = np.argmax(np.where(values == best, u, -1.0), axis=-1)
+@numba.njit(cache=True)
+def argmax_random_ties_row(values: FloatArray, u: FloatArray) -> int:
+    """argmax of one run's values (A,), ties broken by the largest of the uniforms ``u``.
+
+    As numpy's ``argmax(where(values == max, u, -1))``: a NaN value makes the maximum NaN,
+    no entry equals it, and the first action is taken.
+    """
+    best = -np.inf
+    for value in values:
+        if np.isnan(value):
+            best = value
+            break
+        best = max(best, value)
+    choice, top = 0, -1.0
+    for a in range(values.shape[0]):
+        key = u[a] if values[a] == best else -1.0
+        if key > top:
+            choice, top = a, key
     return choice
 
 
-def _greedy(policy: Policy, values: FloatArray, u: FloatArray) -> IntArray:
+@numba.njit(cache=True)
+def _greedy_rule(params: FloatArray, values: FloatArray, u: FloatArray) -> int:
     """Greedy (also the UCB policies, on their bounds)."""
-    return argmax_random_ties(values, u)
+    return argmax_random_ties_row(values, u)
 
 
-def _epsilon_greedy(policy: Policy, values: FloatArray, u: FloatArray) -> IntArray:
-    """u[:, 0] decides exploration, u[:, 1] the random action, u[:, 2:] breaks ties."""
-    assert isinstance(policy, EpsilonGreedy)
-    n_actions = values.shape[-1]
-    greedy = argmax_random_ties(values, u[:, 2:])
-    random_action = np.minimum((u[:, 1] * n_actions).astype(np.intp), n_actions - 1)
-    choice: IntArray = np.where(u[:, 0] < policy.epsilon, random_action, greedy)
-    return choice
+@numba.njit(cache=True)
+def _epsilon_greedy_rule(params: FloatArray, values: FloatArray, u: FloatArray) -> int:
+    """u[0] < epsilon explores with the action of u[1]; else greedy with ties from u[2:]."""
+    n_actions = values.shape[0]
+    if u[0] < params[0]:
+        return min(int(u[1] * n_actions), n_actions - 1)
+    return argmax_random_ties_row(values, u[2:])
 
 
-def _softmax(policy: Policy, values: FloatArray, u: FloatArray) -> IntArray:
+@numba.njit(cache=True)
+def _softmax_rule(params: FloatArray, values: FloatArray, u: FloatArray) -> int:
     """Inverse-CDF sample of exp((q - max q) / tau), normalised (no overflow)."""
-    assert isinstance(policy, Softmax)
-    with np.errstate(over="ignore"):  # a logit below -1.8e308 is exp() = 0 all the same
-        logits = (values - values.max(axis=-1, keepdims=True)) / policy.temperature
-    cdf = np.cumsum(np.exp(logits), axis=-1)
-    threshold = u[:, :1] * cdf[:, -1:]
-    choice: IntArray = np.minimum(np.sum(cdf <= threshold, axis=-1), values.shape[-1] - 1)
-    return choice.astype(np.intp)
+    n_actions = values.shape[0]
+    top = values.max()
+    cdf = np.empty(n_actions)
+    total = 0.0
+    for a in range(n_actions):
+        total += np.exp((values[a] - top) / params[0])
+        cdf[a] = total
+    threshold = u[0] * total
+    below = 0
+    for a in range(n_actions):
+        if cdf[a] <= threshold:
+            below += 1
+    return min(below, n_actions - 1)
 
 
-def _uniform(policy: Policy, values: FloatArray, u: FloatArray) -> IntArray:
-    """A uniformly random action from u[:, 0]."""
-    n_actions = values.shape[-1]
-    choice: IntArray = np.minimum((u[:, 0] * n_actions).astype(np.intp), n_actions - 1)
-    return choice
+@numba.njit(cache=True)
+def _uniform_rule(params: FloatArray, values: FloatArray, u: FloatArray) -> int:
+    """A uniformly random action from u[0]."""
+    n_actions = values.shape[0]
+    return min(int(u[0] * n_actions), n_actions - 1)
 
 
-_RULES: dict[type, Callable[[Policy, FloatArray, FloatArray], IntArray]] = {
-    Greedy: _greedy,
-    EpsilonGreedy: _epsilon_greedy,
-    Softmax: _softmax,
-    Uniform: _uniform,
-    BootstrapUCB: _greedy,
-    NormalUCB: _greedy,
-}
+@numba.njit(cache=True)
+def select_action(code: int, params: FloatArray, values: FloatArray, u: FloatArray) -> int:
+    """The action of the policy of ``code`` given one run's values (A,) and uniforms (k,)."""
+    if code == EPSILON_GREEDY:
+        return _epsilon_greedy_rule(params, values, u)
+    if code == SOFTMAX:
+        return _softmax_rule(params, values, u)
+    if code == UNIFORM:
+        return _uniform_rule(params, values, u)
+    return _greedy_rule(params, values, u)  # Greedy and the UCB policies
+
+
+@numba.njit(cache=True)
+def _select_rows(code: int, params: FloatArray, values: FloatArray, u: FloatArray) -> IntArray:
+    """:func:`select_action` for every row of values (n, A) and uniforms (n, k)."""
+    actions = np.empty(values.shape[0], dtype=np.intp)
+    for r in range(values.shape[0]):
+        actions[r] = select_action(code, params, values[r], u[r])
+    return actions
 
 
 def select_actions(policy: Policy, values: FloatArray, u: FloatArray) -> IntArray:
@@ -363,4 +480,16 @@ def select_actions(policy: Policy, values: FloatArray, u: FloatArray) -> IntArra
 
     ``values`` are Q for the value-based policies and the upper bounds for the UCB ones.
     """
-    return _RULES[type(policy)](policy, values, u)
+    values = np.ascontiguousarray(values, dtype=np.float64)
+    u = np.ascontiguousarray(u, dtype=np.float64)
+    return _select_rows(policy.code, policy.kernel_params(), values, u)
+
+
+def argmax_random_ties(values: FloatArray, u: FloatArray) -> IntArray:
+    """argmax over the last axis of (n, A) values, ties broken by the largest of ``u``."""
+    return _select_rows(
+        GREEDY,
+        _params(),
+        np.ascontiguousarray(values, dtype=np.float64),
+        np.ascontiguousarray(u, dtype=np.float64),
+    )

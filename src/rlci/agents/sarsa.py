@@ -58,22 +58,23 @@ from rlci._validation import (
     show,
 )
 from rlci.agents import persistence
+from rlci.agents._kernels import choose
 from rlci.agents._linear import (
     DenseValues,
     GlobalWindowBounds,
-    Learned,
     PerWeightBounds,
+    SparseLearned,
+    SparseValues,
     new_bounds,
     new_values,
 )
 from rlci.agents.lambda_tuning import ConfidenceLambda, tuned_lambda
 from rlci.agents.policies import (
+    POLICY_CLASSES,
     BootstrapUCB,
     EpsilonGreedy,
     NormalUCB,
     Policy,
-    select_actions,
-    uniforms_per_step,
 )
 from rlci.agents.rules import sarsa_td_error
 from rlci.features import Representation, TileCoder, tile_coder_for
@@ -81,7 +82,7 @@ from rlci.features import Representation, TileCoder, tile_coder_for
 __all__ = ["AgentStep", "Encoded", "RunStreams", "SarsaLambda", "diverged_rows", "run_streams"]
 
 TraceKind: TypeAlias = Literal["replacing", "accumulating"]
-_POLICY_TYPES = tuple(Policy.__args__)
+_POLICY_TYPES = POLICY_CLASSES
 _TRACE_KINDS: dict[str, tuple[TraceKind, ...]] = {
     "sparse": ("replacing", "accumulating"),
     "dense": ("accumulating",),
@@ -368,7 +369,8 @@ class SarsaLambda:
         )  # fmt: skip
         self.weights: FloatArray = self._values.weights
         self._uniforms = _RunUniforms([s.policy for s in streams], block=1024)
-        self._k = uniforms_per_step(policy, self.n_actions)
+        self._k = policy.uniforms_per_step(self.n_actions)
+        self._policy_params = policy.kernel_params()
         self.diverged: BoolArray = np.zeros(self.n_runs, dtype=bool)
         self.restarts: npt.NDArray[np.int64] = np.zeros(self.n_runs, dtype=np.int64)
         self.lam_t: FloatArray = np.full(
@@ -645,21 +647,24 @@ class SarsaLambda:
 
     def _act(self, encoded: npt.NDArray[Any], rows: IntArray | None) -> tuple[IntArray, BoolArray]:
         """Actions (R,) and the runs that diverged on the values they act on (R,)."""
-        checked = np.flatnonzero(~self.diverged) if rows is None else rows[~self.diverged[rows]]
+        checked = ~self.diverged
+        if rows is not None:
+            acting = np.zeros(self.n_runs, dtype=bool)
+            acting[rows] = True
+            checked &= acting
         if self._policy_bounds is None:
             values = self._values.q_all(encoded)
-            with np.errstate(invalid="ignore"):
-                bad = diverged_rows(finite=[values[checked]])
         else:
-            values = self._policy_bounds.upper_all(encoded, None if rows is None else checked)
-            bad = diverged_rows(upper=[values[checked]])
-        newly = np.zeros(self.n_runs, dtype=bool)
-        if bad.any():
-            newly[checked[bad]] = True
-            self.diverged |= newly
-        if self.diverged.any():
-            values = np.where(self.diverged[:, None], 0.0, values)
-        return select_actions(self.policy, values, self._uniforms.take(self._k)), newly
+            queried = None if rows is None else np.flatnonzero(checked)
+            values = self._policy_bounds.upper_all(encoded, queried)
+        actions = np.empty(self.n_runs, dtype=np.intp)
+        newly = np.empty(self.n_runs, dtype=bool)
+        choose(
+            self.policy.code, self._policy_params, np.ascontiguousarray(values, dtype=np.float64),
+            checked, self._policy_bounds is not None, self._uniforms.take(self._k),
+            self.diverged, actions, newly,
+        )  # fmt: skip
+        return actions, newly
 
     # ------------------------------------------------------------------ learning
 
@@ -760,24 +765,50 @@ class SarsaLambda:
         newly = np.zeros(self.n_runs, dtype=bool)
         if rows.size:
             lam, interval = self._lambda(rows, encoded_tp1, a_tp1)
-            with np.errstate(over="ignore", invalid="ignore"):
-                q_t = self._values.q_all(encoded_t, rows)
-                q_tp1 = self._values.q_all(encoded_tp1, rows)
-                delta = sarsa_td_error(
-                    q_t, a_t[rows], r_tp1[rows], np.where(terminated[rows], 0.0, self.gamma),
-                    q_tp1, a_tp1[rows],
-                )  # fmt: skip
-                learned = self._values.learn(rows, encoded_t, a_t, self._values.step_size * delta)
-                ok = ~diverged_rows(
-                    finite=[delta, q_t, q_tp1, learned.weights, *interval[1:]],
-                    upper=interval[:1],
-                )
-            if not ok.all():
-                newly[rows[~ok]] = True
-                self.diverged |= newly
-            self._record(rows, delta, ok, learned)
-            self._values.decay(rows, self.gamma * lam)
+            if isinstance(self._values, SparseValues):
+                step = (encoded_t, a_t, r_tp1, encoded_tp1, a_tp1, terminated)
+                learned = self._values.learn(rows, step, lam, interval, self.gamma, self.diverged)
+                newly = learned.newly
+                if learned.record.shape[0]:
+                    visited = a_t[:, None] * self.num_features + encoded_t
+                    self._record(rows[~newly[rows]], learned, visited)
+            else:
+                newly = self._learn_dense(rows, encoded_t, a_t, r_tp1, encoded_tp1, a_tp1,
+                                          terminated, lam, interval)  # fmt: skip
         self._push()
+        return newly
+
+    def _learn_dense(
+        self,
+        rows: IntArray,
+        encoded_t: npt.NDArray[Any],
+        a_t: IntArray,
+        r_tp1: FloatArray,
+        encoded_tp1: npt.NDArray[Any],
+        a_tp1: IntArray,
+        terminated: BoolArray,
+        lam: FloatArray,
+        interval: tuple[FloatArray, ...],
+    ) -> BoolArray:
+        """The step of dense features (numpy: one product per step, no per-call overhead)."""
+        assert isinstance(self._values, DenseValues)
+        newly = np.zeros(self.n_runs, dtype=bool)
+        with np.errstate(over="ignore", invalid="ignore"):
+            q_t = self._values.q_all(encoded_t, rows)
+            q_tp1 = self._values.q_all(encoded_tp1, rows)
+            delta = sarsa_td_error(
+                q_t, a_t[rows], r_tp1[rows], np.where(terminated[rows], 0.0, self.gamma),
+                q_tp1, a_tp1[rows],
+            )  # fmt: skip
+            learned = self._values.learn(rows, encoded_t, a_t, self._values.step_size * delta)
+            ok = ~diverged_rows(
+                finite=[delta, q_t, q_tp1, learned.weights, *interval[1:]],
+                upper=interval[:1],
+            )
+        if not ok.all():
+            newly[rows[~ok]] = True
+            self.diverged |= newly
+        self._values.decay(rows, self.gamma * lam)
         return newly
 
     def _distinct_bounds(self) -> list[PerWeightBounds | GlobalWindowBounds]:
@@ -787,20 +818,12 @@ class SarsaLambda:
             bounds.append(self._lambda_bounds)
         return [b for b in bounds if b is not None]
 
-    def _record(self, rows: IntArray, delta: FloatArray, ok: BoolArray, learned: Learned) -> None:
-        """Tell per-weight estimators every weight that changed (a trace and a TD error)."""
-        if learned.traces is None:
-            return
-        bounds = self._distinct_bounds()
-        if not bounds:
-            return
-        # Padding slots point at the sink (weight 0, trace 0): never "changed".
-        changed = (learned.traces != 0) & (delta != 0)[:, None] & ok[:, None]
-        if not changed.any():
-            return
-        for b in bounds:
-            b.record(rows, learned, changed)
-            fired = b.restart_on_change(rows, learned, ok)
+    def _record(self, rows: IntArray, learned: SparseLearned, visited: IntArray) -> None:
+        """Tell per-weight estimators every weight that changed; run the change detectors on
+        the weights ``visited`` (R, T) of (s_t, a_t) of the ``rows`` that did not diverge."""
+        for b in self._distinct_bounds():
+            b.record(learned)
+            fired = b.restart_on_change(rows, visited[rows])
             self.restarts[fired] += 1
 
     def _push(self) -> None:

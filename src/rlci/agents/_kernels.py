@@ -1,0 +1,232 @@
+"""The compiled step of the tile-coding Sarsa(lambda) agent: acting and learning, per run.
+
+Numba functions on the agent's own arrays (the flat weights with their sink slot, the sparse
+traces of :mod:`rlci.agents._traces`): :func:`q_rows` (Q of every action), :func:`choose`
+(the divergence check of the values acted on and the policy's rule,
+:func:`rlci.agents.policies.select_action`) and :func:`learn_rows` (the TD error, the
+traces, the weight step, the divergence check, the changed weights for the interval
+estimators, and the decay). :class:`rlci.agents.SarsaLambda` calls them once per step from
+Python; the training loop of :func:`rlci.agents.train` calls the same functions from its
+compiled loop. Run ``r``'s numbers depend only on run ``r``'s arrays, so a run's trajectory
+does not depend on the batch.
+
+The arithmetic is that of the rules of :mod:`rlci.agents.rules`, in the same order, so the
+results are those of the numpy transcription bit for bit; sums over the T tiles follow
+numpy's pairwise order (:func:`pairwise_sum`).
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from rlci._typing import BoolArray, FloatArray, IntArray
+from rlci.agents._traces import decay, make_room, visit
+from rlci.agents.policies import select_action
+
+__all__ = ["choose", "learn_rows", "pairwise_sum", "q_row", "q_rows"]
+
+OK = 0
+"""Status of :func:`learn_rows`: the step was taken."""
+GROW_TRACES = 1
+"""Status of :func:`learn_rows`: nothing was learned; the trace lists must grow first."""
+
+
+@numba.njit(cache=True)
+def pairwise_sum(values: FloatArray) -> float:
+    """sum(values) in numpy's order (its pairwise summation of float64, blocks of 8).
+
+    numpy adds fewer than 8 values in turn, up to 128 in 8 interleaved partial sums combined
+    as ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7)) plus the rest in turn, and more by
+    halves (multiples of 8); following it keeps Q bit for bit equal to ``sum(axis=-1)``.
+    """
+    n = values.shape[0]
+    if n < 8:
+        total = 0.0
+        for i in range(n):
+            total += values[i]
+        return total
+    if n > 128:
+        half = n // 2
+        half -= half % 8
+        return pairwise_sum(values[:half]) + pairwise_sum(values[half:])
+    r = values[:8].copy()
+    i = 8
+    while i < n - n % 8:
+        for j in range(8):
+            r[j] += values[i + j]
+        i += 8
+    total = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    while i < n:
+        total += values[i]
+        i += 1
+    return total
+
+
+@numba.njit(cache=True)
+def q_row(w: FloatArray, base: int, d: int, tiles: IntArray, out: FloatArray) -> None:
+    """Q(s, a) = sum of the weights of the T active tiles, for every action a, into ``out``."""
+    gathered = np.empty(tiles.shape[0])
+    for a in range(out.shape[0]):
+        offset = base + a * d
+        for t in range(tiles.shape[0]):
+            gathered[t] = w[offset + tiles[t]]
+        out[a] = pairwise_sum(gathered)
+
+
+@numba.njit(cache=True)
+def q_rows(w: FloatArray, n_weights: int, d: int, tiles: IntArray, out: FloatArray) -> None:
+    """Q (R, A) of every run from its tiles (R, T); run r's weights start at r * n_weights."""
+    for r in range(out.shape[0]):
+        q_row(w, r * n_weights, d, tiles[r], out[r])
+
+
+@numba.njit(cache=True)
+def choose(
+    code: int,
+    params: FloatArray,
+    values: FloatArray,
+    checked: BoolArray,
+    on_bounds: bool,
+    u: FloatArray,
+    diverged: BoolArray,
+    actions: IntArray,
+    newly: BoolArray,
+) -> None:
+    """Each run's action from its values (R, A) and uniforms (R, k), into ``actions``.
+
+    The ``checked`` runs (acting and not yet diverged) whose values are broken diverge here
+    (``newly``, and ``diverged`` in place): a Q value that is not finite, or, for a policy
+    acting on bounds (``on_bounds``), an upper bound that is NaN or -inf (+inf is the bound
+    of a weight with too little history: no divergence). A diverged run acts on zeros.
+    """
+    zeros = np.zeros(values.shape[1])
+    for r in range(values.shape[0]):
+        newly[r] = False
+        if checked[r]:
+            for value in values[r]:
+                broken = np.isnan(value) or value == -np.inf
+                if broken or (not on_bounds and not np.isfinite(value)):
+                    newly[r] = True
+            if newly[r]:
+                diverged[r] = True
+    for r in range(values.shape[0]):
+        row = zeros if diverged[r] else values[r]
+        actions[r] = select_action(code, params, row, u[r])
+
+
+@numba.njit(cache=True)
+def _td_error(
+    q_t: FloatArray, a_t: int, r_tp1: float, discount_tp1: float, q_tp1: FloatArray, a_tp1: int
+) -> float:
+    """delta_t = r_{t+1} + gamma_{t+1} Q(s_{t+1}, a_{t+1}) - Q(s_t, a_t), as
+    :func:`rlci.agents.rules.sarsa_td_error` (a zero discount cuts the bootstrap)."""
+    bootstrap = discount_tp1 * (0.0 if discount_tp1 == 0.0 else q_tp1[a_tp1])
+    return r_tp1 + bootstrap - q_t[a_t]
+
+
+@numba.njit(cache=True)
+def _all_finite(values: FloatArray) -> bool:
+    """Whether every entry is finite."""
+    for value in values:
+        if not np.isfinite(value):
+            return False
+    return True
+
+
+@numba.njit(cache=True)
+def learn_rows(
+    rows: IntArray,
+    tiles_t: IntArray,
+    a_t: IntArray,
+    r_tp1: FloatArray,
+    tiles_tp1: IntArray,
+    a_tp1: IntArray,
+    terminated: BoolArray,
+    lam: FloatArray,
+    ucb: FloatArray,
+    center: FloatArray,
+    settings: FloatArray,
+    w: FloatArray,
+    z: FloatArray,
+    listed: BoolArray,
+    slots: IntArray,
+    used: IntArray,
+    diverged: BoolArray,
+    newly: BoolArray,
+    record: IntArray,
+    record_values: FloatArray,
+) -> tuple[int, int]:
+    """One Sarsa(lambda) step of the runs ``rows`` (n,) (the module docstring of
+    :mod:`rlci.agents.sarsa`): the TD error from Q before the step, the traces of (s_t, a_t),
+    theta <- theta + (alpha / T) delta z, the divergence check, then z <- gamma lambda_t z.
+
+    Arrays of one entry per run (R, ...) are indexed by run; ``lam``, ``ucb`` and ``center``
+    (n,) by position in ``rows`` (``ucb``/``center``: the interval confidence-tuned lambda
+    used, checked like the values acted on; empty for a fixed lambda). ``settings`` holds
+    (gamma, alpha / T, trace cutoff, n_actions, d, accumulating, clear other traces,
+    distinct tiles). A run diverges (``newly`` and ``diverged``) when its TD error, a Q
+    value, a moved weight or the interval's centre is not finite, or the bound is NaN or
+    -inf; it is not recorded, but its traces decay.
+
+    The weights that changed (a trace and a TD error that are not 0) of the runs that did
+    not diverge go to ``record`` (m, 3): run, weight index within the run, and whether the
+    weight is one of (s_t, a_t) (the "visits" history of section 4.2), with their new values
+    in ``record_values``, run by run in list order. Returns (status, m): :data:`OK`, or
+    :data:`GROW_TRACES` (nothing changed; grow the lists and call again).
+    """
+    gamma, step_size, cutoff = settings[0], settings[1], settings[2]
+    n_actions, d = int(settings[3]), int(settings[4])
+    accumulating, clear_other, unique = settings[5] != 0.0, settings[6] != 0.0, settings[7] != 0.0
+    n_weights = n_actions * d
+    sink = z.shape[0] - 1
+    n_tiles = tiles_t.shape[1]
+    if not make_room(rows, n_tiles, slots, used, sink):
+        return GROW_TRACES, 0
+    q_t = np.empty(n_actions)
+    q_tp1 = np.empty(n_actions)
+    visited = np.empty(n_tiles, dtype=np.intp)
+    m = 0
+    for i in range(rows.shape[0]):
+        r = rows[i]
+        base = r * n_weights
+        q_row(w, base, d, tiles_t[r], q_t)
+        q_row(w, base, d, tiles_tp1[r], q_tp1)
+        discount = 0.0 if terminated[r] else gamma
+        delta = _td_error(q_t, a_t[r], r_tp1[r], discount, q_tp1, a_tp1[r])
+        for t in range(n_tiles):
+            visited[t] = base + a_t[r] * d + tiles_t[r, t]
+        if clear_other:
+            for a in range(n_actions):
+                for t in range(n_tiles):
+                    z[base + a * d + tiles_t[r, t]] = 0.0
+        visit(r, visited, accumulating, unique, z, listed, slots, used)
+        scaled = step_size * delta
+        ok = np.isfinite(delta) and _all_finite(q_t) and _all_finite(q_tp1)
+        for j in range(used[r]):
+            slot = slots[r, j]
+            if slot != sink:
+                w[slot] += scaled * z[slot]
+                ok = ok and np.isfinite(w[slot])
+        if ucb.shape[0]:
+            ok = ok and np.isfinite(center[i]) and not (np.isnan(ucb[i]) or ucb[i] == -np.inf)
+        newly[r] = not ok
+        if not ok:
+            diverged[r] = True
+        elif delta != 0.0:
+            for j in range(used[r]):
+                slot = slots[r, j]
+                if slot == sink or z[slot] == 0.0:
+                    continue
+                record[m, 0] = r
+                record[m, 1] = slot - base
+                record[m, 2] = 0
+                for t in range(n_tiles):
+                    if visited[t] == slot:
+                        record[m, 2] = 1
+                record_values[m] = w[slot]
+                m += 1
+        decay(r, gamma * lam[i], cutoff, z, listed, slots, used, sink)
+    w[sink] = 0.0
+    z[sink] = 0.0
+    return OK, m
