@@ -60,7 +60,7 @@ def pairwise_sum(values: FloatArray) -> float:
     while i < n:
         total += values[i]
         i += 1
-    return total
+    return float(total)
 
 
 @numba.njit(cache=True)
@@ -122,16 +122,13 @@ def _td_error(
     """delta_t = r_{t+1} + gamma_{t+1} Q(s_{t+1}, a_{t+1}) - Q(s_t, a_t), as
     :func:`rlci.agents.rules.sarsa_td_error` (a zero discount cuts the bootstrap)."""
     bootstrap = discount_tp1 * (0.0 if discount_tp1 == 0.0 else q_tp1[a_tp1])
-    return r_tp1 + bootstrap - q_t[a_t]
+    return float(r_tp1 + bootstrap - q_t[a_t])
 
 
 @numba.njit(cache=True)
 def _all_finite(values: FloatArray) -> bool:
     """Whether every entry is finite."""
-    for value in values:
-        if not np.isfinite(value):
-            return False
-    return True
+    return bool(np.isfinite(values).all())
 
 
 @numba.njit(cache=True)

@@ -95,7 +95,7 @@ def make_room(rows: IntArray, room: int, slots: IntArray, used: IntArray, sink: 
             slots[r, j] = sink
         used[r] = live
         longest = max(longest, live)
-    return 2 * (longest + room) <= capacity
+    return bool(2 * (longest + room) <= capacity)
 
 
 @numba.njit(cache=True)

@@ -22,8 +22,9 @@ Adding a policy (everything is in this module, plus its export and its tests):
    upper confidence bounds instead of Q), and the methods ``uniforms_per_step(n_actions)``
    and ``kernel_params()`` (its parameters as the float64 vector its rule reads);
 2. its rule, ``@numba.njit(cache=True) def _name_rule(params, values, u) -> int``;
-3. a module constant for its code, one branch ``if code == NAME`` in :func:`select_action`, and the class in
-   :data:`POLICY_CLASSES` (which the agent, its file format and the experiments read);
+3. a module constant for its code, one branch ``if code == NAME`` in
+   :func:`select_action`, and the class in :data:`POLICY_CLASSES` (which the agent, its file
+   format and the experiments read);
 4. the export in ``rlci.agents`` and a frequency test in ``tests/agents/test_policies.py``.
 
 A policy with ``needs_bounds`` gets the bounds of the UCB settings it carries (the fields
@@ -42,11 +43,11 @@ from rlci._typing import FloatArray, IntArray
 from rlci._validation import check_choice, check_int, check_probability, check_real, is_real, show
 
 __all__ = [
+    "POLICY_CLASSES",
     "BootstrapUCB",
     "EpsilonGreedy",
     "Greedy",
     "NormalUCB",
-    "POLICY_CLASSES",
     "Policy",
     "RestartOnChange",
     "Softmax",
