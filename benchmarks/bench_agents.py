@@ -1,182 +1,151 @@
-"""Environment steps per second of batched Sarsa(lambda) agents on rlci/FlashingGoal-v0.
+"""Batch steps per CPU second of batched Sarsa(lambda) through ``train``, against rlci 0.2.0.
 
-A script, not a test: it prints the machine, then one line per agent, for the epsilon-greedy,
-normal-UCB and bootstrap-UCB (w = 100, B = 1000, the paper's basic interval; also with
-``precision="float32"``, and with the ideal bootstrap, ``n_resamples=None``) agents with
-tile coding (10 tilings of 10 x 10 tiles,
-4 actions: R * A * T = 1,200 per-weight bound queries per batch step at R = 30), and the
-vector env alone with random actions for reference. Two figures per agent:
+A script, not a test. For each policy (epsilon-greedy, softmax, optimistic initialisation,
+normal UCB, bootstrap UCB with B = 1000 resamples, bootstrap UCB with the ideal bootstrap,
+confidence-tuned lambda) on each task (FlashingGoal-v0 with the exploration experiment's
+agent: 8 tilings of 8 x 8 tiles, alpha 0.5, lambda 0.9; PoleBalancing-v0 with the lambda
+experiment's: 8 tilings of 6 tiles per dimension, optimistic Q_0 = 100), a fresh agent of
+R = 30 runs (seed 0) trains ``--episodes`` episodes in one ``train`` call, and the script
+prints batch steps per CPU second (a batch step advances every run once) and env steps
+per second (the steps that enter the runs' records) for this tree and for the baseline
+tree (rlci 0.2.0, commit 5fefe35, checked out beside the project with
+``git worktree add ../rlci-0.2.0 5fefe35``), measured in the same run, one after the other,
+each in its own process, and their ratio. The compiled kernels are compiled (or loaded from
+numba's cache) by a one-episode warm-up before the timed call.
 
-- ``recorded``: env steps that enter the runs' records (``TrainResult.total_steps``: steps
-  of runs still collecting episodes) per second of ``train``. Runs finish their episodes at
-  different times and a vector env steps all sub-envs together, so finished runs idle while
-  stragglers finish: this figure is what an experiment gets.
-- ``batch``: R x batch steps per second, the cost of one step of all R runs (equal to
-  ``recorded`` when no run idles); ``active`` is recorded / batch.
+The machine is shared: the load average is printed beside the figures; compare ratios,
+which hold when the absolute figures do not.
 
-The workload is fixed: a fresh agent (seed 0) trains for ``--episodes`` episodes per run in
-one ``train`` call (as an experiment job does), repeated ``--repeats`` times; the best
-(fastest) repeat is printed, so before/after figures compare the same steps.
-
-Figures on a shared machine are pessimistic; run it two or three times and keep the best.
-
-BLAS threads: the script pins OpenBLAS to one thread (``OPENBLAS_NUM_THREADS=1`` unless set)
-before numpy loads. The bootstrap's resampling is many small matrix products, and on a
-loaded 2-core machine OpenBLAS's thread pool made them several times slower before the
-sparse estimator's fused path (bootstrap-UCB: 452 steps/s with the default threads, 1,839
-with one thread, same load); with it, the two are within the machine's noise (2 threads:
-5,028 recorded steps/s, 1 thread 3,662-5,784 across runs). Run with
-``OPENBLAS_NUM_THREADS=2`` to compare.
-
-    python benchmarks/bench_agents.py [--runs 30] [--episodes 30] [--repeats 3] [--profile]
+    python benchmarks/bench_agents.py [--runs 30] [--episodes 20] [--baseline ../rlci-0.2.0]
+        [--only epsilon ideal] [--tasks flashing pole]
 """
 
 from __future__ import annotations
 
+import argparse
+import json
 import os
+import platform
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-import argparse
-import cProfile
-import platform
-import pstats
-import time
-from typing import Any
-
-import gymnasium as gym
-import numpy as np
-
-import rlci  # noqa: F401 - registers the tasks
-from rlci.agents import BootstrapUCB, EpsilonGreedy, NormalUCB, SarsaLambda, train
-
-ENV_ID = "rlci/FlashingGoal-v0"
+POLICIES = ("epsilon", "softmax", "optimistic", "normal", "bootstrap", "ideal", "tuned")
+TASKS = {"flashing": "rlci/FlashingGoal-v0", "pole": "rlci/PoleBalancing-v0"}
+ROOT = Path(__file__).resolve().parent.parent
 
 
-def make_env(runs: int) -> gym.vector.VectorEnv:
-    return gym.make_vec(ENV_ID, num_envs=runs, vectorization_mode="vector_entry_point")
+def agent_settings(policy: str, task: str) -> dict[str, Any]:
+    """The agent's keywords: the experiment's features and step size, the policy's own."""
+    import rlci.agents as agents
+
+    if task == "flashing":
+        base: dict[str, Any] = {"num_tilings": 8, "tiles_per_dim": 8, "alpha": 0.5, "lam": 0.9}
+    else:
+        base = {"num_tilings": 8, "tiles_per_dim": 6, "alpha": 0.5, "lam": 0.9}
+    optimistic = 10.0 if task == "flashing" else 100.0
+    return base | {
+        "epsilon": {"policy": agents.EpsilonGreedy(0.1)},
+        "softmax": {"policy": agents.Softmax(1.0)},
+        "optimistic": {"policy": agents.Greedy(), "initial_value": optimistic},
+        "normal": {"policy": agents.NormalUCB(window=100)},
+        "bootstrap": {"policy": agents.BootstrapUCB(window=100, n_resamples=1000)},
+        "ideal": {"policy": agents.BootstrapUCB(window=100, n_resamples=None)},
+        "tuned": {
+            "policy": agents.Greedy(),
+            "initial_value": optimistic,
+            "lam": agents.ConfidenceLambda(agents.BootstrapUCB(window=100)),
+        },
+    }[policy]
 
 
-def env_only(runs: int, seconds: float) -> float:
-    """Steps/s of the vector env with uniformly random actions."""
-    env = make_env(runs)
-    env.reset(seed=list(range(runs)))
-    rng = np.random.default_rng(0)
-    steps, start = 0, time.perf_counter()
-    while time.perf_counter() - start < seconds:
-        for _ in range(100):
-            env.step(rng.integers(0, 4, runs))
-        steps += 100 * runs
-    return steps / (time.perf_counter() - start)
+def measure(policy: str, task: str, runs: int, episodes: int) -> dict[str, float]:
+    """One timed ``train`` call of a fresh agent (after a one-episode warm-up)."""
+    import gymnasium as gym
 
+    import rlci  # noqa: F401 - registers the tasks
+    from rlci.agents import SarsaLambda, train
 
-def agent_rate(policy: Any, runs: int, lam: float, episodes: int) -> tuple[float, float, int]:
-    """(recorded steps/s, batch steps/s x R, recorded steps) of one ``train`` call of a fresh
-    agent for ``episodes`` episodes per run."""
-    env = make_env(runs)
-    batch_steps = [0]
-    step = env.step
+    def make() -> tuple[Any, Any]:
+        env = gym.make_vec(TASKS[task], num_envs=runs, vectorization_mode="vector_entry_point")
+        return env, SarsaLambda.for_env(env, seed=0, **agent_settings(policy, task))
 
-    def counted_step(actions: Any) -> Any:
-        batch_steps[0] += 1
-        return step(actions)
-
-    env.step = counted_step  # type: ignore[method-assign]
-    agent = SarsaLambda.for_env(
-        env, num_tilings=10, tiles_per_dim=10, policy=policy, alpha=0.5, lam=lam, seed=0
-    )
-    start = time.perf_counter()
+    train(*make(), 1)
+    env, agent = make()
+    cpu, wall = time.process_time(), time.perf_counter()
     result = train(agent, env, episodes)
-    elapsed = time.perf_counter() - start
-    return result.total_steps / elapsed, batch_steps[0] * runs / elapsed, result.total_steps
+    cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
+    # The loop runs until the last run is done: its steps plus one autoreset step per
+    # episode boundary (the compiled loop steps the env inside one call, so count them so).
+    batch = int((result.steps.sum(axis=1) + episodes - 1).max())
+    return {"batch_per_cpu_s": batch / cpu, "env_steps_per_s": result.total_steps / wall}
+
+
+def run_tree(tree: Path, policy: str, task: str, args: argparse.Namespace) -> dict[str, float]:
+    """:func:`measure` in a fresh process on the sources of ``tree``."""
+    env = os.environ | {"PYTHONPATH": str(tree / "src")}
+    command = [
+        sys.executable, __file__, "--worker", policy, task,
+        "--runs", str(args.runs), "--episodes", str(args.episodes),
+    ]  # fmt: skip
+    out = subprocess.run(command, env=env, capture_output=True, text=True, check=True)
+    result: dict[str, float] = json.loads(out.stdout.strip().splitlines()[-1])
+    return result
 
 
 def machine() -> str:
-    """CPU model, cores, load, numpy and its BLAS, for the header line."""
-    model = platform.processor() or platform.machine()
+    """CPU model and cores, for the header line."""
+    model = platform.machine()
     try:
         with open("/proc/cpuinfo") as info:
-            names = [
-                line.split(":", 1)[1].strip() for line in info if line.startswith("model name")
-            ]
+            names = [line.split(":", 1)[1].strip() for line in info if "model name" in line]
         model = names[0] if names else model
     except OSError:
         pass
-    load = ", ".join(f"{x:.1f}" for x in os.getloadavg()) if hasattr(os, "getloadavg") else "?"
-    blas = "?"
-    try:
-        config = np.show_config(mode="dicts")["Build Dependencies"]["blas"]  # type: ignore[index]
-        blas = f"{config.get('name', '?')} {config.get('version', '')}".strip()
-    except Exception:  # informational only
-        pass
-    return (
-        f"{model}, {os.cpu_count()} cores, load {load}; Python {platform.python_version()}, "
-        f"numpy {np.__version__} ({blas})"
-    )
+    return f"{model}, {os.cpu_count()} cores, Python {platform.python_version()}"
+
+
+def load() -> str:
+    """The 1-minute load average."""
+    return f"{os.getloadavg()[0]:.1f}" if hasattr(os, "getloadavg") else "?"
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=30, help="R, runs stepped together")
-    parser.add_argument("--episodes", type=int, default=30, help="episodes per run")
-    parser.add_argument("--repeats", type=int, default=3, help="repeats (best is printed)")
-    parser.add_argument("--lam", type=float, default=0.9, help="fixed lambda of the agents")
-    parser.add_argument(
-        "--only",
-        nargs="+",
-        choices=["env", "epsilon", "normal", "bootstrap", "bootstrap32", "ideal"],
-        help="run only these lines (e.g. --only epsilon ideal)",
-    )
-    parser.add_argument("--profile", action="store_true", help="cProfile the chosen agent")
-    parser.add_argument(
-        "--history",
-        choices=["visits", "changes"],
-        default="visits",
-        help="which updates enter a per-weight history (the UCB policies' default: visits)",
-    )
+    parser.add_argument("--episodes", type=int, default=20, help="episodes per run")
+    parser.add_argument("--baseline", type=Path, default=ROOT.parent / "rlci-0.2.0")
+    parser.add_argument("--only", nargs="+", choices=POLICIES, default=list(POLICIES))
+    parser.add_argument("--tasks", nargs="+", choices=list(TASKS), default=list(TASKS))
+    parser.add_argument("--worker", nargs=2, metavar=("POLICY", "TASK"), help=argparse.SUPPRESS)
     args = parser.parse_args()
-    policies = {
-        "epsilon": ("epsilon-greedy (0.1)", EpsilonGreedy(0.1)),
-        "normal": ("normal-UCB (w=100)", NormalUCB(window=100, history=args.history)),
-        "bootstrap": (
-            "bootstrap-UCB (w=100, B=1000, basic)",
-            BootstrapUCB(window=100, n_resamples=1000, history=args.history),
-        ),
-        "bootstrap32": (
-            "bootstrap-UCB, precision='float32'",
-            BootstrapUCB(window=100, n_resamples=1000, precision="float32", history=args.history),
-        ),
-        "ideal": (
-            "bootstrap-ideal (w=100, B=inf, basic)",
-            BootstrapUCB(window=100, n_resamples=None, history=args.history),
-        ),
-    }
+    if args.worker:
+        print(json.dumps(measure(args.worker[0], args.worker[1], args.runs, args.episodes)))
+        return
+    if not (args.baseline / "src" / "rlci").is_dir():
+        parser.error(f"--baseline must be a checkout of rlci 0.2.0; got {args.baseline}")
     print(machine())
+    print(f"R = {args.runs} runs, {args.episodes} episodes per run; baseline {args.baseline}")
     print(
-        f"{ENV_ID}, R = {args.runs} runs, 10 tilings x 10x10 tiles, lambda = {args.lam}, "
-        f"{args.episodes} episodes per run, best of {args.repeats}, history={args.history}, "
-        f"OPENBLAS_NUM_THREADS="
-        f"{os.environ['OPENBLAS_NUM_THREADS']}"
+        f"  {'task':9s} {'policy':11s} {'batch steps / CPU s':>30s}  {'env steps / s':>24s}"
+        f"  {'ratio':>6s}  load"
     )
-    if args.only is None or "env" in args.only:
-        rate = max(env_only(args.runs, 2.0) for _ in range(args.repeats))
-        print(f"  {'vector env alone, random actions':40s} {rate:>10,.0f} steps/s")
-    for key, (label, policy) in policies.items():
-        if args.only is not None and key not in args.only:
-            continue
-        if args.profile:
-            profile = cProfile.Profile()
-            profile.enable()
-        rate, batch, steps = max(
-            agent_rate(policy, args.runs, args.lam, args.episodes) for _ in range(args.repeats)
-        )
-        print(
-            f"  {label:40s} {rate:>10,.0f} steps/s recorded, {batch:>10,.0f} batch, "
-            f"active {rate / batch:.0%} ({steps:,} recorded steps)"
-        )
-        if args.profile:
-            profile.disable()
-            pstats.Stats(profile).sort_stats("tottime").print_stats(15)
+    print(f"  {'':21s} {'0.2.0':>14s} {'now':>15s}  {'0.2.0':>11s} {'now':>12s}")
+    for task in args.tasks:
+        for policy in args.only:
+            before = run_tree(args.baseline, policy, task, args)
+            after = run_tree(ROOT, policy, task, args)
+            ratio = after["batch_per_cpu_s"] / before["batch_per_cpu_s"]
+            print(
+                f"  {task:9s} {policy:11s} {before['batch_per_cpu_s']:>14,.0f} "
+                f"{after['batch_per_cpu_s']:>15,.0f}  {before['env_steps_per_s']:>11,.0f} "
+                f"{after['env_steps_per_s']:>12,.0f}  {ratio:>5.1f}x  {load()}",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

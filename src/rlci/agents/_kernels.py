@@ -17,9 +17,9 @@ numpy's pairwise order (:func:`pairwise_sum`).
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from rlci._jit import compiled
 from rlci._typing import BoolArray, FloatArray, IntArray
 from rlci.agents._traces import decay, make_room, visit
 from rlci.agents.policies import select_action
@@ -32,7 +32,7 @@ GROW_TRACES = 1
 """Status of :func:`learn_rows`: nothing was learned; the trace lists must grow first."""
 
 
-@numba.njit(cache=True)
+@compiled
 def pairwise_sum(values: FloatArray) -> float:
     """sum(values) in numpy's order (its pairwise summation of float64, blocks of 8).
 
@@ -63,7 +63,7 @@ def pairwise_sum(values: FloatArray) -> float:
     return float(total)
 
 
-@numba.njit(cache=True)
+@compiled
 def q_row(w: FloatArray, base: int, d: int, tiles: IntArray, out: FloatArray) -> None:
     """Q(s, a) = sum of the weights of the T active tiles, for every action a, into ``out``."""
     gathered = np.empty(tiles.shape[0])
@@ -74,14 +74,14 @@ def q_row(w: FloatArray, base: int, d: int, tiles: IntArray, out: FloatArray) ->
         out[a] = pairwise_sum(gathered)
 
 
-@numba.njit(cache=True)
+@compiled
 def q_rows(w: FloatArray, n_weights: int, d: int, tiles: IntArray, out: FloatArray) -> None:
     """Q (R, A) of every run from its tiles (R, T); run r's weights start at r * n_weights."""
     for r in range(out.shape[0]):
         q_row(w, r * n_weights, d, tiles[r], out[r])
 
 
-@numba.njit(cache=True)
+@compiled
 def choose(
     code: int,
     params: FloatArray,
@@ -115,7 +115,7 @@ def choose(
         actions[r] = select_action(code, params, row, u[r])
 
 
-@numba.njit(cache=True)
+@compiled
 def _td_error(
     q_t: FloatArray, a_t: int, r_tp1: float, discount_tp1: float, q_tp1: FloatArray, a_tp1: int
 ) -> float:
@@ -125,13 +125,13 @@ def _td_error(
     return float(r_tp1 + bootstrap - q_t[a_t])
 
 
-@numba.njit(cache=True)
+@compiled
 def _all_finite(values: FloatArray) -> bool:
     """Whether every entry is finite."""
     return bool(np.isfinite(values).all())
 
 
-@numba.njit(cache=True)
+@compiled
 def learn_rows(
     rows: IntArray,
     tiles_t: IntArray,

@@ -19,9 +19,9 @@ from the agent's compiled step (:mod:`rlci.agents._kernels`).
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from rlci._jit import compiled
 from rlci._typing import BoolArray, FloatArray, IntArray
 
 
@@ -48,7 +48,7 @@ class SparseTraces:
         self.slots = np.concatenate([self.slots, pad], axis=1)
 
 
-@numba.njit(cache=True)
+@compiled
 def clear_rows(
     rows: IntArray,
     values: FloatArray,
@@ -69,7 +69,7 @@ def clear_rows(
     listed[sink] = False
 
 
-@numba.njit(cache=True)
+@compiled
 def make_room(rows: IntArray, room: int, slots: IntArray, used: IntArray, sink: int) -> bool:
     """Ensure each of ``rows`` can list ``room`` more weights; False if the lists must grow.
 
@@ -98,7 +98,7 @@ def make_room(rows: IntArray, room: int, slots: IntArray, used: IntArray, sink: 
     return bool(2 * (longest + room) <= capacity)
 
 
-@numba.njit(cache=True)
+@compiled
 def visit(
     r: int,
     flat: IntArray,
@@ -128,7 +128,7 @@ def visit(
         values[slot] = values[slot] + 1.0 if accumulating else 1.0
 
 
-@numba.njit(cache=True)
+@compiled
 def decay(
     r: int,
     factor: float,

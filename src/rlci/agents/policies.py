@@ -21,7 +21,7 @@ Adding a policy (everything is in this module, plus its export and its tests):
    attributes ``code`` (the next unused integer) and ``needs_bounds`` (whether it acts on
    upper confidence bounds instead of Q), and the methods ``uniforms_per_step(n_actions)``
    and ``kernel_params()`` (its parameters as the float64 vector its rule reads);
-2. its rule, ``@numba.njit(cache=True) def _name_rule(params, values, u) -> int``;
+2. its rule, ``@compiled def _name_rule(params, values, u) -> int`` (:mod:`rlci._jit`);
 3. a module constant for its code, one branch ``if code == NAME`` in
    :func:`select_action`, and the class in :data:`POLICY_CLASSES` (which the agent, its file
    format and the experiments read);
@@ -36,9 +36,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar, Literal, TypeAlias
 
-import numba
 import numpy as np
 
+from rlci._jit import compiled
 from rlci._typing import FloatArray, IntArray
 from rlci._validation import check_choice, check_int, check_probability, check_real, is_real, show
 
@@ -394,7 +394,7 @@ def uniforms_per_step(policy: Policy, n_actions: int) -> int:
     return policy.uniforms_per_step(n_actions)
 
 
-@numba.njit(cache=True)
+@compiled
 def argmax_random_ties_row(values: FloatArray, u: FloatArray) -> int:
     """argmax of one run's values (A,), ties broken by the largest of the uniforms ``u``.
 
@@ -415,13 +415,13 @@ def argmax_random_ties_row(values: FloatArray, u: FloatArray) -> int:
     return choice
 
 
-@numba.njit(cache=True)
+@compiled
 def _greedy_rule(params: FloatArray, values: FloatArray, u: FloatArray) -> int:
     """Greedy (also the UCB policies, on their bounds)."""
     return argmax_random_ties_row(values, u)
 
 
-@numba.njit(cache=True)
+@compiled
 def _epsilon_greedy_rule(params: FloatArray, values: FloatArray, u: FloatArray) -> int:
     """u[0] < epsilon explores with the action of u[1]; else greedy with ties from u[2:]."""
     n_actions = values.shape[0]
@@ -430,7 +430,7 @@ def _epsilon_greedy_rule(params: FloatArray, values: FloatArray, u: FloatArray) 
     return argmax_random_ties_row(values, u[2:])
 
 
-@numba.njit(cache=True)
+@compiled
 def _softmax_rule(params: FloatArray, values: FloatArray, u: FloatArray) -> int:
     """Inverse-CDF sample of exp((q - max q) / tau), normalised (no overflow)."""
     n_actions = values.shape[0]
@@ -448,14 +448,14 @@ def _softmax_rule(params: FloatArray, values: FloatArray, u: FloatArray) -> int:
     return min(below, n_actions - 1)
 
 
-@numba.njit(cache=True)
+@compiled
 def _uniform_rule(params: FloatArray, values: FloatArray, u: FloatArray) -> int:
     """A uniformly random action from u[0]."""
     n_actions = values.shape[0]
     return min(int(u[0] * n_actions), n_actions - 1)
 
 
-@numba.njit(cache=True)
+@compiled
 def select_action(code: int, params: FloatArray, values: FloatArray, u: FloatArray) -> int:
     """The action of the policy of ``code`` given one run's values (A,) and uniforms (k,)."""
     if code == EPSILON_GREEDY:
@@ -467,7 +467,7 @@ def select_action(code: int, params: FloatArray, values: FloatArray, u: FloatArr
     return _greedy_rule(params, values, u)  # Greedy and the UCB policies
 
 
-@numba.njit(cache=True)
+@compiled
 def _select_rows(code: int, params: FloatArray, values: FloatArray, u: FloatArray) -> IntArray:
     """:func:`select_action` for every row of values (n, A) and uniforms (n, k)."""
     actions = np.empty(values.shape[0], dtype=np.intp)
