@@ -25,4 +25,4 @@ def compiled(function: F) -> F:
         kernel = numba.njit(cache=True)(function)
     except RuntimeError:  # "cannot cache function ...: no locator available"
         kernel = numba.njit(function)
-    return kernel  # type: ignore[no-any-return]
+    return kernel  # type: ignore[return-value]
