@@ -1,11 +1,13 @@
 """One engine for the single and the vector form of every rlci task.
 
-A task is written once, as a :class:`BatchTask`: the state of ``B`` copies of the task as
-arrays with the batch axis first, and its dynamics as pure numpy functions of that state,
-the actions and a block of uniform random numbers per copy. The task owns no randomness:
-:class:`TaskEnv` (a ``gymnasium.Env``, ``B = 1``) and :class:`TaskVectorEnv` (a
-``gymnasium.vector.VectorEnv``, ``B = num_envs``) draw the uniforms, each copy from its own
-Generator, with :func:`draw_uniforms`, in the same order. So sub-environment ``i`` of a
+A task is written once: its dynamics as numba kernels (:mod:`rlci.envs._kernels`) acting
+on the state of one copy, a row of a :class:`BatchTask`'s ``state`` array (batch axis
+first), driven by the actions and a block of uniform random numbers per copy. The task
+owns no randomness: :class:`TaskEnv` (a ``gymnasium.Env``, ``B = 1``) and
+:class:`TaskVectorEnv` (a ``gymnasium.vector.VectorEnv``, ``B = num_envs``) draw the
+uniforms, each copy from its own Generator, with :func:`draw_uniforms`, in the same order,
+and call the same kernels (a compiled caller can too, see
+:func:`rlci.envs._kernels.compiled_form`). So sub-environment ``i`` of a
 vector env seeded with ``seed`` behaves exactly like a single env seeded with ``seed + i``,
 step for step and across automatic resets (what Gymnasium's ``SyncVectorEnv`` does), and
 the dynamics cannot drift apart between the two forms.
@@ -26,6 +28,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from rlci._typing import BoolArray, FloatArray, IntArray
+from rlci.envs import _kernels
 
 UInt8Array = npt.NDArray[np.uint8]
 
@@ -41,34 +44,56 @@ def draw_uniforms(rng: np.random.Generator, n: int) -> FloatArray:
 
 
 class BatchTask(abc.ABC):
-    """The state of ``batch_size`` copies of a task and its (pure, deterministic) dynamics.
+    """The state of ``batch_size`` copies of a task, as the arrays its kernels act on.
 
-    Subclasses keep their state in arrays with the batch axis first and change it only in
-    :meth:`reset_rows` and :meth:`step`, from the uniforms they are given.
+    A subclass names its task (``task_code``, see :mod:`rlci.envs._kernels`), packs its
+    constants into ``param_vector`` and keeps every copy's state in ``state`` (B, S), which
+    only the kernels change; it adds named views of the columns and the info dict.
     """
 
-    n_reset_uniforms: ClassVar[int]
-    """Uniforms one copy consumes per reset."""
-    n_step_uniforms: ClassVar[int]
-    """Uniforms one copy consumes per step."""
+    task_code: ClassVar[int]
+    """The task's code in :mod:`rlci.envs._kernels`."""
+    outcome_names: ClassVar[tuple[str, ...]]
+    """What an outcome code ``k >= 0`` of :func:`rlci.envs._kernels.outcome_row` means."""
 
-    def __init__(self, batch_size: int) -> None:
+    def __init__(self, param_vector: FloatArray, batch_size: int) -> None:
         self.batch_size = batch_size
+        self.param_vector = param_vector
+        self.state = np.zeros((batch_size, _kernels.STATE_DIM[self.task_code]), dtype=np.float64)
 
-    @abc.abstractmethod
+    @property
+    def n_reset_uniforms(self) -> int:
+        """Uniforms one copy consumes per reset."""
+        return _kernels.N_RESET_UNIFORMS[self.task_code]
+
+    @property
+    def n_step_uniforms(self) -> int:
+        """Uniforms one copy consumes per step."""
+        return _kernels.N_STEP_UNIFORMS[self.task_code]
+
+    @property
+    def obs_dim(self) -> int:
+        """Length of one observation."""
+        return _kernels.OBS_DIM[self.task_code]
+
     def reset_rows(self, rows: BoolArray, u: FloatArray, restarted: BoolArray) -> None:
         """Start a new episode in the copies ``rows``; ``u`` (B, n_reset_uniforms).
 
         ``restarted`` marks the copies reset with an explicit seed (a new experiment).
         """
+        _kernels.reset_rows(self.task_code, self.param_vector, self.state, rows, u, restarted)
 
-    @abc.abstractmethod
-    def step(self, actions: IntArray, u: FloatArray) -> tuple[FloatArray, BoolArray]:
-        """Advance every copy by one step; returns (reward, terminated), each (B,)."""
-
-    @abc.abstractmethod
     def observation(self) -> FloatArray:
-        """The current observations, (B, obs_dim); a view the caller must copy."""
+        """The current observations, (B, obs_dim), a new array."""
+        out = np.empty((self.batch_size, self.obs_dim), dtype=np.float64)
+        _kernels.observe_rows(self.task_code, self.param_vector, self.state, out)
+        return out
+
+    def outcomes(self) -> npt.NDArray[np.int64]:
+        """Each copy's outcome code now (-1: none; else an index into ``outcome_names``)."""
+        out = np.empty(self.batch_size, dtype=np.int64)
+        _kernels.outcome_rows(self.task_code, self.param_vector, self.state, out)
+        return out
 
     @abc.abstractmethod
     def info(self) -> dict[str, npt.NDArray[Any]]:
@@ -153,7 +178,10 @@ class TaskEnv(gym.Env[FloatArray, np.int64]):
         self._observation_box = observation_space
         self._extra_metadata = extra_metadata
         self._n_actions = n_actions
-        self._one = np.ones(1, dtype=np.bool_)
+        # What a compiled caller needs (see _compiled_form): steps since the reset, and
+        # whether the last step ended the episode.
+        self._elapsed = np.zeros(1, dtype=np.int64)
+        self._autoreset = np.zeros(1, dtype=np.bool_)
         self._needs_reset = True
         self._trajectory: list[FloatArray] = []
 
@@ -162,10 +190,13 @@ class TaskEnv(gym.Env[FloatArray, np.int64]):
     ) -> tuple[FloatArray, dict[str, Any]]:
         """Start an episode; a seed re-creates ``self.np_random`` (and restarts the task)."""
         super().reset(seed=seed)
-        u = draw_uniforms(self.np_random, self._task.n_reset_uniforms)
-        self._task.reset_rows(self._one, u[None, :], np.array([seed is not None]))
+        task = self._task
+        u = draw_uniforms(self.np_random, task.n_reset_uniforms)
+        _kernels.reset_row(task.task_code, task.param_vector, task.state, 0, u, seed is not None)
+        self._elapsed[0] = 0
+        self._autoreset[0] = False
         self._needs_reset = False
-        observation = self._task.observation()[0].copy()
+        observation = self._observation()
         self._trajectory = [observation] if self.render_mode is not None else []
         return observation, self._single_info()
 
@@ -176,12 +207,17 @@ class TaskEnv(gym.Env[FloatArray, np.int64]):
         if self._needs_reset:
             raise error.ResetNeeded("Cannot call step() before reset()")
         a = _single_action_iv(action, self._n_actions)
-        u = draw_uniforms(self.np_random, self._task.n_step_uniforms)
-        reward, terminated = self._task.step(np.array([a], dtype=np.intp), u[None, :])
-        observation = self._task.observation()[0].copy()
+        task = self._task
+        u = draw_uniforms(self.np_random, task.n_step_uniforms)
+        reward, terminated = _kernels.step_row(
+            task.task_code, task.param_vector, task.state, 0, a, u
+        )
+        self._elapsed[0] += 1
+        self._autoreset[0] = terminated
+        observation = self._observation()
         if self.render_mode is not None:
             self._trajectory.append(observation)
-        return observation, float(reward[0]), bool(terminated[0]), False, self._single_info()
+        return observation, float(reward), bool(terminated), False, self._single_info()
 
     def render(self) -> UInt8Array | None:
         """The room with the goals, this episode's path and the agent, as an RGB array."""
@@ -191,9 +227,22 @@ class TaskEnv(gym.Env[FloatArray, np.int64]):
         path = np.asarray(self._trajectory, dtype=np.float64) if self._trajectory else None
         return self._task.render_row(0, path)
 
+    def _observation(self) -> FloatArray:
+        """The copy's observation, a new array."""
+        task = self._task
+        out = np.empty(task.obs_dim, dtype=np.float64)
+        _kernels.observe_row(task.task_code, task.param_vector, task.state, 0, out)
+        return out
+
     def _single_info(self) -> dict[str, Any]:
         """The task's info for the one copy, as plain Python values."""
         return {key: values.tolist()[0] for key, values in self._task.info().items()}
+
+    def _compiled_form(self) -> _kernels.CompiledEnv:
+        """This env's arrays for the kernels (see :func:`rlci.envs._kernels.compiled_form`)."""
+        if self._needs_reset:
+            raise error.ResetNeeded("compiled_form needs an env that has been reset")
+        return _compiled_env(self._task, self._elapsed, self._autoreset, 0, (self.np_random,))
 
 
 def _vector_seeds_iv(seed: int | Sequence[int | None] | None, num_envs: int) -> list[int | None]:
@@ -331,12 +380,12 @@ class TaskVectorEnv(VectorEnv[FloatArray, IntArray, npt.NDArray[Any]]):
             if seeds[i] is not None or self._rngs[i] is None:
                 self._rngs[i], _ = seeding.np_random(seeds[i])
                 restarted[i] = seeds[i] is not None
-        u = self._draw(rows, self._task.n_reset_uniforms)
+        u = self._draw(rows * self._task.n_reset_uniforms, self._task.n_reset_uniforms)
         self._task.reset_rows(rows, u, restarted)
         self._elapsed[rows] = 0
         self._autoreset[rows] = False
         self._needs_reset = False
-        return self._task.observation().copy(), self._vector_info(rows)
+        return self._task.observation(), self._vector_info(rows)
 
     def step(
         self, actions: IntArray
@@ -345,24 +394,24 @@ class TaskVectorEnv(VectorEnv[FloatArray, IntArray, npt.NDArray[Any]]):
         if self._needs_reset:
             raise error.ResetNeeded("Cannot call step() before reset()")
         a = _vector_actions_iv(actions, self.num_envs, self._n_actions)
-        resetting = self._autoreset
-        stepping = ~resetting
-        # Every copy is stepped (vectorised); the resetting ones are then overwritten by
-        # their reset, and drew no step uniforms, exactly like a single env that is reset.
-        reward, terminated = self._task.step(a, self._draw(stepping, self._task.n_step_uniforms))
-        if resetting.any():
-            u = self._draw(resetting, self._task.n_reset_uniforms)
-            self._task.reset_rows(resetting, u, np.zeros(self.num_envs, dtype=np.bool_))
-            reward[resetting] = 0.0
-            terminated[resetting] = False
-            self._elapsed[resetting] = 0
-        self._elapsed[stepping] += 1
-        truncated = np.zeros(self.num_envs, dtype=np.bool_)
-        if self.max_episode_steps is not None:
-            truncated = stepping & (self._elapsed >= self.max_episode_steps)
-        self._autoreset = terminated | truncated
-        info = self._vector_info(self._all)
-        return self._task.observation().copy(), reward, terminated, truncated, info
+        task = self._task
+        n = self.num_envs
+        # Each copy draws what it uses, as a single env would: its reset's uniforms if its
+        # episode ended on the last step, else its step's.
+        counts = np.where(self._autoreset, task.n_reset_uniforms, task.n_step_uniforms)
+        u = self._draw(counts, max(task.n_step_uniforms, task.n_reset_uniforms))
+        observation = np.empty((n, task.obs_dim), dtype=np.float64)
+        reward = np.empty(n, dtype=np.float64)
+        terminated = np.empty(n, dtype=np.bool_)
+        truncated = np.empty(n, dtype=np.bool_)
+        outcome = np.empty(n, dtype=np.int64)
+        done = _kernels.vector_step(
+            task.task_code, task.param_vector, task.state, self._elapsed, self._autoreset,
+            self._max_steps, a, u, np.zeros(n, dtype=np.int64),
+            observation, reward, terminated, truncated, outcome,
+        )  # fmt: skip
+        assert done  # every copy was given exactly the uniforms it uses
+        return observation, reward, terminated, truncated, self._vector_info(self._all)
 
     def render(self) -> tuple[UInt8Array, ...] | None:
         """One RGB array per sub-env (the room, the goals and the agent)."""
@@ -371,15 +420,26 @@ class TaskVectorEnv(VectorEnv[FloatArray, IntArray, npt.NDArray[Any]]):
             return None
         return tuple(self._task.render_row(i, None) for i in range(self.num_envs))
 
-    def _draw(self, rows: BoolArray, n: int) -> FloatArray:
-        """Uniforms (num_envs, n): row i from sub-env i's Generator where ``rows``, else 0."""
-        u = np.zeros((self.num_envs, n), dtype=np.float64)
-        if n > 0:
-            for i in np.flatnonzero(rows):
-                rng = self._rngs[i]
-                assert rng is not None  # every sub-env is seeded by the first reset
-                u[i] = draw_uniforms(rng, n)
+    def _draw(self, counts: npt.NDArray[np.integer[Any]], width: int) -> FloatArray:
+        """Uniforms (num_envs, width): row i's first ``counts[i]`` from sub-env i's Generator."""
+        u = np.zeros((self.num_envs, width), dtype=np.float64)
+        for i in np.flatnonzero(counts):
+            rng = self._rngs[i]
+            assert rng is not None  # every sub-env is seeded by the first reset
+            u[i, : counts[i]] = draw_uniforms(rng, int(counts[i]))
         return u
+
+    @property
+    def _max_steps(self) -> int:
+        """The time limit as the kernels take it (0: none)."""
+        return 0 if self.max_episode_steps is None else self.max_episode_steps
+
+    def _compiled_form(self) -> _kernels.CompiledEnv:
+        """This env's arrays for the kernels (see :func:`rlci.envs._kernels.compiled_form`)."""
+        generators = self.sub_env_rngs  # raises ResetNeeded before the first reset
+        return _compiled_env(
+            self._task, self._elapsed, self._autoreset, self._max_steps, generators
+        )
 
     def _vector_info(self, rows: BoolArray) -> dict[str, Any]:
         """Gymnasium's vector info: each key's per-sub-env values and its ``_key`` mask."""
@@ -388,3 +448,26 @@ class TaskVectorEnv(VectorEnv[FloatArray, IntArray, npt.NDArray[Any]]):
             info[key] = values
             info[f"_{key}"] = rows.copy()
         return info
+
+
+def _compiled_env(
+    task: BatchTask,
+    elapsed: npt.NDArray[np.int64],
+    autoreset: BoolArray,
+    max_steps: int,
+    generators: tuple[np.random.Generator, ...],
+) -> _kernels.CompiledEnv:
+    """The kernels' view of ``task`` and an env's bookkeeping arrays (no copies)."""
+    return _kernels.CompiledEnv(
+        task_code=task.task_code,
+        params=task.param_vector,
+        state=task.state,
+        elapsed=elapsed,
+        autoreset=autoreset,
+        max_steps=max_steps,
+        generators=generators,
+        n_step_uniforms=task.n_step_uniforms,
+        n_reset_uniforms=task.n_reset_uniforms,
+        obs_dim=task.obs_dim,
+        outcome_names=task.outcome_names,
+    )

@@ -1,7 +1,7 @@
 """Shared pieces of the two navigation tasks: the room, the moves, the goal regions.
 
-Pure numpy functions on batches (batch axis first), used by the single and the vector
-form of :mod:`rlci.envs.flashing_goal` and :mod:`rlci.envs.moving_goal` alike.
+Validation and layout helpers shared by :mod:`rlci.envs.flashing_goal` and
+:mod:`rlci.envs.moving_goal`; their dynamics are kernels in :mod:`rlci.envs._kernels`.
 """
 
 from __future__ import annotations
@@ -13,17 +13,11 @@ from dataclasses import dataclass
 import numpy as np
 from gymnasium import spaces
 
-from rlci._typing import BoolArray, FloatArray, IntArray
+from rlci._typing import FloatArray, IntArray
+from rlci.envs import _kernels
 
 ACTION_NAMES: tuple[str, ...] = ("N", "S", "E", "W")
 """The four actions, in order: 0 = north (+y), 1 = south (-y), 2 = east (+x), 3 = west (-x)."""
-
-ACTION_DIRECTIONS: FloatArray = np.array([[0.0, 1.0], [0.0, -1.0], [1.0, 0.0], [-1.0, 0.0]])
-"""Unit displacement of each action, (4, 2)."""
-
-N_MOVE_UNIFORMS = 3
-"""Uniforms one move consumes: one decides the perturbation, two give its (dx, dy)."""
-
 
 @dataclass(frozen=True)
 class Region:
@@ -83,19 +77,17 @@ def move(
     ``position`` (B, 2), ``actions`` (B,), ``u`` (B, 3) uniforms on [0, 1): the move is
     perturbed when ``u[:, 0] < noise_prob``, by ``noise_scale * (2 u[:, 1:3] - 1)`` (uniform
     on [-noise_scale, noise_scale] in x and y). The walls stop the agent: positions are
-    clipped to the room [low, high].
+    clipped to the room [low, high]. This is the envs' own kernel,
+    :func:`rlci.envs._kernels.move`, on a batch.
     """
-    displacement = step_size * ACTION_DIRECTIONS[actions]
-    perturbed = u[:, :1] < noise_prob
-    displacement = displacement + perturbed * (noise_scale * (2.0 * u[:, 1:3] - 1.0))
-    return np.clip(position + displacement, low, high)
-
-
-def in_region(position: FloatArray, center: FloatArray, radius: float) -> BoolArray:
-    """Whether each position (B, 2) lies in the disc of ``radius`` around ``center``."""
-    offset = position - center
-    inside: BoolArray = np.einsum("bi,bi->b", offset, offset) <= radius * radius
-    return inside
+    result: FloatArray = _kernels.move_rows(
+        np.ascontiguousarray(position, dtype=np.float64),
+        np.asarray(actions, dtype=np.int64),
+        np.ascontiguousarray(u, dtype=np.float64),
+        float(step_size), float(noise_prob), float(noise_scale),
+        np.asarray(low, dtype=np.float64), np.asarray(high, dtype=np.float64),
+    )  # fmt: skip
+    return result
 
 
 def point_iv(value: object, name: str) -> tuple[float, float]:
@@ -193,11 +185,3 @@ def room_space(low: tuple[float, float], high: tuple[float, float]) -> spaces.Bo
     return spaces.Box(
         low=np.array(low, dtype=np.float64), high=np.array(high, dtype=np.float64), dtype=np.float64
     )
-
-
-def start_positions(
-    u: FloatArray, start: tuple[float, float], start_noise: float, low: FloatArray, high: FloatArray
-) -> FloatArray:
-    """Start positions (B, 2): ``start`` plus uniform jitter of half-width ``start_noise``."""
-    jitter = start_noise * (2.0 * u - 1.0)
-    return np.clip(np.asarray(start) + jitter, low, high)

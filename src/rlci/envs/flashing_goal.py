@@ -9,7 +9,8 @@ from typing import Any, ClassVar
 import numpy as np
 import numpy.typing as npt
 
-from rlci._typing import BoolArray, FloatArray, IntArray
+from rlci._typing import FloatArray, IntArray
+from rlci.envs import _kernels
 from rlci.envs import _navigation as nav
 from rlci.envs._core import BatchTask, TaskEnv, TaskVectorEnv, UInt8Array
 from rlci.envs.rendering import trajectory_rgb
@@ -112,34 +113,20 @@ def flashing_goal_step(
 ) -> tuple[FloatArray, FloatArray, IntArray]:
     """One step of B agents: new positions, rewards and goal codes (index into GOAL_NAMES).
 
-    ``u`` (B, 4): ``u[:, :3]`` drive the move (:func:`rlci.envs._navigation.move`),
+    ``u`` (B, 4): ``u[:, :3]`` drive the move (:func:`rlci.envs._kernels.move`),
     ``u[:, 3]`` picks the flashing reward, ``flashing_rewards[floor(u * K)]``, uniform over
-    the K values. The small goal wins if a position were in both (they are disjoint).
+    the K values. The small goal wins if a position were in both (they are disjoint). This
+    runs the env's own kernel (:func:`rlci.envs._kernels.step_row`) on a batch of copies.
     """
-    new_position = nav.move(
-        position,
-        actions,
-        u[:, : nav.N_MOVE_UNIFORMS],
-        step_size=params.step_size,
-        noise_prob=params.noise_prob,
-        noise_scale=params.noise_scale,
-        low=np.asarray(params.room_low),
-        high=np.asarray(params.room_high),
-    )
-    small = nav.in_region(
-        new_position, np.asarray(params.small_goal_center), params.small_goal_radius
-    )
-    flashing = nav.in_region(
-        new_position, np.asarray(params.flashing_goal_center), params.flashing_goal_radius
-    )
-    k = len(params.flashing_rewards)
-    pick = np.minimum((u[:, 3] * k).astype(np.intp), k - 1)
-    flash_reward = np.asarray(params.flashing_rewards)[pick]
-    reward = np.where(
-        small, params.small_goal_reward, np.where(flashing, flash_reward, params.step_reward)
-    )
-    code = np.where(small, 1, np.where(flashing, 2, 0)).astype(np.intp)
-    return new_position, reward, code
+    task = FlashingGoalTask(params, len(position))
+    task.position[:] = position
+    reward = np.empty(task.batch_size, dtype=np.float64)
+    terminated = np.empty(task.batch_size, dtype=np.bool_)
+    _kernels.step_rows(
+        task.task_code, task.param_vector, task.state, np.asarray(actions, dtype=np.int64),
+        np.ascontiguousarray(u, dtype=np.float64), reward, terminated,
+    )  # fmt: skip
+    return task.position.copy(), reward, task.goal
 
 
 def flashing_goal_layout(params: FlashingGoalParams) -> nav.RoomLayout:
@@ -163,37 +150,29 @@ def flashing_goal_layout(params: FlashingGoalParams) -> nav.RoomLayout:
 
 
 class FlashingGoalTask(BatchTask):
-    """B copies of FlashingGoal: positions (B, 2) and the goal that ended each episode."""
+    """B copies of FlashingGoal: positions (B, 2) and the goal that ended each episode.
 
-    n_reset_uniforms: ClassVar[int] = 2
-    n_step_uniforms: ClassVar[int] = nav.N_MOVE_UNIFORMS + 1
+    ``state`` columns (:mod:`rlci.envs._kernels`): x, y and the goal code (index into
+    :data:`GOAL_NAMES`); an episode ends in either goal.
+    """
+
+    task_code: ClassVar[int] = _kernels.FLASHING_GOAL
+    outcome_names: ClassVar[tuple[str, ...]] = GOAL_NAMES[1:]
 
     def __init__(self, params: FlashingGoalParams, batch_size: int) -> None:
-        super().__init__(batch_size)
+        super().__init__(_kernels.flashing_goal_params(params), batch_size)
         self.params = params
-        self.position = np.tile(np.asarray(params.start), (batch_size, 1))
-        self.goal = np.zeros(batch_size, dtype=np.intp)
-        self._low = np.asarray(params.room_low)
-        self._high = np.asarray(params.room_high)
+        self.position[:] = params.start
 
-    def reset_rows(self, rows: BoolArray, u: FloatArray, restarted: BoolArray) -> None:
-        """Put the agents of ``rows`` at the start (plus the optional jitter)."""
-        p = self.params
-        self.position[rows] = nav.start_positions(
-            u[rows], p.start, p.start_noise, self._low, self._high
-        )
-        self.goal[rows] = 0
+    @property
+    def position(self) -> FloatArray:
+        """The positions (B, 2), a view of ``state``."""
+        return self.state[:, _kernels.X : _kernels.Y + 1]
 
-    def step(self, actions: IntArray, u: FloatArray) -> tuple[FloatArray, BoolArray]:
-        """Move every agent; an episode ends in either goal."""
-        self.position, reward, self.goal = flashing_goal_step(
-            self.position, actions, u, self.params
-        )
-        return reward, self.goal != 0
-
-    def observation(self) -> FloatArray:
-        """The positions (B, 2)."""
-        return self.position
+    @property
+    def goal(self) -> IntArray:
+        """The goal code of each copy's last step (0 at reset), an index into GOAL_NAMES."""
+        return self.state[:, _kernels.GOAL].astype(np.intp)
 
     def info(self) -> dict[str, npt.NDArray[Any]]:
         """``goal``: "small", "flashing" or "none" per copy."""

@@ -9,6 +9,7 @@ import numpy as np
 import numpy.typing as npt
 
 from rlci._typing import BoolArray, FloatArray, IntArray
+from rlci.envs import _kernels
 from rlci.envs import _navigation as nav
 from rlci.envs._core import BatchTask, TaskEnv, TaskVectorEnv, UInt8Array
 from rlci.envs.rendering import trajectory_rgb
@@ -116,39 +117,6 @@ def _moving_goal_iv(
     )
 
 
-def moving_goal_step(
-    position: FloatArray,
-    actions: IntArray,
-    u: FloatArray,
-    goal_moved: BoolArray,
-    params: MovingGoalParams,
-) -> tuple[FloatArray, FloatArray, IntArray]:
-    """One step of B agents: new positions, rewards and goal codes (index into GOAL_NAMES).
-
-    ``u`` (B, 3) drive the move. Before the move (``goal_moved`` False) only the original
-    region is a goal, paying ``goal_reward``; after it, the new region pays ``goal_reward``
-    and the original region still ends the episode but pays ``old_goal_reward``.
-    """
-    new_position = nav.move(
-        position,
-        actions,
-        u,
-        step_size=params.step_size,
-        noise_prob=params.noise_prob,
-        noise_scale=params.noise_scale,
-        low=np.asarray(params.room_low),
-        high=np.asarray(params.room_high),
-    )
-    in_old = nav.in_region(new_position, np.asarray(params.goal_center), params.goal_radius)
-    in_new = goal_moved & nav.in_region(
-        new_position, np.asarray(params.new_goal_center), params.goal_radius
-    )
-    old_reward = np.where(goal_moved, params.old_goal_reward, params.goal_reward)
-    reward = np.where(in_new, params.goal_reward, np.where(in_old, old_reward, params.step_reward))
-    code = np.where(in_new, 2, np.where(in_old, 1, 0)).astype(np.intp)
-    return new_position, reward, code
-
-
 def moving_goal_layout(params: MovingGoalParams, goal_moved: bool) -> nav.RoomLayout:
     """The room, start and goal regions of MovingGoal before or after the move."""
     regions: tuple[nav.Region, ...]
@@ -163,46 +131,48 @@ def moving_goal_layout(params: MovingGoalParams, goal_moved: bool) -> nav.RoomLa
 
 
 class MovingGoalTask(BatchTask):
-    """B copies of MovingGoal: positions (B, 2), episode counts and the last goal code."""
+    """B copies of MovingGoal: positions (B, 2), episode counts and the last goal code.
 
-    n_reset_uniforms: ClassVar[int] = 2
-    n_step_uniforms: ClassVar[int] = nav.N_MOVE_UNIFORMS
+    ``state`` columns (:mod:`rlci.envs._kernels`): x, y, the goal code (index into
+    :data:`GOAL_NAMES`) and the episode number. Every reset starts episode ``episode + 1``
+    (episode 1 after a seeded reset); the goal has moved once ``episode >
+    move_after_episodes``. Before the move only the original region is a goal, paying
+    ``goal_reward``; after it, the new region pays ``goal_reward`` and the original region
+    still ends the episode but pays ``old_goal_reward``.
+    """
+
+    task_code: ClassVar[int] = _kernels.MOVING_GOAL
+    outcome_names: ClassVar[tuple[str, ...]] = GOAL_NAMES[1:]
 
     def __init__(self, params: MovingGoalParams, batch_size: int) -> None:
-        super().__init__(batch_size)
+        super().__init__(_kernels.moving_goal_params(params), batch_size)
         self.params = params
-        self.position = np.tile(np.asarray(params.start), (batch_size, 1))
-        self.episode = np.zeros(batch_size, dtype=np.int64)
-        self.goal_moved = np.zeros(batch_size, dtype=np.bool_)
-        self.goal = np.zeros(batch_size, dtype=np.intp)
-        self._low = np.asarray(params.room_low)
-        self._high = np.asarray(params.room_high)
+        self.position[:] = params.start
 
-    def reset_rows(self, rows: BoolArray, u: FloatArray, restarted: BoolArray) -> None:
-        """Start episode ``episode + 1`` (episode 1 after a seeded reset) in ``rows``."""
-        p = self.params
-        self.episode[rows & restarted] = 0
-        self.episode[rows] += 1
-        self.goal_moved = self.episode > p.move_after_episodes
-        self.position[rows] = nav.start_positions(
-            u[rows], p.start, p.start_noise, self._low, self._high
-        )
-        self.goal[rows] = 0
+    @property
+    def position(self) -> FloatArray:
+        """The positions (B, 2), a view of ``state``."""
+        return self.state[:, _kernels.X : _kernels.Y + 1]
 
-    def step(self, actions: IntArray, u: FloatArray) -> tuple[FloatArray, BoolArray]:
-        """Move every agent; an episode ends in either region (the new one once moved)."""
-        self.position, reward, self.goal = moving_goal_step(
-            self.position, actions, u, self.goal_moved, self.params
-        )
-        return reward, self.goal != 0
+    @property
+    def goal(self) -> IntArray:
+        """The goal code of each copy's last step (0 at reset), an index into GOAL_NAMES."""
+        return self.state[:, _kernels.GOAL].astype(np.intp)
 
-    def observation(self) -> FloatArray:
-        """The positions (B, 2)."""
-        return self.position
+    @property
+    def episode(self) -> npt.NDArray[np.int64]:
+        """Each copy's current episode number (0 before the first reset)."""
+        return self.state[:, _kernels.EPISODE].astype(np.int64)
+
+    @property
+    def goal_moved(self) -> BoolArray:
+        """Whether each copy's goal has moved: ``episode > move_after_episodes``."""
+        moved: BoolArray = self.episode > self.params.move_after_episodes
+        return moved
 
     def info(self) -> dict[str, npt.NDArray[Any]]:
         """``goal`` ("new", "old", "none") and ``goal_moved`` (bool) per copy."""
-        return {"goal": _GOAL_NAMES[self.goal], "goal_moved": self.goal_moved.copy()}
+        return {"goal": _GOAL_NAMES[self.goal], "goal_moved": self.goal_moved}
 
     def render_row(self, row: int, trajectory: FloatArray | None) -> UInt8Array:
         """The room with copy ``row``'s goals, agent (and path)."""
@@ -403,7 +373,7 @@ class MovingGoalVectorEnv(TaskVectorEnv):
     @property
     def episode(self) -> npt.NDArray[np.int64]:
         """Each sub-env's current episode number, (num_envs,)."""
-        return self._batch.episode.copy()
+        return self._batch.episode
 
     def layout_for(self, goal_moved: bool) -> nav.RoomLayout:
         """The room and goal regions before (False) or after (True) the move."""

@@ -10,7 +10,8 @@ import numpy as np
 import numpy.typing as npt
 from gymnasium import spaces
 
-from rlci._typing import BoolArray, FloatArray, IntArray
+from rlci._typing import BoolArray, FloatArray
+from rlci.envs import _kernels
 from rlci.envs import _navigation as nav
 from rlci.envs._core import BatchTask, TaskEnv, TaskVectorEnv
 
@@ -92,8 +93,9 @@ def cart_pole_step(state: FloatArray, push: FloatArray, params: PoleBalancingPar
 
     ``push`` (B,) is the force on the cart in N. The equations of motion (frictionless
     cart and pole; Barto, Sutton and Anderson 1983, as corrected by Florian 2007 and coded
-    in Sutton's pole-balancing and RL-Library's CartPole), with M the cart mass, m the pole
-    mass, l the half-length and g gravity::
+    in Sutton's pole-balancing and RL-Library's CartPole) are the env's own kernel,
+    :func:`rlci.envs._kernels.cart_pole_euler`: with M the cart mass, m the pole mass, l the
+    half-length and g gravity::
 
         temp        = (F + m l theta_dot**2 sin(theta)) / (M + m)
         theta_acc   = (g sin(theta) - cos(theta) temp) / (l (4/3 - m cos(theta)**2 / (M + m)))
@@ -102,64 +104,38 @@ def cart_pole_step(state: FloatArray, push: FloatArray, params: PoleBalancingPar
     then explicit Euler with step tau: positions move with the *old* velocities,
     ``x += tau x_dot``, ``x_dot += tau x_acc`` (and the same for theta).
     """
-    x, x_dot, theta, theta_dot = state.T
-    total_mass = params.cart_mass + params.pole_mass
-    pole_moment = params.pole_mass * params.half_length
-    cos_theta, sin_theta = np.cos(theta), np.sin(theta)
-    temp = (push + pole_moment * theta_dot**2 * sin_theta) / total_mass
-    theta_acc = (params.gravity * sin_theta - cos_theta * temp) / (
-        params.half_length * (4.0 / 3.0 - params.pole_mass * cos_theta**2 / total_mass)
+    result: FloatArray = _kernels.cart_pole_euler_rows(
+        _kernels.pole_balancing_params(params),
+        np.ascontiguousarray(state, dtype=np.float64),
+        np.ascontiguousarray(push, dtype=np.float64),
     )
-    x_acc = temp - pole_moment * theta_acc * cos_theta / total_mass
-    return np.stack(
-        (
-            x + params.tau * x_dot,
-            x_dot + params.tau * x_acc,
-            theta + params.tau * theta_dot,
-            theta_dot + params.tau * theta_acc,
-        ),
-        axis=1,
-    )
-
-
-def failed(state: FloatArray, params: PoleBalancingParams) -> BoolArray:
-    """Whether the cart left the track (|x| > x_threshold) or the pole fell (|theta| > limit)."""
-    return (np.abs(state[:, 0]) > params.x_threshold) | (
-        np.abs(state[:, 2]) > params.theta_threshold
-    )
+    return result
 
 
 class PoleBalancingTask(BatchTask):
-    """B copies of the cart-pole: states (B, 4) and whether each has failed."""
+    """B copies of the cart-pole: states (B, 4) = (x, x_dot, theta, theta_dot).
 
-    n_reset_uniforms: ClassVar[int] = 4
-    n_step_uniforms: ClassVar[int] = 0
+    Push left (action 0) or right (action 1); +1 for every step, the failing one too. A
+    copy has failed when the cart left the track (|x| > x_threshold) or the pole fell
+    (|theta| > theta_threshold), a function of its state.
+    """
+
+    task_code: ClassVar[int] = _kernels.POLE_BALANCING
+    outcome_names: ClassVar[tuple[str, ...]] = ("failed",)
 
     def __init__(self, params: PoleBalancingParams, batch_size: int) -> None:
-        super().__init__(batch_size)
+        super().__init__(_kernels.pole_balancing_params(params), batch_size)
         self.params = params
-        self.state = np.zeros((batch_size, 4), dtype=np.float64)
-        self.failed = np.zeros(batch_size, dtype=np.bool_)
 
-    def reset_rows(self, rows: BoolArray, u: FloatArray, restarted: BoolArray) -> None:
-        """At rest at the origin, plus uniform noise of half-width ``start_noise`` (default 0)."""
-        self.state[rows] = self.params.start_noise * (2.0 * u[rows] - 1.0)
-        self.failed[rows] = False
-
-    def step(self, actions: IntArray, u: FloatArray) -> tuple[FloatArray, BoolArray]:
-        """Push left (action 0) or right (action 1); +1 for every step, the failing one too."""
-        push = np.where(actions == 1, self.params.force, -self.params.force)
-        self.state = cart_pole_step(self.state, push, self.params)
-        self.failed = failed(self.state, self.params)
-        return np.ones(self.batch_size, dtype=np.float64), self.failed.copy()
-
-    def observation(self) -> FloatArray:
-        """The states (B, 4)."""
-        return self.state
+    @property
+    def failed(self) -> BoolArray:
+        """Whether each copy has failed (False at reset: the start is inside the limits)."""
+        failed: BoolArray = self.outcomes() == 0
+        return failed
 
     def info(self) -> dict[str, npt.NDArray[Any]]:
         """``failed``: whether the episode ended by failure (bool per copy)."""
-        return {"failed": self.failed.copy()}
+        return {"failed": self.failed}
 
 
 def _observation_space(params: PoleBalancingParams) -> spaces.Box:
