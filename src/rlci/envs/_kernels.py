@@ -290,13 +290,20 @@ def cart_pole_euler(
         half_length * (4.0 / 3.0 - pole_mass * (cos_theta * cos_theta) / total_mass)
     )
     x_acc = temp - pole_moment * theta_acc * cos_theta / total_mass
-    return x + tau * x_dot, x_dot + tau * x_acc, theta + tau * theta_dot, theta_dot + tau * theta_acc
+    return (
+        x + tau * x_dot,
+        x_dot + tau * x_acc,
+        theta + tau * theta_dot,
+        theta_dot + tau * theta_acc,
+    )
 
 
 @numba.njit(cache=True)
 def _pole_failed(params: FloatArray, state: FloatArray, row: int) -> bool:
     """The cart left the track (|x| > x_threshold) or the pole fell (|theta| > limit)."""
-    return abs(state[row, 0]) > params[X_THRESHOLD] or abs(state[row, 2]) > params[THETA_THRESHOLD]
+    off_track: bool = abs(state[row, 0]) > params[X_THRESHOLD]
+    fallen: bool = abs(state[row, 2]) > params[THETA_THRESHOLD]
+    return off_track or fallen
 
 
 @numba.njit(cache=True)
@@ -465,7 +472,9 @@ def vector_step(
             truncated_out[row] = False
             autoreset[row] = False
         else:
-            reward, terminated = step_row(code, params, state, row, actions[row], u[row, p : p + n_step])
+            reward, terminated = step_row(
+                code, params, state, row, actions[row], u[row, p : p + n_step]
+            )
             u_pos[row] = p + n_step
             elapsed[row] += 1
             truncated = max_steps > 0 and elapsed[row] >= max_steps

@@ -19,6 +19,7 @@ from rlci.envs import _kernels
 ACTION_NAMES: tuple[str, ...] = ("N", "S", "E", "W")
 """The four actions, in order: 0 = north (+y), 1 = south (-y), 2 = east (+x), 3 = west (-x)."""
 
+
 @dataclass(frozen=True)
 class Region:
     """A circular region of the room (a goal), for drawing and for membership tests.
