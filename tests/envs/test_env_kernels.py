@@ -9,18 +9,25 @@ import numpy as np
 import pytest
 from gymnasium import error
 
-import rlci  # noqa: F401 - registers the environments
+import rlci
 from rlci._rng import UniformBlocks
-from rlci.envs import FlashingGoalEnv, MovingGoalVectorEnv, PoleBalancingEnv
+from rlci.envs import FlashingGoalEnv, MovingGoalEnv, MovingGoalVectorEnv, PoleBalancingEnv
 from rlci.envs._kernels import (
     CompiledEnv,
     compiled_form,
     observe_row,
+    observe_rows,
     outcome_row,
+    outcome_rows,
     reset_row,
+    reset_rows,
     step_row,
+    step_rows,
     vector_step,
 )
+from rlci.envs.flashing_goal import FlashingGoalTask
+from rlci.envs.moving_goal import MovingGoalTask
+from rlci.envs.pole_balancing import PoleBalancingTask
 
 CASES = [
     ("rlci/FlashingGoal-v0", {}),
@@ -230,3 +237,120 @@ def test_vector_step_on_a_single_env_is_a_sync_vector_env_over_it(make: Any) -> 
         for want, have in zip((obs, reward, terminated, truncated), got[:4], strict=True):
             assert want.tobytes() == have.tobytes()
     stepper.blocks.settle()
+
+
+# The numpy dynamics of rlci 0.2.0 (which the kernels replaced), kept as oracles.
+DIRECTIONS = np.array([[0.0, 1.0], [0.0, -1.0], [1.0, 0.0], [-1.0, 0.0]])
+
+
+def numpy_move(position, actions, u, p):  # type: ignore[no-untyped-def]
+    """rlci 0.2.0's ``_navigation.move``."""
+    displacement = p.step_size * DIRECTIONS[actions]
+    perturbed = u[:, :1] < p.noise_prob
+    displacement = displacement + perturbed * (p.noise_scale * (2.0 * u[:, 1:3] - 1.0))
+    return np.clip(position + displacement, p.room_low, p.room_high)
+
+
+def numpy_in_region(position, center, radius):  # type: ignore[no-untyped-def]
+    """rlci 0.2.0's ``_navigation.in_region``."""
+    offset = position - np.asarray(center)
+    return np.einsum("bi,bi->b", offset, offset) <= radius * radius
+
+
+def numpy_start(u, p):  # type: ignore[no-untyped-def]
+    """rlci 0.2.0's ``_navigation.start_positions``."""
+    jitter = p.start_noise * (2.0 * u - 1.0)
+    return np.clip(np.asarray(p.start) + jitter, p.room_low, p.room_high)
+
+
+def numpy_flashing_goal_step(position, actions, u, p):  # type: ignore[no-untyped-def]
+    """rlci 0.2.0's ``flashing_goal_step``."""
+    new = numpy_move(position, actions, u[:, :3], p)
+    small = numpy_in_region(new, p.small_goal_center, p.small_goal_radius)
+    flashing = numpy_in_region(new, p.flashing_goal_center, p.flashing_goal_radius)
+    k = len(p.flashing_rewards)
+    flash = np.asarray(p.flashing_rewards)[np.minimum((u[:, 3] * k).astype(np.intp), k - 1)]
+    reward = np.where(small, p.small_goal_reward, np.where(flashing, flash, p.step_reward))
+    return new, reward, np.where(small, 1, np.where(flashing, 2, 0))
+
+
+def numpy_moving_goal_step(position, actions, u, goal_moved, p):  # type: ignore[no-untyped-def]
+    """rlci 0.2.0's ``moving_goal_step``."""
+    new = numpy_move(position, actions, u, p)
+    in_old = numpy_in_region(new, p.goal_center, p.goal_radius)
+    in_new = goal_moved & numpy_in_region(new, p.new_goal_center, p.goal_radius)
+    old_reward = np.where(goal_moved, p.old_goal_reward, p.goal_reward)
+    reward = np.where(in_new, p.goal_reward, np.where(in_old, old_reward, p.step_reward))
+    return new, reward, np.where(in_new, 2, np.where(in_old, 1, 0))
+
+
+def random_rows(n: int, n_u: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Positions in the unit room (half of them near a goal), actions and uniforms."""
+    rng = np.random.default_rng(seed)
+    position = rng.random((n, 2))
+    near = rng.choice([[0.65, 0.15], [0.85, 0.85], [0.15, 0.85], [0.45, 0.45], [0.75, 0.75]], n)
+    position[: n // 2] = np.clip(near[: n // 2] + rng.uniform(-0.25, 0.25, (n // 2, 2)), 0, 1)
+    return position, rng.integers(0, 4, n), rng.random((n, n_u))
+
+
+def kernel_step(task, position, actions, u):  # type: ignore[no-untyped-def]
+    """step_rows on ``task`` from ``position``: positions, rewards, terminated, outcomes."""
+    task.state[:, :2] = position
+    reward, terminated = np.empty(len(u)), np.empty(len(u), dtype=np.bool_)
+    step_rows(task.task_code, task.param_vector, task.state, actions, u, reward, terminated)
+    obs, outcome = np.empty((len(u), 2)), np.empty(len(u), dtype=np.int64)
+    observe_rows(task.task_code, task.param_vector, task.state, obs)
+    outcome_rows(task.task_code, task.param_vector, task.state, outcome)
+    return obs, reward, terminated, outcome
+
+
+@pytest.mark.parametrize("noise_prob", [0.0, 0.1, 0.6, 1.0])
+def test_flashing_goal_kernel_is_the_numpy_dynamics(noise_prob: float) -> None:
+    p = FlashingGoalEnv(noise_prob=noise_prob, noise_scale=0.3, step_size=0.13).params
+    position, actions, u = random_rows(4000, 4, seed=1)
+    want_position, want_reward, want_code = numpy_flashing_goal_step(position, actions, u, p)
+    task = FlashingGoalTask(p, len(u))
+    obs, reward, terminated, outcome = kernel_step(task, position, actions, u)
+    assert obs.tobytes() == want_position.tobytes() and reward.tobytes() == want_reward.tobytes()
+    assert (outcome + 1).tolist() == want_code.tolist()
+    assert terminated.tolist() == (want_code != 0).tolist() and 0 < terminated.mean() < 1
+
+
+@pytest.mark.parametrize("env", [MovingGoalEnv, rlci.envs.MovingGoalV1Env])
+def test_moving_goal_kernel_is_the_numpy_dynamics(env: Any) -> None:
+    p = env(noise_prob=0.5, noise_scale=0.2, move_after_episodes=5, old_goal_reward=-3.0).params
+    position, actions, u = random_rows(4000, 3, seed=2)
+    task = MovingGoalTask(p, len(u))
+    task.state[:, 3] = np.random.default_rng(3).integers(1, 11, len(u))  # episodes 1 to 10
+    goal_moved = task.goal_moved
+    want_position, want_reward, want_code = numpy_moving_goal_step(
+        position, actions, u, goal_moved, p
+    )
+    obs, reward, terminated, outcome = kernel_step(task, position, actions, u)
+    assert obs.tobytes() == want_position.tobytes() and reward.tobytes() == want_reward.tobytes()
+    assert (outcome + 1).tolist() == want_code.tolist()
+    assert terminated.tolist() == (want_code != 0).tolist()
+    assert {(m, c) for m, c in zip(goal_moved, want_code, strict=True)} >= {(True, 2), (True, 1)}
+
+
+def test_resets_are_the_numpy_ones() -> None:
+    u = np.random.default_rng(4).random((500, 4))
+    rows = np.arange(500) % 3 != 0
+    restarted = np.arange(500) % 2 == 0
+    for task in (
+        FlashingGoalTask(FlashingGoalEnv(start_noise=0.1).params, 500),
+        MovingGoalTask(MovingGoalEnv(start=(0.05, 0.5), start_noise=0.08).params, 500),
+    ):
+        task.state[:, 2:] = 2.0  # a goal code and (MovingGoal) episode 2
+        before = task.state.copy()
+        reset_rows(task.task_code, task.param_vector, task.state, rows, u, restarted)
+        want = numpy_start(u[rows, :2], task.params)
+        assert task.state[rows, :2].tobytes() == want.tobytes()
+        assert (task.state[rows, 2] == 0).all()
+        assert task.state[~rows].tobytes() == before[~rows].tobytes()
+        if isinstance(task, MovingGoalTask):
+            assert task.episode.tolist() == np.where(rows, np.where(restarted, 1, 3), 2).tolist()
+    pole = PoleBalancingTask(PoleBalancingEnv(start_noise=0.05).params, 500)
+    reset_rows(pole.task_code, pole.param_vector, pole.state, rows, u, restarted)
+    assert pole.state[rows].tobytes() == (0.05 * (2.0 * u[rows] - 1.0)).tobytes()
+    assert not pole.failed.any()

@@ -12,7 +12,7 @@
   :class:`PoleBalancingVectorEnv`.
 
 Use ``gymnasium.make(id)`` for one environment and ``gymnasium.make_vec(id, num_envs=N,
-vectorization_mode="vector_entry_point")`` for N independent copies stepped in one numpy
+vectorization_mode="vector_entry_point")`` for N independent copies stepped in one compiled
 call (sub-env ``i`` of ``reset(seed=s)`` is the single env reset with ``seed=s + i``).
 Every env has ``metadata["tiling_bounds"]`` (the box a tile coder should cover) and
 ``metadata["gamma"]`` (the task's discount). The navigation tasks render to RGB arrays;

@@ -283,7 +283,7 @@ def _reset_mask_iv(options: dict[str, Any] | None, num_envs: int) -> BoolArray:
 
 
 class TaskVectorEnv(VectorEnv[FloatArray, IntArray, npt.NDArray[Any]]):
-    """``num_envs`` copies of a :class:`BatchTask` stepped in one numpy call.
+    """``num_envs`` copies of a :class:`BatchTask` stepped in one compiled call.
 
     Gymnasium 1.x semantics: next-step autoreset (the ``step`` after a sub-env terminates or
     truncates resets it, ignores its action and returns reward 0 and both flags False);

@@ -453,6 +453,13 @@ def vector_step(
     ``terminated | truncated``. Copy ``i`` reads its uniforms from ``u[i, u_pos[i]:]`` and
     advances ``u_pos[i]`` by what it used. If some copy has too few uniforms left, returns
     False and changes nothing (refill ``u`` and call again); else True.
+
+    Arrays, B copies: ``state`` (B, S), ``elapsed`` int64 (B,) and ``autoreset`` bool (B,)
+    are updated in place; ``actions`` int64 (B,) must be valid actions of the task (not
+    checked here); ``u`` float64 (B, L) with L >= max(N_STEP_UNIFORMS[code],
+    N_RESET_UNIFORMS[code]); ``u_pos`` int64 (B,); the outputs ``obs_out`` float64
+    (B, OBS_DIM[code]), ``reward_out`` float64, ``terminated_out`` / ``truncated_out`` bool
+    and ``outcome_out`` int64 (B,) (:func:`outcome_row`) are overwritten row by row.
     """
     width = u.shape[1]
     n_reset = N_RESET_UNIFORMS[code]

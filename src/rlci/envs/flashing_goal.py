@@ -317,7 +317,7 @@ class FlashingGoalEnv(TaskEnv):
 
 
 class FlashingGoalVectorEnv(TaskVectorEnv):
-    """``num_envs`` independent copies of :class:`FlashingGoalEnv`, stepped in one numpy call.
+    """``num_envs`` independent copies of :class:`FlashingGoalEnv`, stepped in one compiled call.
 
     Same constants and dynamics as :class:`FlashingGoalEnv` (the same functions compute
     both); Gymnasium 1.x vector semantics (next-step autoreset, the time limit

@@ -332,7 +332,7 @@ class MovingGoalEnv(TaskEnv):
 
 
 class MovingGoalVectorEnv(TaskVectorEnv):
-    """``num_envs`` independent copies of :class:`MovingGoalEnv`, stepped in one numpy call.
+    """``num_envs`` independent copies of :class:`MovingGoalEnv`, stepped in one compiled call.
 
     Same constants and dynamics as :class:`MovingGoalEnv` (the same functions compute
     both); each sub-env counts its own episodes (so with autoreset, a sub-env whose
@@ -477,7 +477,7 @@ class MovingGoalV1Env(MovingGoalEnv):
 
 
 class MovingGoalV1VectorEnv(MovingGoalVectorEnv):
-    """``num_envs`` independent copies of :class:`MovingGoalV1Env`, stepped in one numpy call.
+    """``num_envs`` independent copies of :class:`MovingGoalV1Env`, stepped in one compiled call.
 
     The vector form of ``rlci/MovingGoal-v1``: :class:`MovingGoalVectorEnv` with the
     geometry of :data:`V1_CONSTANTS` as its defaults (same parameters and semantics).

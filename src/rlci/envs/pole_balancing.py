@@ -262,7 +262,7 @@ class PoleBalancingEnv(TaskEnv):
 
 
 class PoleBalancingVectorEnv(TaskVectorEnv):
-    """``num_envs`` independent copies of :class:`PoleBalancingEnv`, in one numpy call.
+    """``num_envs`` independent copies of :class:`PoleBalancingEnv`, in one compiled call.
 
     Same constants and dynamics as :class:`PoleBalancingEnv` (the same functions compute
     both); Gymnasium 1.x vector semantics (next-step autoreset, the time limit
