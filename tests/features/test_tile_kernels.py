@@ -10,6 +10,7 @@ transcription cannot drift from the code it stands for.
 from __future__ import annotations
 
 import hashlib
+import platform
 import sys
 from typing import Any
 
@@ -20,6 +21,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rlci.features import TileCoder
+from rlci.features.tile_coding import encode_row
 
 _MIX_1 = np.uint64(0xBF58476D1CE4E5B9)
 _MIX_2 = np.uint64(0x94D049BB133111EB)
@@ -99,7 +101,9 @@ def case(i: int) -> tuple[TileCoder, np.ndarray]:
     wrap = [False] * d if wrap_kind == 0 else [bool(w) for w in rng.random(d) < 0.5]
     if wrap_kind == 2:
         wrap = [True] * d
-    cells = num_tilings * int(np.prod([g if w else g + 1 for g, w in zip(grid_tiles, wrap)]))
+    cells = num_tilings * int(
+        np.prod([g if w else g + 1 for g, w in zip(grid_tiles, wrap, strict=True)])
+    )
     table_size = int(
         rng.choice([cells, cells - 1 if cells > 1 else 1, 2**40, 64, 1000, 4096, 2**20 + 7])
     )
@@ -386,6 +390,93 @@ def test_encode_is_v020_bit_for_bit(i: int) -> None:
     assert _digest(ours) == DIGESTS_V020[i], coder
     np.testing.assert_array_equal(ours, indices_v020(coder, obs))
     assert ours.min() >= 0 and ours.max() < coder.num_features
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    n_dims=st.integers(1, 4),
+    num_tilings=st.integers(1, 17),
+    tiles=st.lists(st.integers(1, 12), min_size=4, max_size=4),
+    wrap=st.lists(st.booleans(), min_size=4, max_size=4),
+    table_size=st.sampled_from([1, 7, 256, 4096, 2**31, 2**62]),
+    seed=st.integers(0, 2**32 - 1),
+)
+def test_encode_matches_the_v020_transcription(
+    n_dims: int, num_tilings: int, tiles: list[int], wrap: list[bool], table_size: int, seed: int
+) -> None:
+    rng = np.random.default_rng(seed)
+    low = rng.uniform(-1e3, 1e3, n_dims)
+    high = low + 10.0 ** rng.uniform(-3, 3, n_dims)
+    coder = TileCoder(
+        low,
+        high,
+        num_tilings=num_tilings,
+        tiles_per_dim=tiles[:n_dims],
+        table_size=table_size,
+        wrap=wrap[:n_dims],
+    )
+    obs = _observations(rng, coder, 8)
+    np.testing.assert_array_equal(coder.encode(obs), indices_v020(coder, obs))
+
+
+@numba.njit(cache=True)
+def _encode_in_njit(args: Any, obs: np.ndarray) -> np.ndarray:
+    """encode_row called from njit code, the way a compiled agent calls it."""
+    out = np.full((obs.shape[0], args[4].shape[0]), -1, dtype=np.int64)
+    for r in range(obs.shape[0]):
+        encode_row(*args, obs[r], out[r])
+    return out
+
+
+@pytest.mark.parametrize("i", [0, 5, 42, 97, 131, 203, 239])
+def test_encode_row_from_njit_and_python(i: int) -> None:
+    coder, obs = case(i)
+    expected = coder.encode(obs)
+    np.testing.assert_array_equal(_encode_in_njit(coder.kernel_args(), obs), expected)
+    out = np.empty(coder.num_tilings, dtype=np.int64)
+    encode_row(*coder.kernel_args(), obs[3], out)
+    np.testing.assert_array_equal(out, expected[3])
+
+
+def test_kernel_args_are_the_documented_constants() -> None:
+    coder = TileCoder([0.0, -1.0], [2.0, 1.0], num_tilings=4, tiles_per_dim=[2, 5], wrap=[0, 1])
+    low, scale, tiles, wrap, offset_rem, strides, base, hashed, modulus = coder.kernel_args()
+    np.testing.assert_array_equal(low, [0.0, -1.0])
+    np.testing.assert_array_equal(scale, [1.0, 2.5])
+    np.testing.assert_array_equal(tiles, [2, 5])
+    np.testing.assert_array_equal(wrap, [False, True])
+    np.testing.assert_array_equal(offset_rem, [[0, 0], [1, 3], [2, 2], [3, 1]])
+    assert coder.grid_shape == (3, 5)
+    np.testing.assert_array_equal(strides, [5, 1])
+    np.testing.assert_array_equal(base, [0, 15, 30, 45])
+    assert hashed is False and modulus == np.uint64(60) == coder.num_features
+    assert [a.dtype for a in (low, scale, tiles, wrap, offset_rem, strides, base)] == [
+        np.float64, np.float64, np.int64, np.bool_, np.int64, np.int64, np.int64
+    ]  # fmt: skip
+
+
+def test_encode_keeps_its_dtype_and_shape_contract() -> None:
+    coder = TileCoder([0.0, 0.0], [1.0, 1.0], num_tilings=4, tiles_per_dim=3)
+    one = coder.encode([0.2, 0.7])
+    assert one.dtype == np.intp and one.shape == (1, 4)
+    wide = np.random.default_rng(1).uniform(0, 1, (5, 6))
+    strided = coder.encode(wide[:, ::3])  # not C-contiguous
+    np.testing.assert_array_equal(strided, indices_v020(coder, wide[:, ::3]))
+    assert coder.encode(np.zeros((0, 2))).shape == (0, 4)
+    assert coder.encode([[0, 1]]).dtype == np.intp  # integer observations
+    coords = coder.coordinates(wide[:, :2])
+    assert coords.dtype == np.intp and coords.shape == (5, 4, 2)
+
+
+@pytest.mark.skipif(
+    platform.machine().lower() not in ("x86_64", "amd64"), reason="0.2.0 relied on x86's cast"
+)
+def test_overflowing_wrapped_values_keep_v020s_x86_indices() -> None:
+    coder = TileCoder([0.0, 0.0], [1e-3, 1.0], num_tilings=4, tiles_per_dim=6, wrap=[True, False])
+    obs = np.array([[1e307, 0.5], [-1e307, 0.5], [1e300, 0.0]])  # 1e307 * 6000 = inf
+    with np.errstate(invalid="ignore", over="ignore"):
+        expected = indices_v020(coder, obs)
+    np.testing.assert_array_equal(coder.encode(obs), expected)
 
 
 if __name__ == "__main__":  # record the digests (run once, with 0.2.0's encoder)

@@ -36,31 +36,160 @@ function of the tuple, never of the order of visits:
 Observations outside ``[low, high]`` are clipped onto the boundary (a clipped dimension, where
 ``-inf``/``+inf`` clip to ``low``/``high``) and wrapped into the period (a wrapped dimension,
 which must be finite); NaN observations raise.
+
+The encoder is one compiled kernel, :func:`encode_row` (numba, one observation), which
+:meth:`TileCoder.encode` runs over the rows after validating them in Python, and which
+compiled agents call directly with the coder's constants, :meth:`TileCoder.kernel_args`.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any, Literal
+from typing import Any, Literal, TypeAlias
 
+import numba
 import numpy as np
+import numpy.typing as npt
 
 from rlci._typing import BoolArray, FloatArray, IntArray
 
-__all__ = ["TileCoder", "tile_coder_for", "tiling_bounds"]
+__all__ = ["TileCoder", "TileKernelArgs", "encode_row", "tile_coder_for", "tiling_bounds"]
 
-U64Array = np.ndarray[Any, np.dtype[np.uint64]]
+Int64Array: TypeAlias = npt.NDArray[np.int64]
+
+TileKernelArgs: TypeAlias = tuple[
+    FloatArray,
+    FloatArray,
+    Int64Array,
+    BoolArray,
+    Int64Array,
+    Int64Array,
+    Int64Array,
+    bool,
+    np.uint64,
+]
+"""What :meth:`TileCoder.kernel_args` returns, the leading arguments of :func:`encode_row`:
+``(low, scale, tiles, wrap, offset_rem, strides, tiling_base, hashed, modulus)``."""
 
 _MIX_1 = np.uint64(0xBF58476D1CE4E5B9)
 _MIX_2 = np.uint64(0x94D049BB133111EB)
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_NAN_AS_INT64 = np.iinfo(np.int64).min
 
 
-def _splitmix64(z: U64Array) -> U64Array:
-    """SplitMix64's finaliser (Steele, Lea and Flood 2014), elementwise on uint64 arrays."""
+@numba.njit(cache=True)
+def _splitmix64(z: np.uint64) -> np.uint64:
+    """SplitMix64's finaliser (Steele, Lea and Flood 2014) on one uint64."""
     z = (z ^ (z >> np.uint64(30))) * _MIX_1
     z = (z ^ (z >> np.uint64(27))) * _MIX_2
     return z ^ (z >> np.uint64(31))
+
+
+@numba.njit(cache=True)
+def _tile_units(
+    value: float, low: float, scale: float, tiles: int, wrap: bool, num_tilings: int
+) -> int:
+    """q = floor(x T), x = (value - low) scale clipped onto [0, tiles] or taken mod tiles."""
+    x = (value - low) * scale
+    if wrap:
+        x = x % np.float64(tiles)  # Python's (and numpy's) mod: the sign of the divisor
+        if np.isnan(x):
+            # A finite value whose tile units overflow has no place in the period; numpy's
+            # cast of NaN on x86-64 (0.2.0's coder) gave INT64_MIN, kept as a defined value.
+            return _NAN_AS_INT64
+    else:
+        x = min(max(x, 0.0), np.float64(tiles))
+    return int(np.floor(x * num_tilings))
+
+
+@numba.njit(cache=True)
+def _coordinate(q: int, offset_rem: int, num_tilings: int, tiles: int, wrap: bool) -> int:
+    """tileswrap's coordinate (q + t(2k+1) % T) // T, modulo ``tiles`` when wrapped."""
+    c = (q + offset_rem) // num_tilings
+    return c % tiles if wrap else c
+
+
+@numba.njit(cache=True)
+def encode_row(
+    low: FloatArray,
+    scale: FloatArray,
+    tiles: Int64Array,
+    wrap: BoolArray,
+    offset_rem: Int64Array,
+    strides: Int64Array,
+    tiling_base: Int64Array,
+    hashed: bool,
+    modulus: np.uint64,
+    obs_row: FloatArray,
+    out: Int64Array,
+) -> None:
+    """Write one observation's T tile indices into ``out`` (njit; callable from njit code).
+
+    The leading nine arguments are :meth:`TileCoder.kernel_args` (``encode_row(*args, obs_row,
+    out)``); ``obs_row`` (D,) float64 must be validated (no NaN; finite where wrapped), ``out``
+    is (T,) int64. Exact mode: ``out[t] = tiling_base[t] + sum_k c_tk strides[k]``; hashed:
+    ``h = mix(t + G)``, ``h = mix(h ^ (c_tk + G))`` for each k, ``out[t] = h % modulus``.
+    """
+    num_tilings = offset_rem.shape[0]
+    for t in range(num_tilings):
+        if hashed:  # the hash state is kept in out, as the int64 with the same bits
+            out[t] = np.int64(_splitmix64(np.uint64(tiling_base[t]) + _GOLDEN))
+        else:
+            out[t] = tiling_base[t]
+    for k in range(low.shape[0]):
+        q = _tile_units(obs_row[k], low[k], scale[k], tiles[k], wrap[k], num_tilings)
+        for t in range(num_tilings):
+            c = _coordinate(q, offset_rem[t, k], num_tilings, tiles[k], wrap[k])
+            if hashed:
+                out[t] = np.int64(_splitmix64(np.uint64(out[t]) ^ (np.uint64(c) + _GOLDEN)))
+            else:
+                out[t] += c * strides[k]
+    if hashed:
+        for t in range(num_tilings):
+            out[t] = np.int64(np.uint64(out[t]) % modulus)
+
+
+@numba.njit(cache=True)
+def _encode_rows(
+    low: FloatArray,
+    scale: FloatArray,
+    tiles: Int64Array,
+    wrap: BoolArray,
+    offset_rem: Int64Array,
+    strides: Int64Array,
+    tiling_base: Int64Array,
+    hashed: bool,
+    modulus: np.uint64,
+    obs: FloatArray,
+) -> Int64Array:
+    """:func:`encode_row` over the rows of validated observations (R, D) -> (R, T)."""
+    out = np.empty((obs.shape[0], offset_rem.shape[0]), dtype=np.int64)
+    for r in range(obs.shape[0]):
+        encode_row(
+            low, scale, tiles, wrap, offset_rem, strides, tiling_base, hashed, modulus,
+            obs[r], out[r],
+        )  # fmt: skip
+    return out
+
+
+@numba.njit(cache=True)
+def _coordinate_rows(
+    low: FloatArray,
+    scale: FloatArray,
+    tiles: Int64Array,
+    wrap: BoolArray,
+    offset_rem: Int64Array,
+    obs: FloatArray,
+) -> Int64Array:
+    """Tile coordinates of validated observations (R, D) -> (R, T, D)."""
+    num_tilings = offset_rem.shape[0]
+    out = np.empty((obs.shape[0], num_tilings, low.shape[0]), dtype=np.int64)
+    for r in range(obs.shape[0]):
+        for k in range(low.shape[0]):
+            q = _tile_units(obs[r, k], low[k], scale[k], tiles[k], wrap[k], num_tilings)
+            for t in range(num_tilings):
+                out[r, t, k] = _coordinate(q, offset_rem[t, k], num_tilings, tiles[k], wrap[k])
+    return out
 
 
 def _per_dim_iv(value: int | Sequence[int], n_dims: int, name: str) -> tuple[int, ...]:
@@ -157,18 +286,14 @@ class TileCoder:
         self.tiles_per_dim: tuple[int, ...] = tiles
         self.table_size: int = size
         self.wrap: tuple[bool, ...] = wrap_t
-        self._scale = np.asarray(tiles, dtype=np.float64) / (high_a - low_a)
-        self._wrap_mask: BoolArray = np.asarray(wrap_t, dtype=bool)
-        self._any_wrap = bool(self._wrap_mask.any())
-        self._tiles_arr = np.asarray(tiles, dtype=np.int64)
+        wrap_mask: BoolArray = np.asarray(wrap_t, dtype=bool)
+        self._any_wrap = bool(wrap_mask.any())
+        self._wrap_mask = wrap_mask
+        tiles_arr = np.asarray(tiles, dtype=np.int64)
         dims = np.arange(low_a.size, dtype=np.int64)
         tilings = np.arange(t, dtype=np.int64)[:, None]
         offsets = tilings * (2 * dims + 1)  # (T, D), in units of 1/T tile
-        # Non-wrapped: tiles3 adds b = t(2k+1) whole; its integer part q // T only shifts the
-        # coordinate by a constant per (t, k), removed here so coordinates start at 0 (a
-        # renumbering, invisible to which points share a tile). Wrapped: tileswrap adds b % T.
-        self._offset_rem = offsets % t
-        grid = np.where(self._wrap_mask, self._tiles_arr, self._tiles_arr + 1)
+        grid = np.where(wrap_mask, tiles_arr, tiles_arr + 1)
         self.grid_shape: tuple[int, ...] = tuple(int(g) for g in grid)
         grid_cells = int(np.prod(grid.astype(object)))  # exact, no int64 overflow
         self.hashed: bool = t * grid_cells > size
@@ -176,12 +301,55 @@ class TileCoder:
         self.num_features: int = size if self.hashed else t * grid_cells
         """Number of distinct indices, the length of a weight vector for one action."""
         if not self.hashed:  # mixed-radix strides of (t, c_0, ..., c_{D-1})
-            strides = [int(np.prod(grid[k + 1 :])) for k in range(grid.size)]
-            self._strides = np.asarray(strides, dtype=np.int64)
-            self._tiling_base = np.arange(t, dtype=np.int64) * grid_cells
-        else:
-            self._strides = np.zeros(grid.size, dtype=np.int64)
-            self._tiling_base = np.arange(t, dtype=np.int64)
+            strides = np.asarray([int(np.prod(grid[k + 1 :])) for k in range(grid.size)])
+            tiling_base = np.arange(t, dtype=np.int64) * grid_cells
+        else:  # the hash starts from t alone
+            strides = np.zeros(grid.size, dtype=np.int64)
+            tiling_base = np.arange(t, dtype=np.int64)
+        self._kernel_args: TileKernelArgs = (
+            low_a,
+            np.asarray(tiles, dtype=np.float64) / (high_a - low_a),
+            tiles_arr,
+            wrap_mask,
+            # Non-wrapped: tiles3 adds b = t(2k+1) whole; its integer part q // T only shifts
+            # the coordinate by a constant per (t, k), removed here so coordinates start at 0
+            # (a renumbering, invisible to which points share a tile). Wrapped: tileswrap
+            # adds b % T.
+            offsets % t,
+            strides.astype(np.int64),
+            tiling_base,
+            self.hashed,
+            np.uint64(self.num_features),
+        )
+
+    def kernel_args(self) -> TileKernelArgs:
+        """The coder's constants, the leading arguments of :func:`encode_row` (njit code).
+
+        Returns
+        -------
+        low : ndarray, float64 (D,)
+            The box's lower corner.
+        scale : ndarray, float64 (D,)
+            Tiles per unit, ``tiles_per_dim / (high - low)``.
+        tiles : ndarray, int64 (D,)
+            ``tiles_per_dim``.
+        wrap : ndarray, bool (D,)
+            Which dimensions are periodic.
+        offset_rem : ndarray, int64 (T, D)
+            ``t(2k + 1) % T``, tiling ``t``'s offset in dimension ``k`` in 1/T of a tile.
+        strides : ndarray, int64 (D,)
+            Mixed-radix strides of the coordinates over :attr:`grid_shape` (zeros if hashed).
+        tiling_base : ndarray, int64 (T,)
+            ``t * prod(grid_shape)`` (exact mode), or ``t`` (hashed: the hash's seed).
+        hashed : bool
+            :attr:`hashed`.
+        modulus : numpy.uint64
+            :attr:`num_features` (the hashed indices' modulus, ``table_size``).
+
+        The arrays are the coder's own (read-only by convention); pass the tuple as it is,
+        ``encode_row(*coder.kernel_args(), obs_row, out)``.
+        """
+        return self._kernel_args
 
     def __repr__(self) -> str:
         return (
@@ -191,8 +359,8 @@ class TileCoder:
         )
 
     def _obs_iv(self, obs: Any) -> FloatArray:
-        """Observations as float64 (R, D)."""
-        obs_a = np.asarray(obs, dtype=np.float64)
+        """Observations as C-contiguous float64 (R, D)."""
+        obs_a = np.ascontiguousarray(obs, dtype=np.float64)
         if obs_a.ndim == 1:
             obs_a = obs_a[None, :]
         if obs_a.ndim != 2 or obs_a.shape[1] != self.low.size:
@@ -211,19 +379,8 @@ class TileCoder:
         that is tiles3's ``(floor(x_k T) + t(2k+1)) // T`` minus the constant
         ``t(2k+1) // T``, a renumbering. It lies in ``[0, grid_shape[k])``.
         """
-        return self._coordinates(self._obs_iv(obs))
-
-    def _coordinates(self, obs: FloatArray) -> IntArray:
-        """Coordinates of validated observations (R, D) -> (R, T, D)."""
-        x = np.clip((obs - self.low) * self._scale, 0.0, self._tiles_arr)
-        if self._any_wrap:
-            x = np.where(
-                self._wrap_mask, np.mod((obs - self.low) * self._scale, self._tiles_arr), x
-            )
-        q = np.floor(x * self.num_tilings).astype(np.int64)  # (R, D)
-        coords = (q[:, None, :] + self._offset_rem) // self.num_tilings
-        coords = np.where(self._wrap_mask, coords % self._tiles_arr, coords)
-        return coords.astype(np.intp)
+        coords = _coordinate_rows(*self._kernel_args[:5], self._obs_iv(obs))
+        return coords.astype(np.intp, copy=False)
 
     kind: Literal["sparse"] = "sparse"
     """:class:`rlci.features.Representation` kind: indices of active binary features."""
@@ -251,15 +408,8 @@ class TileCoder:
 
     def _indices(self, obs: FloatArray) -> IntArray:
         """Indices of validated observations, without re-validating (the agents' hot path)."""
-        coords = self._coordinates(obs)
-        if not self.hashed:
-            flat = coords @ self._strides + self._tiling_base
-            return flat.astype(np.intp)
-        h = np.broadcast_to(self._tiling_base.astype(np.uint64), coords.shape[:-1])
-        h = _splitmix64(h + _GOLDEN)
-        for k in range(coords.shape[-1]):
-            h = _splitmix64(h ^ (coords[..., k].astype(np.uint64) + _GOLDEN))
-        return (h % np.uint64(self.table_size)).astype(np.intp)
+        indices: IntArray = _encode_rows(*self._kernel_args, obs).astype(np.intp, copy=False)
+        return indices
 
 
 def tiling_bounds(env: Any) -> tuple[FloatArray, FloatArray]:
