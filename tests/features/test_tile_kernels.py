@@ -471,8 +471,11 @@ def test_encode_keeps_its_dtype_and_shape_contract() -> None:
 @pytest.mark.skipif(
     platform.machine().lower() not in ("x86_64", "amd64"), reason="0.2.0 relied on x86's cast"
 )
-def test_overflowing_wrapped_values_keep_v020s_x86_indices() -> None:
-    coder = TileCoder([0.0, 0.0], [1e-3, 1.0], num_tilings=4, tiles_per_dim=6, wrap=[True, False])
+@pytest.mark.parametrize("num_tilings", [3, 4, 5])
+def test_overflowing_wrapped_values_keep_v020s_x86_indices(num_tilings: int) -> None:
+    coder = TileCoder(
+        [0.0, 0.0], [1e-3, 1.0], num_tilings=num_tilings, tiles_per_dim=6, wrap=[True, False]
+    )
     obs = np.array([[1e307, 0.5], [-1e307, 0.5], [1e300, 0.0]])  # 1e307 * 6000 = inf
     with np.errstate(invalid="ignore", over="ignore"):
         expected = indices_v020(coder, obs)

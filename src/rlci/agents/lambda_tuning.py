@@ -42,13 +42,23 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Literal
 
+import numba
 import numpy as np
+import numpy.typing as npt
 
 from rlci._typing import FloatArray
 from rlci._validation import check_choice, check_real, show
 from rlci.agents.policies import BootstrapUCB, NormalUCB
 
-__all__ = ["ConfidenceLambda", "normalized_lambda", "smooth", "tuned_lambda"]
+__all__ = [
+    "ConfidenceLambda",
+    "normalized_lambda",
+    "normalized_lambda_scalar",
+    "smooth",
+    "smooth_scalar",
+    "tuned_lambda",
+    "tuned_lambda_scalar",
+]
 
 
 @dataclass(frozen=True)
@@ -86,45 +96,132 @@ class ConfidenceLambda:
         check_choice(self.rule, "rule", ("normalized", "history"))
 
 
-def smooth(previous: FloatArray, new: FloatArray, beta: float) -> FloatArray:
-    """(1 - beta) previous + beta new; ``new`` where ``previous`` is unset (NaN), ``previous``
-    where ``new`` is not finite."""
-    with np.errstate(invalid="ignore", over="ignore"):
-        blended = (1.0 - beta) * previous + beta * new
-    smoothed: FloatArray = np.where(
-        ~np.isfinite(new), previous, np.where(np.isfinite(previous), blended, new)
-    )
+@numba.njit(cache=True)
+def smooth_scalar(previous: float, new: float, beta: float) -> float:
+    """(1 - beta) previous + beta new for one run (njit); ``new`` if ``previous`` is unset (NaN),
+    ``previous`` if ``new`` is not finite."""
+    if not np.isfinite(new):
+        return previous
+    if np.isfinite(previous):
+        return (1.0 - beta) * previous + beta * new
+    return new
+
+
+@numba.njit(cache=True)
+def normalized_lambda_scalar(ucb: float, center: float) -> float:
+    """lambda = h / (h + |c|), h = max(ucb - c, 0), for one run (njit; :func:`normalized_lambda`).
+
+    ``ucb`` = +inf or NaN and a non-finite ``center`` give 1; ``ucb`` = -inf gives 0; an
+    overflowing ``ucb - c`` gives 1 (h dominates); ``h = c = 0`` gives 0.
+    """
+    if not np.isfinite(center) or np.isnan(ucb) or ucb == np.inf:
+        return 1.0
+    if not np.isfinite(ucb):
+        return 0.0
+    diff = ucb - center
+    half = diff if diff > 0.0 else 0.0  # numpy's maximum: +0.0 for a difference of -0.0
+    if not np.isfinite(half):
+        return 1.0
+    denominator = half + abs(center)
+    ratio = half / denominator if denominator > 0.0 else 0.0
+    if np.isnan(ratio):
+        return 1.0
+    if ratio < 0.0:  # numpy's clip onto [0, 1], which keeps -0.0
+        return 0.0
+    if ratio > 1.0:
+        return 1.0
+    return ratio
+
+
+@numba.njit(cache=True)
+def tuned_lambda_scalar(
+    ucb_bar: float, center_bar: float, ucb: float, center: float, beta: float
+) -> tuple[float, float, float]:
+    """One step of section 6.2 for one run (njit; :func:`tuned_lambda`): the new averages of the
+    bound and the centre, and lambda; a non-finite bound or centre keeps both and gives 1."""
+    if not (np.isfinite(ucb) and np.isfinite(center)):
+        return ucb_bar, center_bar, 1.0
+    ucb_next = smooth_scalar(ucb_bar, ucb, beta)
+    center_next = smooth_scalar(center_bar, center, beta)
+    return ucb_next, center_next, normalized_lambda_scalar(ucb_next, center_next)
+
+
+@numba.njit(cache=True)
+def _smooth_rows(previous: FloatArray, new: FloatArray, beta: float) -> FloatArray:
+    """:func:`smooth_scalar` over equal-length 1-D arrays."""
+    out = np.empty(previous.shape[0])
+    for i in range(previous.shape[0]):
+        out[i] = smooth_scalar(previous[i], new[i], beta)
+    return out
+
+
+@numba.njit(cache=True)
+def _normalized_lambda_rows(ucb: FloatArray, center: FloatArray) -> FloatArray:
+    """:func:`normalized_lambda_scalar` over equal-length 1-D arrays."""
+    out = np.empty(ucb.shape[0])
+    for i in range(ucb.shape[0]):
+        out[i] = normalized_lambda_scalar(ucb[i], center[i])
+    return out
+
+
+@numba.njit(cache=True)
+def _tuned_lambda_rows(
+    ucb_bar: FloatArray, center_bar: FloatArray, ucb: FloatArray, center: FloatArray, beta: float
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """:func:`tuned_lambda_scalar` over equal-length 1-D arrays."""
+    n = ucb_bar.shape[0]
+    ucb_next, center_next, lam = np.empty(n), np.empty(n), np.empty(n)
+    for i in range(n):
+        ucb_next[i], center_next[i], lam[i] = tuned_lambda_scalar(
+            ucb_bar[i], center_bar[i], ucb[i], center[i], beta
+        )
+    return ucb_next, center_next, lam
+
+
+def _flat_float64(*arrays: npt.ArrayLike) -> tuple[tuple[int, ...], list[FloatArray]]:
+    """The arrays as float64, broadcast together and flattened (C order), and their shape."""
+    as_float = [np.asarray(a, dtype=np.float64) for a in arrays]
+    shape = as_float[0].shape
+    for a in as_float:
+        if a.shape != shape:
+            as_float = list(np.broadcast_arrays(*as_float))
+            shape = as_float[0].shape
+            break
+    return shape, [a.ravel() for a in as_float]
+
+
+def smooth(previous: npt.ArrayLike, new: npt.ArrayLike, beta: float) -> FloatArray:
+    """:func:`smooth_scalar` elementwise (broadcast): (1 - beta) previous + beta new; ``new``
+    where ``previous`` is unset (NaN), ``previous`` where ``new`` is not finite."""
+    shape, (previous_f, new_f) = _flat_float64(previous, new)
+    smoothed: FloatArray = _smooth_rows(previous_f, new_f, float(beta)).reshape(shape)
     return smoothed
 
 
 def tuned_lambda(
-    ucb_bar: FloatArray, center_bar: FloatArray, ucb: FloatArray, center: FloatArray, beta: float
+    ucb_bar: npt.ArrayLike,
+    center_bar: npt.ArrayLike,
+    ucb: npt.ArrayLike,
+    center: npt.ArrayLike,
+    beta: float,
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """One step of section 6.2: the new averages and lambda (module docstring), each (n,)."""
-    finite = np.isfinite(ucb) & np.isfinite(center)
-    ucb_next = np.where(finite, smooth(ucb_bar, ucb, beta), ucb_bar)
-    center_next = np.where(finite, smooth(center_bar, center, beta), center_bar)
-    lam = np.where(finite, normalized_lambda(ucb_next, center_next), 1.0)
-    return ucb_next, center_next, lam
+    """One step of section 6.2: the new averages and lambda (module docstring), each (n,);
+    :func:`tuned_lambda_scalar` elementwise (broadcast)."""
+    shape, (ucb_bar_f, center_bar_f, ucb_f, center_f) = _flat_float64(
+        ucb_bar, center_bar, ucb, center
+    )
+    ucb_next, center_next, lam = _tuned_lambda_rows(
+        ucb_bar_f, center_bar_f, ucb_f, center_f, float(beta)
+    )
+    return ucb_next.reshape(shape), center_next.reshape(shape), lam.reshape(shape)
 
 
-def normalized_lambda(ucb: FloatArray, center: FloatArray) -> FloatArray:
+def normalized_lambda(ucb: npt.ArrayLike, center: npt.ArrayLike) -> FloatArray:
     """lambda = h / (h + |c|) with h = max(ucb - c, 0), in [0, 1], never NaN (module docstring).
 
     ``ucb`` = +inf gives 1; ``h = c = 0`` gives 0; a non-finite ``center`` or a NaN ``ucb`` gives 1.
+    :func:`normalized_lambda_scalar` elementwise (broadcast).
     """
-    ucb = np.asarray(ucb, dtype=np.float64)
-    center = np.asarray(center, dtype=np.float64)
-    finite = np.isfinite(ucb) & np.isfinite(center)
-    safe_u = np.where(finite, ucb, 0.0)
-    safe_c = np.where(finite, center, 0.0)
-    with np.errstate(over="ignore", invalid="ignore"):
-        half = np.maximum(safe_u - safe_c, 0.0)
-        denominator = half + np.abs(safe_c)
-        ratio = np.divide(half, denominator, out=np.zeros_like(half), where=denominator > 0)
-    # Overflow of ucb - c (both finite but huge, opposite signs) means h dominates: 1.
-    ratio = np.where(np.isfinite(half), ratio, 1.0)
-    uncertain = ~np.isfinite(center) | np.isnan(ucb) | (ucb == np.inf)
-    result = np.where(uncertain, 1.0, np.where(finite, ratio, 0.0))
-    lam: FloatArray = np.clip(np.nan_to_num(result, nan=1.0), 0.0, 1.0)
+    shape, (ucb_f, center_f) = _flat_float64(ucb, center)
+    lam: FloatArray = _normalized_lambda_rows(ucb_f, center_f).reshape(shape)
     return lam

@@ -103,10 +103,24 @@ def _tile_units(
 
 
 @numba.njit(cache=True)
-def _coordinate(q: int, offset_rem: int, num_tilings: int, tiles: int, wrap: bool) -> int:
-    """tileswrap's coordinate (q + t(2k+1) % T) // T, modulo ``tiles`` when wrapped."""
-    c = (q + offset_rem) // num_tilings
-    return c % tiles if wrap else c
+def _split_units(q: int, num_tilings: int, tiles: int, wrap: bool) -> tuple[int, int]:
+    """(q // T, q % T), the first taken mod ``tiles`` when wrapped: :func:`_coordinate`'s parts."""
+    whole = q // num_tilings
+    part = q - whole * num_tilings
+    return (whole % tiles if wrap else whole), part
+
+
+@numba.njit(cache=True)
+def _coordinate(
+    whole: int, part: int, offset_rem: int, num_tilings: int, tiles: int, wrap: bool
+) -> int:
+    """tileswrap's (q + t(2k+1) % T) // T (mod ``tiles`` when wrapped), from q's two parts.
+
+    With q = whole T + part, 0 <= part < T and 0 <= offset_rem < T, the quotient is whole + 1
+    exactly when part + offset_rem >= T: one division per dimension, not one per tiling.
+    """
+    c = whole + 1 if part + offset_rem >= num_tilings else whole
+    return 0 if wrap and c == tiles else c
 
 
 @numba.njit(cache=True)
@@ -138,15 +152,19 @@ def encode_row(
             out[t] = tiling_base[t]
     for k in range(low.shape[0]):
         q = _tile_units(obs_row[k], low[k], scale[k], tiles[k], wrap[k], num_tilings)
+        whole, part = _split_units(q, num_tilings, tiles[k], wrap[k])
         for t in range(num_tilings):
-            c = _coordinate(q, offset_rem[t, k], num_tilings, tiles[k], wrap[k])
+            c = _coordinate(whole, part, offset_rem[t, k], num_tilings, tiles[k], wrap[k])
             if hashed:
                 out[t] = np.int64(_splitmix64(np.uint64(out[t]) ^ (np.uint64(c) + _GOLDEN)))
             else:
                 out[t] += c * strides[k]
     if hashed:
+        mask = modulus - np.uint64(1)
+        power_of_two = (modulus & mask) == 0  # h % 2^b is h & (2^b - 1): no division
         for t in range(num_tilings):
-            out[t] = np.int64(np.uint64(out[t]) % modulus)
+            h = np.uint64(out[t])
+            out[t] = np.int64(h & mask if power_of_two else h % modulus)
 
 
 @numba.njit(cache=True)
@@ -187,8 +205,11 @@ def _coordinate_rows(
     for r in range(obs.shape[0]):
         for k in range(low.shape[0]):
             q = _tile_units(obs[r, k], low[k], scale[k], tiles[k], wrap[k], num_tilings)
+            whole, part = _split_units(q, num_tilings, tiles[k], wrap[k])
             for t in range(num_tilings):
-                out[r, t, k] = _coordinate(q, offset_rem[t, k], num_tilings, tiles[k], wrap[k])
+                out[r, t, k] = _coordinate(
+                    whole, part, offset_rem[t, k], num_tilings, tiles[k], wrap[k]
+                )
     return out
 
 
@@ -365,6 +386,8 @@ class TileCoder:
             obs_a = obs_a[None, :]
         if obs_a.ndim != 2 or obs_a.shape[1] != self.low.size:
             raise ValueError(f"obs must have shape (R, {self.low.size}); got shape {obs_a.shape}")
+        if np.isfinite(obs_a).all():  # the common case, one pass
+            return obs_a
         if np.isnan(obs_a).any():
             raise ValueError(f"obs must not contain NaN; got {obs_a!r}")
         if self._any_wrap and not np.isfinite(obs_a[:, self._wrap_mask]).all():
