@@ -141,8 +141,12 @@ def encode_row(
 
     The leading nine arguments are :meth:`TileCoder.kernel_args` (``encode_row(*args, obs_row,
     out)``); ``obs_row`` (D,) float64 must be validated (no NaN; finite where wrapped), ``out``
-    is (T,) int64. Exact mode: ``out[t] = tiling_base[t] + sum_k c_tk strides[k]``; hashed:
-    ``h = mix(t + G)``, ``h = mix(h ^ (c_tk + G))`` for each k, ``out[t] = h % modulus``.
+    is (T,) int64. With ``c_tk`` tiling t's coordinate in dimension k
+    (:meth:`TileCoder.coordinates`), exact mode gives
+    ``out[t] = tiling_base[t] + sum_k c_tk strides[k]`` and hashed mode
+    ``h = mix(t + G)``, then ``h = mix(h ^ (c_tk + G))`` for k = 0, ..., D - 1, and
+    ``out[t] = h % modulus`` (uint64 arithmetic; ``mix`` is SplitMix64's finaliser, ``G`` the
+    golden-ratio constant 0x9E3779B97F4A7C15).
     """
     num_tilings = offset_rem.shape[0]
     for t in range(num_tilings):
@@ -184,9 +188,18 @@ def _encode_rows(
     out = np.empty((obs.shape[0], offset_rem.shape[0]), dtype=np.int64)
     for r in range(obs.shape[0]):
         encode_row(
-            low, scale, tiles, wrap, offset_rem, strides, tiling_base, hashed, modulus,
-            obs[r], out[r],
-        )  # fmt: skip
+            low,
+            scale,
+            tiles,
+            wrap,
+            offset_rem,
+            strides,
+            tiling_base,
+            hashed,
+            modulus,
+            obs[r],
+            out[r],
+        )
     return out
 
 
