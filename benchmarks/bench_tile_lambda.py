@@ -8,9 +8,9 @@ from ``git show``, side by side.
 
     python benchmarks/bench_tile_lambda.py [--against REV] [--runs 30] [--repeats 5]
 
-The best of ``--repeats`` timings is reported (the machine is shared; a slower repeat
-measures the neighbours). The first call of each kernel is made before timing (numba loads
-or compiles it then).
+Times are this process's CPU time (``time.process_time``), the best of ``--repeats``: the
+machine is shared, and wall time or a slower repeat would measure the neighbours. Each call
+is made once before timing (numba loads or compiles its kernels then).
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import subprocess
 import sys
+import time
 import timeit
 import types
 from collections.abc import Callable
@@ -46,10 +47,11 @@ def module_at(rev: str, path: str) -> types.ModuleType:
 
 
 def best_us(call: Callable[[], Any], repeats: int) -> float:
-    """Best time of one call, in microseconds, over ``repeats`` batches of calls."""
+    """Best CPU time of one call, in microseconds, over ``repeats`` batches of calls."""
     call()
-    number = max(1, int(0.1 / max(timeit.timeit(call, number=10) / 10, 1e-9)))
-    return min(timeit.repeat(call, number=number, repeat=repeats)) / number * 1e6
+    clock = time.process_time  # this process's CPU time: a shared machine's waits left out
+    number = max(1, int(0.1 / max(timeit.timeit(call, clock, number=10) / 10, 1e-9)))
+    return min(timeit.repeat(call, clock, number=number, repeat=repeats)) / number * 1e6
 
 
 def cases(tiles: Any, runs: int) -> dict[str, tuple[Any, np.ndarray]]:
@@ -96,7 +98,7 @@ def main(argv: list[str] | None = None) -> None:
         old_tiles = module_at(args.against, "src/rlci/features/tile_coding.py")
         old_lam = module_at(args.against, "src/rlci/agents/lambda_tuning.py")
         before = timings(old_tiles, old_lam, args.runs, args.repeats)
-    print(f"R = {args.runs}; microseconds per call (best of {args.repeats})")
+    print(f"R = {args.runs}; CPU microseconds per call (best of {args.repeats})")
     head = f"{'':28s}{'now':>10s}"
     print(head + (f"{args.against:>12s}{'speed-up':>10s}" if before else ""))
     for name, us in now.items():
