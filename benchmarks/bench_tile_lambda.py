@@ -16,8 +16,10 @@ is made once before timing (numba loads or compiles its kernels then).
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import subprocess
 import sys
+import tempfile
 import time
 import timeit
 import types
@@ -34,15 +36,19 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def module_at(rev: str, path: str) -> types.ModuleType:
-    """The module at ``path`` (under the repository) as it was at git revision ``rev``."""
+    """The module at ``path`` (under the repository) as it was at git revision ``rev``, loaded
+    from a temporary copy (numba caches compiled kernels next to their source file)."""
     source = subprocess.run(
         ["git", "show", f"{rev}:{path}"], cwd=ROOT, check=True, capture_output=True, text=True
     ).stdout
     name = f"_at_{rev}_" + Path(path).stem
-    module = types.ModuleType(name)
-    module.__file__ = path
+    copy = Path(tempfile.mkdtemp(prefix="rlci-bench-")) / f"{name}.py"
+    copy.write_text(source)
+    spec = importlib.util.spec_from_file_location(name, copy)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module  # dataclasses look their module up
-    exec(compile(source, f"{rev}:{path}", "exec"), module.__dict__)
+    spec.loader.exec_module(module)
     return module
 
 

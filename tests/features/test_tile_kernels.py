@@ -21,7 +21,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rlci.features import TileCoder
-from rlci.features.tile_coding import encode_row
+from rlci.features.tile_coding import encode_row, encode_rows
 
 _MIX_1 = np.uint64(0xBF58476D1CE4E5B9)
 _MIX_2 = np.uint64(0x94D049BB133111EB)
@@ -420,19 +420,22 @@ def test_encode_matches_the_v020_transcription(
 
 
 @numba.njit(cache=True)
-def _encode_in_njit(args: Any, obs: np.ndarray) -> np.ndarray:
-    """encode_row called from njit code, the way a compiled agent calls it."""
-    out = np.full((obs.shape[0], args[4].shape[0]), -1, dtype=np.int64)
+def _encode_in_njit(args: Any, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """encode_rows and encode_row called from njit code, the way a compiled agent calls them."""
+    by_rows = np.full((obs.shape[0], args[4].shape[0]), -1, dtype=np.int64)
+    encode_rows(*args, obs, by_rows)
+    one_by_one = np.full_like(by_rows, -1)
     for r in range(obs.shape[0]):
-        encode_row(*args, obs[r], out[r])
-    return out
+        encode_row(*args, obs[r], one_by_one[r])
+    return by_rows, one_by_one
 
 
 @pytest.mark.parametrize("i", [0, 5, 42, 97, 131, 203, 239])
-def test_encode_row_from_njit_and_python(i: int) -> None:
+def test_encode_rows_and_row_from_njit_and_python(i: int) -> None:
     coder, obs = case(i)
     expected = coder.encode(obs)
-    np.testing.assert_array_equal(_encode_in_njit(coder.kernel_args(), obs), expected)
+    for ours in _encode_in_njit(coder.kernel_args(), obs):
+        np.testing.assert_array_equal(ours, expected)
     out = np.empty(coder.num_tilings, dtype=np.int64)
     encode_row(*coder.kernel_args(), obs[3], out)
     np.testing.assert_array_equal(out, expected[3])

@@ -37,9 +37,9 @@ Observations outside ``[low, high]`` are clipped onto the boundary (a clipped di
 ``-inf``/``+inf`` clip to ``low``/``high``) and wrapped into the period (a wrapped dimension,
 which must be finite); NaN observations raise.
 
-The encoder is one compiled kernel, :func:`encode_row` (numba, one observation), which
-:meth:`TileCoder.encode` runs over the rows after validating them in Python, and which
-compiled agents call directly with the coder's constants, :meth:`TileCoder.kernel_args`.
+The encoder is one compiled kernel, :func:`encode_rows` (numba), which :meth:`TileCoder.encode`
+calls after validating the observations in Python, and which compiled agents call directly
+with the coder's constants, :meth:`TileCoder.kernel_args` (:func:`encode_row` for one row).
 """
 
 from __future__ import annotations
@@ -53,7 +53,14 @@ import numpy.typing as npt
 
 from rlci._typing import BoolArray, FloatArray, IntArray
 
-__all__ = ["TileCoder", "TileKernelArgs", "encode_row", "tile_coder_for", "tiling_bounds"]
+__all__ = [
+    "TileCoder",
+    "TileKernelArgs",
+    "encode_row",
+    "encode_rows",
+    "tile_coder_for",
+    "tiling_bounds",
+]
 
 Int64Array: TypeAlias = npt.NDArray[np.int64]
 
@@ -68,7 +75,7 @@ TileKernelArgs: TypeAlias = tuple[
     bool,
     np.uint64,
 ]
-"""What :meth:`TileCoder.kernel_args` returns, the leading arguments of :func:`encode_row`:
+"""What :meth:`TileCoder.kernel_args` returns, the leading arguments of :func:`encode_rows`:
 ``(low, scale, tiles, wrap, offset_rem, strides, tiling_base, hashed, modulus)``."""
 
 _MIX_1 = np.uint64(0xBF58476D1CE4E5B9)
@@ -124,6 +131,56 @@ def _coordinate(
 
 
 @numba.njit(cache=True)
+def encode_rows(
+    low: FloatArray,
+    scale: FloatArray,
+    tiles: Int64Array,
+    wrap: BoolArray,
+    offset_rem: Int64Array,
+    strides: Int64Array,
+    tiling_base: Int64Array,
+    hashed: bool,
+    modulus: np.uint64,
+    obs: FloatArray,
+    out: Int64Array,
+) -> None:
+    """Write the T tile indices of each row of ``obs`` (R, D) into ``out`` (R, T) (njit).
+
+    The leading nine arguments are :meth:`TileCoder.kernel_args` (``encode_rows(*args, obs,
+    out)``); ``obs`` float64 must be validated (no NaN; finite where wrapped), ``out`` is int64.
+    With ``c_rtk`` tiling t's coordinate of row r in dimension k
+    (:meth:`TileCoder.coordinates`), exact mode gives
+    ``out[r, t] = tiling_base[t] + sum_k c_rtk strides[k]`` and hashed mode
+    ``h = mix(t + G)``, then ``h = mix(h ^ (c_rtk + G))`` for k = 0, ..., D - 1, and
+    ``out[r, t] = h % modulus`` (uint64 arithmetic; ``mix`` is SplitMix64's finaliser, ``G``
+    the golden-ratio constant 0x9E3779B97F4A7C15).
+    """
+    num_tilings = offset_rem.shape[0]
+    mask = modulus - np.uint64(1)
+    power_of_two = (modulus & mask) == 0  # h % 2^b is h & (2^b - 1): no division
+    for r in range(obs.shape[0]):
+        for t in range(num_tilings):
+            if hashed:  # the hash state is kept in out, as the int64 with the same bits
+                out[r, t] = np.int64(_splitmix64(np.uint64(tiling_base[t]) + _GOLDEN))
+            else:
+                out[r, t] = tiling_base[t]
+        for k in range(low.shape[0]):
+            q = _tile_units(obs[r, k], low[k], scale[k], tiles[k], wrap[k], num_tilings)
+            whole, part = _split_units(q, num_tilings, tiles[k], wrap[k])
+            for t in range(num_tilings):
+                c = _coordinate(whole, part, offset_rem[t, k], num_tilings, tiles[k], wrap[k])
+                if hashed:
+                    h = _splitmix64(np.uint64(out[r, t]) ^ (np.uint64(c) + _GOLDEN))
+                    out[r, t] = np.int64(h)
+                else:
+                    out[r, t] += c * strides[k]
+        if hashed:
+            for t in range(num_tilings):
+                h = np.uint64(out[r, t])
+                out[r, t] = np.int64(h & mask if power_of_two else h % modulus)
+
+
+@numba.njit(cache=True)
 def encode_row(
     low: FloatArray,
     scale: FloatArray,
@@ -137,70 +194,16 @@ def encode_row(
     obs_row: FloatArray,
     out: Int64Array,
 ) -> None:
-    """Write one observation's T tile indices into ``out`` (njit; callable from njit code).
+    """:func:`encode_rows` for one observation: ``obs_row`` (D,) -> ``out`` (T,), both
+    C-contiguous (``encode_row(*coder.kernel_args(), obs_row, out)``, njit).
 
-    The leading nine arguments are :meth:`TileCoder.kernel_args` (``encode_row(*args, obs_row,
-    out)``); ``obs_row`` (D,) float64 must be validated (no NaN; finite where wrapped), ``out``
-    is (T,) int64. With ``c_tk`` tiling t's coordinate in dimension k
-    (:meth:`TileCoder.coordinates`), exact mode gives
-    ``out[t] = tiling_base[t] + sum_k c_tk strides[k]`` and hashed mode
-    ``h = mix(t + G)``, then ``h = mix(h ^ (c_tk + G))`` for k = 0, ..., D - 1, and
-    ``out[t] = h % modulus`` (uint64 arithmetic; ``mix`` is SplitMix64's finaliser, ``G`` the
-    golden-ratio constant 0x9E3779B97F4A7C15).
+    Each call costs about as much as encoding one row again (its arrays are passed one by
+    one), so compiled code with a batch of observations calls :func:`encode_rows` once.
     """
-    num_tilings = offset_rem.shape[0]
-    for t in range(num_tilings):
-        if hashed:  # the hash state is kept in out, as the int64 with the same bits
-            out[t] = np.int64(_splitmix64(np.uint64(tiling_base[t]) + _GOLDEN))
-        else:
-            out[t] = tiling_base[t]
-    for k in range(low.shape[0]):
-        q = _tile_units(obs_row[k], low[k], scale[k], tiles[k], wrap[k], num_tilings)
-        whole, part = _split_units(q, num_tilings, tiles[k], wrap[k])
-        for t in range(num_tilings):
-            c = _coordinate(whole, part, offset_rem[t, k], num_tilings, tiles[k], wrap[k])
-            if hashed:
-                out[t] = np.int64(_splitmix64(np.uint64(out[t]) ^ (np.uint64(c) + _GOLDEN)))
-            else:
-                out[t] += c * strides[k]
-    if hashed:
-        mask = modulus - np.uint64(1)
-        power_of_two = (modulus & mask) == 0  # h % 2^b is h & (2^b - 1): no division
-        for t in range(num_tilings):
-            h = np.uint64(out[t])
-            out[t] = np.int64(h & mask if power_of_two else h % modulus)
-
-
-@numba.njit(cache=True)
-def _encode_rows(
-    low: FloatArray,
-    scale: FloatArray,
-    tiles: Int64Array,
-    wrap: BoolArray,
-    offset_rem: Int64Array,
-    strides: Int64Array,
-    tiling_base: Int64Array,
-    hashed: bool,
-    modulus: np.uint64,
-    obs: FloatArray,
-) -> Int64Array:
-    """:func:`encode_row` over the rows of validated observations (R, D) -> (R, T)."""
-    out = np.empty((obs.shape[0], offset_rem.shape[0]), dtype=np.int64)
-    for r in range(obs.shape[0]):
-        encode_row(
-            low,
-            scale,
-            tiles,
-            wrap,
-            offset_rem,
-            strides,
-            tiling_base,
-            hashed,
-            modulus,
-            obs[r],
-            out[r],
-        )
-    return out
+    encode_rows(
+        low, scale, tiles, wrap, offset_rem, strides, tiling_base, hashed, modulus,
+        obs_row.reshape((1, obs_row.shape[0])), out.reshape((1, out.shape[0])),
+    )  # fmt: skip
 
 
 @numba.njit(cache=True)
@@ -357,7 +360,8 @@ class TileCoder:
         )
 
     def kernel_args(self) -> TileKernelArgs:
-        """The coder's constants, the leading arguments of :func:`encode_row` (njit code).
+        """The coder's constants, the leading arguments of :func:`encode_rows` and
+        :func:`encode_row` (compiled code).
 
         Returns
         -------
@@ -381,7 +385,7 @@ class TileCoder:
             :attr:`num_features` (the hashed indices' modulus, ``table_size``).
 
         The arrays are the coder's own (read-only by convention); pass the tuple as it is,
-        ``encode_row(*coder.kernel_args(), obs_row, out)``.
+        ``encode_rows(*coder.kernel_args(), obs, out)``.
         """
         return self._kernel_args
 
@@ -444,8 +448,9 @@ class TileCoder:
 
     def _indices(self, obs: FloatArray) -> IntArray:
         """Indices of validated observations, without re-validating (the agents' hot path)."""
-        indices: IntArray = _encode_rows(*self._kernel_args, obs).astype(np.intp, copy=False)
-        return indices
+        indices = np.empty((obs.shape[0], self.num_tilings), dtype=np.int64)
+        encode_rows(*self._kernel_args, obs, indices)
+        return indices.astype(np.intp, copy=False)  # the same dtype on 64-bit platforms
 
 
 def tiling_bounds(env: Any) -> tuple[FloatArray, FloatArray]:
