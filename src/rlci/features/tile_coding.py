@@ -344,7 +344,7 @@ class TileCoder:
             strides = np.zeros(grid.size, dtype=np.int64)
             tiling_base = np.arange(t, dtype=np.int64)
         self._kernel_args: TileKernelArgs = (
-            low_a,
+            np.ascontiguousarray(low_a),  # the kernels take C-contiguous arrays
             np.asarray(tiles, dtype=np.float64) / (high_a - low_a),
             tiles_arr,
             wrap_mask,
