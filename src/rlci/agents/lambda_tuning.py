@@ -35,6 +35,11 @@ first finite bound. An infinite bound (a tile with too little history, under the
 ``unvisited="inf"``) sets lambda = 1 for that step and is left out of both averages: averaging
 it in would make the average infinite for ever, and restarting the average at every such step
 would throw its history away.
+
+The rule is written once, for one run, as compiled (numba) scalar kernels that compiled
+agents call: :func:`smooth_scalar`, :func:`normalized_lambda_scalar` and
+:func:`tuned_lambda_scalar`; :func:`smooth`, :func:`normalized_lambda` and
+:func:`tuned_lambda` are their batched forms over arrays (broadcast), bit for bit the same.
 """
 
 from __future__ import annotations
