@@ -141,13 +141,32 @@ class _RunUniforms:
 
     def take(self, k: int) -> FloatArray:
         """The next ``k`` uniforms of every run, (R, k)."""
+        self.ensure(k)
+        out = self._buffer[:, self._position : self._position + k]
+        self._position += k
+        return out
+
+    def ensure(self, k: int) -> None:
+        """Make the current block hold ``k`` more uniforms: if it does not, every run draws
+        a new block (its rest is dropped, the same for every run)."""
         if self._position + k > self._buffer.shape[1]:
             size = max(self._block, k)
             self._buffer = np.stack([g.random(size) for g in self._generators])
             self._position = 0
-        out = self._buffer[:, self._position : self._position + k]
-        self._position += k
-        return out
+
+    @property
+    def buffer(self) -> FloatArray:
+        """The current block (R, L); the compiled loop reads it from :attr:`position` on."""
+        return self._buffer
+
+    @property
+    def position(self) -> int:
+        """Uniforms of the current block already used."""
+        return self._position
+
+    @position.setter
+    def position(self, value: int) -> None:
+        self._position = int(value)
 
 
 @dataclass(frozen=True)

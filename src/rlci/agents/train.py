@@ -33,7 +33,7 @@ Semantics the loop fixes (where Gymnasium leaves a choice):
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
@@ -42,188 +42,17 @@ import numpy.typing as npt
 
 from rlci._typing import BoolArray, FloatArray, IntArray
 from rlci._validation import is_int, show
+from rlci.agents._compiled_train import compiled_env, train_compiled
+from rlci.agents._results import (
+    Bookkeeping,
+    EpisodeSummary,
+    EpisodeTrajectory,
+    TrainResult,
+    observations_iv,
+)
 from rlci.agents.sarsa import SarsaLambda
 
 __all__ = ["EpisodeSummary", "EpisodeTrajectory", "TrainResult", "train"]
-
-OUTCOME_DTYPE = np.dtype("<U16")
-
-
-@dataclass(frozen=True)
-class EpisodeTrajectory:
-    """The observations of one recorded episode of one run.
-
-    ``positions`` (T + 1, obs_dim) holds the first observation and the observation after
-    each of the T steps; ``actions`` and ``rewards`` (T,) the steps themselves.
-    """
-
-    run: int
-    """The run's id (``agent.run_ids[r]``)."""
-    episode: int
-    positions: FloatArray
-    actions: IntArray
-    rewards: FloatArray
-    outcome: str
-
-
-@dataclass(frozen=True)
-class EpisodeSummary:
-    """The metrics of one finished episode, as :func:`train` passes them to ``on_episode``."""
-
-    run: int
-    """The run's index r in the batch (row of the result's arrays)."""
-    run_id: int
-    """The run's id (``agent.run_ids[r]``)."""
-    episode: int
-    """The episode's index within the run."""
-    steps: int
-    """Env steps of the episode."""
-    episode_return: float
-    """Undiscounted return of the episode."""
-    outcome: str
-    """How it ended (a goal name, "failed", "terminated", "timeout" or "diverged")."""
-
-
-@dataclass(frozen=True)
-class TrainResult:
-    """Per-run, per-episode records of :func:`train` (rows: runs, columns: episodes).
-
-    Attributes
-    ----------
-    run_ids : ndarray of int (R,)
-        Global run ids (``agent.run_ids``).
-    steps : ndarray of int64 (R, n_episodes)
-        Env steps per episode (0 for episodes never run because the run diverged).
-    returns : ndarray of float64 (R, n_episodes)
-        Undiscounted return per episode (NaN for episodes never run).
-    outcomes : ndarray of str (R, n_episodes)
-        How each episode ended (module docstring: a goal name, "failed", "terminated",
-        "timeout" or "diverged").
-    diverged : ndarray of bool (R,)
-        Runs whose weights became non-finite.
-    diverged_episode : ndarray of int64 (R,)
-        The episode a run diverged in, -1 if it did not.
-    trajectories : tuple of EpisodeTrajectory
-        The episodes asked for with ``record_episodes``, in (run, episode) order.
-    q_track : tuple of ndarray, or None
-        With ``track_q``: per run, Q_t(s, a) of the fixed pair after each of its learning
-        steps (one value per learning step, the run's whole training, in time order).
-    restarts : ndarray of int64 (R, n_episodes), or None
-        Times the run's change detector fired during each episode (a UCB policy with
-        ``restart``, :class:`rlci.agents.RestartOnChange`); zeros without one.
-    """
-
-    run_ids: IntArray
-    steps: npt.NDArray[np.int64]
-    returns: FloatArray
-    outcomes: npt.NDArray[np.str_]
-    diverged: BoolArray
-    diverged_episode: npt.NDArray[np.int64]
-    trajectories: tuple[EpisodeTrajectory, ...] = ()
-    q_track: tuple[FloatArray, ...] | None = None
-    restarts: npt.NDArray[np.int64] | None = None
-
-    @property
-    def n_runs(self) -> int:
-        """R."""
-        return int(self.steps.shape[0])
-
-    @property
-    def n_episodes(self) -> int:
-        """Episodes per run."""
-        return int(self.steps.shape[1])
-
-    @property
-    def total_steps(self) -> int:
-        """Env steps taken by all runs (excluding steps of finished runs)."""
-        return int(self.steps.sum())
-
-    @property
-    def records(self) -> dict[str, npt.NDArray[Any]]:
-        """Columnar records, one row per (run, episode): run, episode, steps, return,
-        outcome, and restarts (those of a change-detecting policy, else 0); a new dict of
-        flat arrays on each access."""
-        r, e = np.meshgrid(self.run_ids, np.arange(self.n_episodes), indexing="ij")
-        restarts = np.zeros_like(self.steps) if self.restarts is None else self.restarts
-        return {
-            "run": r.ravel(),
-            "episode": e.ravel(),
-            "steps": self.steps.ravel(),
-            "return": self.returns.ravel(),
-            "outcome": self.outcomes.ravel(),
-            "restarts": restarts.ravel(),
-        }
-
-
-@dataclass
-class _Bookkeeping:
-    """Mutable per-run counters of the loop (private; the result is frozen)."""
-
-    n_runs: int
-    n_episodes: int
-    steps: npt.NDArray[np.int64] = field(init=False)
-    returns: FloatArray = field(init=False)
-    outcomes: npt.NDArray[np.str_] = field(init=False)
-    episode: npt.NDArray[np.int64] = field(init=False)
-    ep_steps: npt.NDArray[np.int64] = field(init=False)
-    ep_return: FloatArray = field(init=False)
-    diverged_episode: npt.NDArray[np.int64] = field(init=False)
-    restarts: npt.NDArray[np.int64] = field(init=False)
-    ep_start_restarts: npt.NDArray[np.int64] = field(init=False)
-
-    def __post_init__(self) -> None:
-        shape = (self.n_runs, self.n_episodes)
-        self.steps = np.zeros(shape, dtype=np.int64)
-        self.returns = np.full(shape, np.nan)
-        self.outcomes = np.full(shape, "", dtype=OUTCOME_DTYPE)
-        self.episode = np.zeros(self.n_runs, dtype=np.int64)
-        self.ep_steps = np.zeros(self.n_runs, dtype=np.int64)
-        self.ep_return = np.zeros(self.n_runs)
-        self.diverged_episode = np.full(self.n_runs, -1, dtype=np.int64)
-        self.restarts = np.zeros(shape, dtype=np.int64)
-        self.ep_start_restarts = np.zeros(self.n_runs, dtype=np.int64)
-
-    @property
-    def running(self) -> BoolArray:
-        """Runs still collecting episodes."""
-        return self.episode < self.n_episodes
-
-    def close(
-        self, rows: IntArray, outcomes: Sequence[str], restarts: npt.NDArray[np.int64]
-    ) -> None:
-        """Store the current episode of ``rows`` with these outcomes, start the next.
-
-        ``restarts`` (R,): the agent's running restart counts.
-        """
-        ep = self.episode[rows]
-        self.restarts[rows, ep] = restarts[rows] - self.ep_start_restarts[rows]
-        self.ep_start_restarts[rows] = restarts[rows]
-        self.steps[rows, ep] = self.ep_steps[rows]
-        self.returns[rows, ep] = self.ep_return[rows]
-        self.outcomes[rows, ep] = outcomes
-        self.episode[rows] += 1
-        self.ep_steps[rows] = 0
-        self.ep_return[rows] = 0.0
-
-    def summary(self, r: int, episode: int, run_ids: Sequence[int]) -> EpisodeSummary:
-        """The stored metrics of episode ``episode`` of run index ``r``."""
-        return EpisodeSummary(
-            run=r,
-            run_id=int(run_ids[r]),
-            episode=episode,
-            steps=int(self.steps[r, episode]),
-            episode_return=float(self.returns[r, episode]),
-            outcome=str(self.outcomes[r, episode]),
-        )
-
-    def abandon(self, rows: IntArray, restarts: npt.NDArray[np.int64]) -> None:
-        """Diverged runs: close the current episode as "diverged", mark the rest, stop."""
-        self.diverged_episode[rows] = self.episode[rows]
-        self.close(rows, ["diverged"] * rows.size, restarts)
-        for r in rows:
-            self.outcomes[r, self.episode[r] :] = "diverged"
-        self.episode[rows] = self.n_episodes
-
 
 def _info_values(info: dict[str, Any], key: str, n: int) -> npt.NDArray[Any] | None:
     """info[key] as an array (n,) with entries outside its ``_key`` mask set to None."""
@@ -272,17 +101,6 @@ def _as_vector_env(env: Any, n_runs: int) -> gym.vector.VectorEnv:
             )
         return gym.vector.SyncVectorEnv([lambda: env])
     raise TypeError(f"env must be a gymnasium Env or VectorEnv; got {env!r}")
-
-
-def _observations(obs: Any, call: str) -> FloatArray:
-    """The env's observations as float64 (R, D), refusing NaN (no feature can encode it)."""
-    array = np.asarray(obs, dtype=np.float64)
-    if np.isnan(array).any():
-        run = int(np.argwhere(np.isnan(array))[0][0])
-        raise ValueError(
-            f"env.{call} returned a NaN observation for run {run}; got {show(array[run])}"
-        )
-    return array
 
 
 @dataclass(frozen=True)
@@ -396,49 +214,22 @@ class _Recorder:
             self.q[r].append(float(v))
 
 
-def train(
+def _train_python(
     agent: SarsaLambda,
-    env: Any,
-    n_episodes: int,
-    *,
-    record_episodes: Sequence[int] = (),
-    track_q: tuple[npt.ArrayLike, int] | None = None,
-    on_episode: Callable[[EpisodeSummary], None] | None = None,
-) -> TrainResult:
-    """Train ``agent`` on ``env`` until every run has finished ``n_episodes`` episodes.
+    args: _TrainArgs,
+    book: Bookkeeping,
+    on_episode: Callable[[EpisodeSummary], None] | None,
+) -> tuple[list[EpisodeTrajectory], list[list[float]] | None]:
+    """The loop of :func:`train` driven from Python: any env, any agent.
 
-    Parameters
-    ----------
-    agent : SarsaLambda
-        R runs.
-    env : gymnasium VectorEnv with ``num_envs == R`` (NEXT_STEP autoreset), or an Env if R = 1
-        Episodes must end (a time limit: rlci's tasks register one).
-    n_episodes : int
-        Episodes per run.
-    record_episodes : sequence of int, default ()
-        Episode indices whose trajectories (observations, actions, rewards) are kept, for
-        every run (e.g. ``(0, n_episodes - 1)`` to draw the first and last paths).
-    track_q : (obs, action), optional
-        A fixed state-action pair whose Q_t(s, a) is recorded after every learning step of
-        every run (the coverage study's real Sarsa traces).
-    on_episode : callable(EpisodeSummary), optional
-        Called after each finished episode with its :class:`EpisodeSummary` (run, episode,
-        steps, return, outcome), e.g. for a progress bar or a live plot; also for the
-        episode a run diverged in (outcome "diverged").
-
-    Returns
-    -------
-    TrainResult
-        Frozen per-run per-episode arrays (see its docstring and the module docstring).
+    Returns the recorded trajectories and the tracked Q values.
     """
-    args = _train_iv(agent, env, n_episodes, record_episodes, track_q)
     vec = args.env
-    book = _Bookkeeping(agent.n_runs, args.n_episodes)
     recorder = _Recorder(agent, args.record_episodes, args.track_obs, args.track_action)
     all_rows = np.arange(agent.n_runs, dtype=np.intp)
 
     obs, _ = vec.reset(seed=agent.env_seeds())  # type: ignore[arg-type]  # list: one per env
-    obs = _observations(obs, "reset")
+    obs = observations_iv(obs, "reset")
     encoded = agent.encode(obs)
     agent.begin_episode()
     recorder.start(all_rows, book.episode, obs)
@@ -446,7 +237,7 @@ def train(
     resetting = np.zeros(agent.n_runs, dtype=bool)
     while book.running.any():
         obs_tp1, reward, terminated, truncated, info = vec.step(actions)
-        obs_tp1 = _observations(obs_tp1, "step")
+        obs_tp1 = observations_iv(obs_tp1, "step")
         reward = np.asarray(reward, dtype=np.float64)
         terminated = np.asarray(terminated, dtype=bool)
         truncated = np.asarray(truncated, dtype=bool)
@@ -485,6 +276,53 @@ def train(
         resetting = terminated | truncated
         encoded, actions = encoded_tp1, actions_tp1
 
+    return recorder.done, recorder.q
+
+
+def train(
+    agent: SarsaLambda,
+    env: Any,
+    n_episodes: int,
+    *,
+    record_episodes: Sequence[int] = (),
+    track_q: tuple[npt.ArrayLike, int] | None = None,
+    on_episode: Callable[[EpisodeSummary], None] | None = None,
+) -> TrainResult:
+    """Train ``agent`` on ``env`` until every run has finished ``n_episodes`` episodes.
+
+    Parameters
+    ----------
+    agent : SarsaLambda
+        R runs.
+    env : gymnasium VectorEnv with ``num_envs == R`` (NEXT_STEP autoreset), or an Env if R = 1
+        Episodes must end (a time limit: rlci's tasks register one).
+    n_episodes : int
+        Episodes per run.
+    record_episodes : sequence of int, default ()
+        Episode indices whose trajectories (observations, actions, rewards) are kept, for
+        every run (e.g. ``(0, n_episodes - 1)`` to draw the first and last paths).
+    track_q : (obs, action), optional
+        A fixed state-action pair whose Q_t(s, a) is recorded after every learning step of
+        every run (the coverage study's real Sarsa traces).
+    on_episode : callable(EpisodeSummary), optional
+        Called after each finished episode with its :class:`EpisodeSummary` (run, episode,
+        steps, return, outcome), e.g. for a progress bar or a live plot; also for the
+        episode a run diverged in (outcome "diverged").
+
+    Returns
+    -------
+    TrainResult
+        Frozen per-run per-episode arrays (see its docstring and the module docstring).
+    """
+    args = _train_iv(agent, env, n_episodes, record_episodes, track_q)
+    vec = args.env
+    book = Bookkeeping(agent.n_runs, args.n_episodes)
+    form = compiled_env(agent, vec, args.track_obs is not None)
+    q_track = None
+    if form is not None:
+        done = train_compiled(agent, form, vec, book, args.record_episodes, on_episode)
+    else:
+        done, q_track = _train_python(agent, args, book, on_episode)
     return TrainResult(
         run_ids=np.asarray(agent.run_ids, dtype=np.intp),
         steps=book.steps,
@@ -492,7 +330,7 @@ def train(
         outcomes=book.outcomes,
         diverged=agent.diverged.copy(),
         diverged_episode=book.diverged_episode,
-        trajectories=tuple(sorted(recorder.done, key=lambda t: (t.run, t.episode))),
-        q_track=None if recorder.q is None else tuple(np.asarray(q) for q in recorder.q),
+        trajectories=tuple(sorted(done, key=lambda t: (t.run, t.episode))),
+        q_track=None if q_track is None else tuple(np.asarray(q) for q in q_track),
         restarts=book.restarts,
     )

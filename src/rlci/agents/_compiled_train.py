@@ -1,0 +1,196 @@
+""":func:`rlci.agents.train` on one of rlci's own tasks, with the loop compiled.
+
+Where the env is an rlci task (:func:`rlci.envs._kernels.compiled_form`), the features a
+:class:`rlci.features.TileCoder` and the policy acts on Q with a fixed lambda, the whole loop
+runs in :func:`rlci.agents._loop.run_steps`: the records, trajectories, divergence and
+random streams are those of the Python loop, bit for bit (the env's and the policy's
+uniforms are drawn in the same blocks from the same Generators; the env's are settled
+back to where sequential draws leave them). Python only refills the random numbers, grows
+buffers and reports closed episodes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from rlci._rng import UniformBlocks
+from rlci._typing import FloatArray, IntArray
+from rlci.agents import _loop
+from rlci.agents._linear import SparseValues
+from rlci.agents._results import Bookkeeping, EpisodeSummary, EpisodeTrajectory, observations_iv
+from rlci.agents.lambda_tuning import ConfidenceLambda
+from rlci.agents.sarsa import SarsaLambda
+from rlci.envs._kernels import CompiledEnv, compiled_form
+from rlci.features import TileCoder
+
+_MAX_STEPS = 4096
+"""Batch steps per compiled call: Python regains control (a KeyboardInterrupt) this often."""
+_ENV_BLOCK = 1024
+"""Uniforms per sub-env drawn at a time for the env's dynamics."""
+
+
+def compiled_env(agent: SarsaLambda, env: Any, tracking: bool) -> CompiledEnv | None:
+    """The env's compiled form if this agent and env can train in the compiled loop."""
+    if tracking or agent.policy.needs_bounds or isinstance(agent.lam, ConfidenceLambda):
+        return None
+    if not isinstance(agent.features, TileCoder) or not isinstance(agent._values, SparseValues):
+        return None
+    return compiled_form(env)
+
+
+class _Trajectories:
+    """The recorded episodes' buffers of the compiled loop (R, C + 1, D), (R, C), (R, C)."""
+
+    def __init__(self, n_runs: int, n_episodes: int, episodes: frozenset[int], obs_dim: int):
+        self.recorded = np.zeros(n_episodes, dtype=np.bool_)
+        self.recorded[sorted(episodes)] = True
+        self.is_open = np.zeros(n_runs, dtype=np.bool_)
+        self.opened = np.zeros(n_runs, dtype=np.int64)
+        self.length = np.zeros(n_runs, dtype=np.int64)
+        capacity = 256 if episodes else 0
+        self.obs = np.zeros((n_runs, capacity + 1, obs_dim))
+        self.actions = np.zeros((n_runs, capacity), dtype=np.intp)
+        self.rewards = np.zeros((n_runs, capacity))
+        self.done: list[EpisodeTrajectory] = []
+
+    def grow(self) -> None:
+        """Double the capacity."""
+        capacity = self.actions.shape[1]
+        n_runs, _, obs_dim = self.obs.shape
+        self.obs = np.concatenate([self.obs, np.zeros((n_runs, capacity, obs_dim))], axis=1)
+        self.actions = np.concatenate([self.actions, np.zeros_like(self.actions)], axis=1)
+        self.rewards = np.concatenate([self.rewards, np.zeros_like(self.rewards)], axis=1)
+
+    def start(self, episode: npt.NDArray[np.int64], obs: FloatArray) -> None:
+        """Open the first episode of every run if it is recorded."""
+        for r in range(self.is_open.size):
+            if self.recorded[episode[r]]:
+                self.is_open[r], self.opened[r], self.length[r] = True, episode[r], 0
+                self.obs[r, 0] = obs[r]
+
+    def close(self, r: int, run_id: int, outcome: str) -> None:
+        """Finish run ``r``'s open trajectory."""
+        if not self.is_open[r]:
+            return
+        n = int(self.length[r])
+        self.done.append(
+            EpisodeTrajectory(
+                run_id,
+                int(self.opened[r]),
+                self.obs[r, : n + 1].copy(),
+                self.actions[r, :n].astype(np.intp),
+                self.rewards[r, :n].copy(),
+                outcome,
+            )
+        )
+        self.is_open[r] = False
+
+    def kernel_args(self, report: bool) -> tuple[Any, ...]:
+        """The ``record`` tuple of :func:`rlci.agents._loop.run_steps`."""
+        return (
+            self.recorded, self.is_open, self.opened, self.length, self.obs, self.actions,
+            self.rewards, report,
+        )  # fmt: skip
+
+
+def train_compiled(
+    agent: SarsaLambda,
+    form: CompiledEnv,
+    env: Any,
+    book: Bookkeeping,
+    episodes: frozenset[int],
+    on_episode: Callable[[EpisodeSummary], None] | None,
+) -> list[EpisodeTrajectory]:
+    """Run :func:`rlci.agents.train`'s loop compiled; returns the recorded trajectories."""
+    values = agent._values
+    assert isinstance(values, SparseValues) and isinstance(agent.features, TileCoder)
+    n_runs = agent.n_runs
+    obs, _ = env.reset(seed=agent.env_seeds())
+    obs = observations_iv(obs, "reset")
+    encoded = agent.encode(obs)
+    agent.begin_episode()
+    trajectories = _Trajectories(n_runs, book.n_episodes, episodes, obs.shape[1])
+    trajectories.start(book.episode, obs)
+    actions = agent.act(encoded)
+
+    names = (*form.outcome_names, "terminated", "timeout", "diverged")
+    codes = np.full(book.outcomes.shape, -1, dtype=np.int64)
+    tiles = np.ascontiguousarray(encoded.features, dtype=np.intp)
+    step = (
+        obs.copy(), tiles, actions.astype(np.intp), np.zeros(n_runs, dtype=np.bool_),
+        np.zeros(n_runs, dtype=np.int64),
+    )  # fmt: skip
+    blocks = UniformBlocks(form.generators, _ENV_BLOCK)
+    uniforms = agent._uniforms
+    position = np.array([uniforms.position], dtype=np.int64)
+    coder = agent.features.kernel_args()
+    settings = values.kernel_settings(agent.gamma)
+    lam = float(agent.lam)  # compiled_env refused a ConfidenceLambda
+    report = on_episode is not None
+    while True:
+        traces = values.traces
+        status = _loop.run_steps(
+            (form.code, form.params, form.state, form.elapsed, form.autoreset,
+             form.max_steps, blocks.buffer, blocks.position),
+            coder,
+            (agent.policy.code, agent._policy_params, uniforms.buffer, position, agent._k,
+             lam, settings, values.flat_weights, traces.values, traces.listed, traces.slots,
+             traces.used, agent.diverged),
+            (book.episode, book.ep_steps, book.ep_return, book.steps, book.returns, codes,
+             book.diverged_episode, book.n_episodes, len(form.outcome_names)),
+            trajectories.kernel_args(report),
+            step,
+            _MAX_STEPS,
+        )  # fmt: skip
+        uniforms.position = int(position[0])
+        if status == _loop.DONE:
+            break
+        if status == _loop.NEED_POLICY_UNIFORMS:
+            uniforms.ensure(agent._k)
+            position[0] = uniforms.position
+        elif status == _loop.NEED_ENV_UNIFORMS:
+            blocks.refill()
+        elif status == _loop.GROW_TRACES:
+            traces.grow()
+        elif status == _loop.GROW_TRAJECTORIES:
+            trajectories.grow()
+        elif status == _loop.EVENTS:
+            _report(agent, book, codes, names, step[4], trajectories, on_episode)
+    blocks.settle()
+    _outcome_names(book, codes, names, np.ones(codes.shape, dtype=np.bool_))
+    return trajectories.done
+
+
+def _outcome_names(
+    book: Bookkeeping, codes: npt.NDArray[np.int64], names: tuple[str, ...], where: Any
+) -> None:
+    """Write the outcome strings of the coded entries ``where`` into the bookkeeping."""
+    coded = where & (codes >= 0)
+    book.outcomes[coded] = np.asarray(names)[codes[coded]]
+
+
+def _report(
+    agent: SarsaLambda,
+    book: Bookkeeping,
+    codes: npt.NDArray[np.int64],
+    names: tuple[str, ...],
+    closed: IntArray,
+    trajectories: _Trajectories,
+    on_episode: Callable[[EpisodeSummary], None] | None,
+) -> None:
+    """Close the trajectories and report the episodes closed on the last batch step: the
+    diverged runs first, then the ended ones, as the Python loop does."""
+    _outcome_names(book, codes, names, np.ones(codes.shape, dtype=np.bool_))
+    for kind in (_loop.CLOSED_DIVERGED, _loop.CLOSED_ENDED):
+        for r in np.flatnonzero(closed == kind):
+            if kind == _loop.CLOSED_DIVERGED:
+                episode = int(book.diverged_episode[r])
+            else:
+                episode = int(book.episode[r]) - 1
+            trajectories.close(int(r), agent.run_ids[r], str(book.outcomes[r, episode]))
+            if on_episode is not None:
+                on_episode(book.summary(int(r), episode, agent.run_ids))
