@@ -24,7 +24,8 @@ from rlci.agents._linear import SparseValues
 from rlci.agents._results import Bookkeeping, EpisodeSummary, EpisodeTrajectory, observations_iv
 from rlci.agents.lambda_tuning import ConfidenceLambda
 from rlci.agents.sarsa import SarsaLambda
-from rlci.envs._kernels import CompiledEnv, compiled_form
+from rlci.envs._core import TaskVectorEnv
+from rlci.envs._kernels import compiled_form
 from rlci.features import TileCoder
 
 _MAX_STEPS = 4096
@@ -33,13 +34,13 @@ _ENV_BLOCK = 1024
 """Uniforms per sub-env drawn at a time for the env's dynamics."""
 
 
-def compiled_env(agent: SarsaLambda, env: Any, tracking: bool) -> CompiledEnv | None:
-    """The env's compiled form if this agent and env can train in the compiled loop."""
+def can_compile(agent: SarsaLambda, env: Any, tracking: bool) -> bool:
+    """Whether this agent can train on this env in the compiled loop (module docstring)."""
     if tracking or agent.policy.needs_bounds or isinstance(agent.lam, ConfidenceLambda):
-        return None
+        return False
     if not isinstance(agent.features, TileCoder) or not isinstance(agent._values, SparseValues):
-        return None
-    return compiled_form(env)
+        return False
+    return isinstance(env, TaskVectorEnv)
 
 
 class _Trajectories:
@@ -99,8 +100,7 @@ class _Trajectories:
 
 def train_compiled(
     agent: SarsaLambda,
-    form: CompiledEnv,
-    env: Any,
+    env: TaskVectorEnv,
     book: Bookkeeping,
     episodes: frozenset[int],
     on_episode: Callable[[EpisodeSummary], None] | None,
@@ -111,6 +111,8 @@ def train_compiled(
     n_runs = agent.n_runs
     obs, _ = env.reset(seed=agent.env_seeds())
     obs = observations_iv(obs, "reset")
+    form = compiled_form(env)  # after the reset, which seeds the sub-envs' Generators
+    assert form is not None
     encoded = agent.encode(obs)
     agent.begin_episode()
     trajectories = _Trajectories(n_runs, book.n_episodes, episodes, obs.shape[1])
@@ -134,7 +136,7 @@ def train_compiled(
     while True:
         traces = values.traces
         status = _loop.run_steps(
-            (form.code, form.params, form.state, form.elapsed, form.autoreset,
+            (form.task_code, form.params, form.state, form.elapsed, form.autoreset,
              form.max_steps, blocks.buffer, blocks.position),
             coder,
             (agent.policy.code, agent._policy_params, uniforms.buffer, position, agent._k,
@@ -153,7 +155,7 @@ def train_compiled(
             uniforms.ensure(agent._k)
             position[0] = uniforms.position
         elif status == _loop.NEED_ENV_UNIFORMS:
-            blocks.refill()
+            blocks.refill(blocks.remaining < max(form.n_step_uniforms, form.n_reset_uniforms))
         elif status == _loop.GROW_TRACES:
             traces.grow()
         elif status == _loop.GROW_TRAJECTORIES:

@@ -169,7 +169,8 @@ def learn_rows(
     The weights that changed (a trace and a TD error that are not 0) of the runs that did
     not diverge go to ``record`` (m, 3): run, weight index within the run, and whether the
     weight is one of (s_t, a_t) (the "visits" history of section 4.2), with their new values
-    in ``record_values``, run by run in list order. Returns (status, m): :data:`OK`, or
+    in ``record_values``, run by run in list order (``record`` must hold n * capacity
+    rows; an empty one records nothing). Returns (status, m): :data:`OK`, or
     :data:`GROW_TRACES` (nothing changed; grow the lists and call again).
     """
     gamma, step_size, cutoff = settings[0], settings[1], settings[2]
@@ -210,7 +211,7 @@ def learn_rows(
         newly[r] = not ok
         if not ok:
             diverged[r] = True
-        elif delta != 0.0:
+        elif delta != 0.0 and record.shape[0]:  # an empty ``record``: nothing is recorded
             for j in range(used[r]):
                 slot = slots[r, j]
                 if slot == sink or z[slot] == 0.0:

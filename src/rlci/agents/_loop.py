@@ -13,10 +13,10 @@ cannot finish, so calling it again continues exactly where it stopped.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
-from rlci._typing import BoolArray, FloatArray, IntArray
+from rlci._jit import compiled
+from rlci._typing import FloatArray, IntArray
 from rlci.agents._kernels import OK, choose, learn_rows, q_rows
 from rlci.agents._traces import clear_rows, make_room
 from rlci.envs._kernels import vector_step
@@ -37,7 +37,7 @@ CLOSED_NONE, CLOSED_DIVERGED, CLOSED_ENDED = 0, 1, 2
 """Values of ``closed`` (R,): how a run's episode closed on the last batch step."""
 
 
-@numba.njit(cache=True)
+@compiled
 def _close(
     r: int,
     outcome: int,
@@ -59,7 +59,7 @@ def _close(
     ep_return[r] = 0.0
 
 
-@numba.njit(cache=True)
+@compiled
 def run_steps(
     env: tuple,  # type: ignore[type-arg]
     coder: tuple,  # type: ignore[type-arg]
@@ -127,7 +127,7 @@ def run_steps(
         ):  # fmt: skip
             return NEED_ENV_UNIFORMS
         for r in range(n_runs):
-            encode_row(coder, obs_tp1[r], tiles_tp1[r])
+            encode_row(*coder, obs_tp1[r], tiles_tp1[r])
         # act in s_{t+1}: the finished runs act too (their uniforms keep lockstep)
         q_rows(w, n_actions * d, d, tiles_tp1, q)
         u = policy_u[:, policy_pos[0] : policy_pos[0] + k]
@@ -170,9 +170,8 @@ def run_steps(
         ended = np.zeros(n_runs, dtype=np.bool_)
         for r in range(n_runs):
             if learn[r] and not newly_diverged[r] and (terminated[r] or truncated[r]):
-                if outcome[r] >= 0:
-                    label = outcome[r]
-                else:
+                label = outcome[r]  # the env's outcome; else "terminated" or "timeout"
+                if label < 0:
                     label = base if terminated[r] else base + 1
                 _close(r, label, *accounts)
                 closed[r] = CLOSED_ENDED

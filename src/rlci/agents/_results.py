@@ -202,5 +202,3 @@ def observations_iv(obs: Any, call: str) -> FloatArray:
             f"env.{call} returned a NaN observation for run {run}; got {show(array[run])}"
         )
     return array
-
-

@@ -42,7 +42,7 @@ import numpy.typing as npt
 
 from rlci._typing import BoolArray, FloatArray, IntArray
 from rlci._validation import is_int, show
-from rlci.agents._compiled_train import compiled_env, train_compiled
+from rlci.agents._compiled_train import can_compile, train_compiled
 from rlci.agents._results import (
     Bookkeeping,
     EpisodeSummary,
@@ -53,6 +53,7 @@ from rlci.agents._results import (
 from rlci.agents.sarsa import SarsaLambda
 
 __all__ = ["EpisodeSummary", "EpisodeTrajectory", "TrainResult", "train"]
+
 
 def _info_values(info: dict[str, Any], key: str, n: int) -> npt.NDArray[Any] | None:
     """info[key] as an array (n,) with entries outside its ``_key`` mask set to None."""
@@ -317,10 +318,9 @@ def train(
     args = _train_iv(agent, env, n_episodes, record_episodes, track_q)
     vec = args.env
     book = Bookkeeping(agent.n_runs, args.n_episodes)
-    form = compiled_env(agent, vec, args.track_obs is not None)
     q_track = None
-    if form is not None:
-        done = train_compiled(agent, form, vec, book, args.record_episodes, on_episode)
+    if can_compile(agent, vec, args.track_obs is not None):
+        done = train_compiled(agent, vec, book, args.record_episodes, on_episode)
     else:
         done, q_track = _train_python(agent, args, book, on_episode)
     return TrainResult(

@@ -30,10 +30,10 @@ import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-import numba
 import numpy as np
 import numpy.typing as npt
 
+from rlci._jit import compiled
 from rlci._typing import BoolArray, FloatArray, IntArray
 
 if TYPE_CHECKING:
@@ -127,14 +127,14 @@ def pole_balancing_params(p: PoleBalancingParams) -> FloatArray:
 # ----------------------------------------------------------------------------- navigation
 
 
-@numba.njit(cache=True)
+@compiled
 def _clip(value: float, low: float, high: float) -> float:
     """``np.clip`` of one float: ``min(max(value, low), high)``, with numpy's comparisons."""
     v = value if value > low else low
     return v if v < high else high
 
 
-@numba.njit(cache=True)
+@compiled
 def move(
     x: float,
     y: float,
@@ -171,7 +171,7 @@ def move(
     return _clip(x + dx, low_x, high_x), _clip(y + dy, low_y, high_y)
 
 
-@numba.njit(cache=True)
+@compiled
 def _in_disc(x: float, y: float, cx: float, cy: float, radius: float) -> bool:
     """Whether (x, y) lies in the disc: ``(x - cx)^2 + (y - cy)^2 <= radius^2``."""
     ox = x - cx
@@ -179,7 +179,7 @@ def _in_disc(x: float, y: float, cx: float, cy: float, radius: float) -> bool:
     return ox * ox + oy * oy <= radius * radius
 
 
-@numba.njit(cache=True)
+@compiled
 def _navigation_move(params: FloatArray, state: FloatArray, row: int, action: int, u: Any) -> None:
     """Move copy ``row`` by ``action`` with the noise of ``u[0:3]``, in place."""
     x, y = move(
@@ -191,7 +191,7 @@ def _navigation_move(params: FloatArray, state: FloatArray, row: int, action: in
     state[row, Y] = y
 
 
-@numba.njit(cache=True)
+@compiled
 def _navigation_reset(params: FloatArray, state: FloatArray, row: int, u: Any) -> None:
     """Copy ``row`` at the start plus jitter ``start_noise * (2 u - 1)`` (clipped); no goal."""
     noise = params[START_NOISE]
@@ -202,7 +202,7 @@ def _navigation_reset(params: FloatArray, state: FloatArray, row: int, u: Any) -
     state[row, GOAL] = 0.0
 
 
-@numba.njit(cache=True)
+@compiled
 def _flashing_goal_step(
     params: FloatArray, state: FloatArray, row: int, action: int, u: Any
 ) -> tuple[float, bool]:
@@ -227,7 +227,7 @@ def _flashing_goal_step(
     return params[FG_STEP_REWARD], False
 
 
-@numba.njit(cache=True)
+@compiled
 def _moving_goal_reset(
     params: FloatArray, state: FloatArray, row: int, u: Any, restarted: bool
 ) -> None:
@@ -238,7 +238,7 @@ def _moving_goal_reset(
     _navigation_reset(params, state, row, u)
 
 
-@numba.njit(cache=True)
+@compiled
 def _moving_goal_step(
     params: FloatArray, state: FloatArray, row: int, action: int, u: Any
 ) -> tuple[float, bool]:
@@ -263,7 +263,7 @@ def _moving_goal_step(
 # ----------------------------------------------------------------------------- cart-pole
 
 
-@numba.njit(cache=True)
+@compiled
 def cart_pole_euler(
     params: FloatArray, x: float, x_dot: float, theta: float, theta_dot: float, push: float
 ) -> tuple[float, float, float, float]:
@@ -298,7 +298,7 @@ def cart_pole_euler(
     )
 
 
-@numba.njit(cache=True)
+@compiled
 def _pole_failed(params: FloatArray, state: FloatArray, row: int) -> bool:
     """The cart left the track (|x| > x_threshold) or the pole fell (|theta| > limit)."""
     off_track: bool = abs(state[row, 0]) > params[X_THRESHOLD]
@@ -306,7 +306,7 @@ def _pole_failed(params: FloatArray, state: FloatArray, row: int) -> bool:
     return off_track or fallen
 
 
-@numba.njit(cache=True)
+@compiled
 def _pole_balancing_step(
     params: FloatArray, state: FloatArray, row: int, action: int
 ) -> tuple[float, bool]:
@@ -322,7 +322,7 @@ def _pole_balancing_step(
     return 1.0, _pole_failed(params, state, row)
 
 
-@numba.njit(cache=True)
+@compiled
 def _pole_balancing_reset(params: FloatArray, state: FloatArray, row: int, u: Any) -> None:
     """At rest at the origin plus ``start_noise * (2 u - 1)`` per component.
 
@@ -335,7 +335,7 @@ def _pole_balancing_reset(params: FloatArray, state: FloatArray, row: int, u: An
 # ----------------------------------------------------------------------------- dispatch
 
 
-@numba.njit(cache=True)
+@compiled
 def reset_row(
     code: int, params: FloatArray, state: FloatArray, row: int, u: Any, restarted: bool
 ) -> None:
@@ -352,7 +352,7 @@ def reset_row(
         _pole_balancing_reset(params, state, row, u)
 
 
-@numba.njit(cache=True)
+@compiled
 def step_row(
     code: int, params: FloatArray, state: FloatArray, row: int, action: int, u: Any
 ) -> tuple[float, bool]:
@@ -364,7 +364,7 @@ def step_row(
     return _pole_balancing_step(params, state, row, action)
 
 
-@numba.njit(cache=True)
+@compiled
 def observe_row(code: int, params: FloatArray, state: FloatArray, row: int, out: Any) -> None:
     """Write copy ``row``'s observation (OBS_DIM[code] floats) to ``out``."""
     if code == POLE_BALANCING:
@@ -375,7 +375,7 @@ def observe_row(code: int, params: FloatArray, state: FloatArray, row: int, out:
         out[1] = state[row, Y]
 
 
-@numba.njit(cache=True)
+@compiled
 def outcome_row(code: int, params: FloatArray, state: FloatArray, row: int) -> int:
     """What info says of copy ``row`` now: -1 for nothing, else an index into outcome names.
 
@@ -387,7 +387,7 @@ def outcome_row(code: int, params: FloatArray, state: FloatArray, row: int) -> i
     return int(state[row, GOAL]) - 1
 
 
-@numba.njit(cache=True)
+@compiled
 def reset_rows(
     code: int,
     params: FloatArray,
@@ -403,14 +403,14 @@ def reset_rows(
             reset_row(code, params, state, row, u[row, :n], restarted[row])
 
 
-@numba.njit(cache=True)
+@compiled
 def observe_rows(code: int, params: FloatArray, state: FloatArray, out: FloatArray) -> None:
     """Every copy's observation into ``out`` (B, OBS_DIM[code])."""
     for row in range(state.shape[0]):
         observe_row(code, params, state, row, out[row])
 
 
-@numba.njit(cache=True)
+@compiled
 def step_rows(
     code: int,
     params: FloatArray,
@@ -428,7 +428,7 @@ def step_rows(
         )
 
 
-@numba.njit(cache=True)
+@compiled
 def vector_step(
     code: int,
     params: FloatArray,
@@ -560,7 +560,7 @@ def compiled_form(env: object) -> CompiledEnv | None:
     return None
 
 
-@numba.njit(cache=True)
+@compiled
 def move_rows(
     position: FloatArray,
     actions: IntArray,
@@ -581,7 +581,7 @@ def move_rows(
     return out
 
 
-@numba.njit(cache=True)
+@compiled
 def cart_pole_euler_rows(params: FloatArray, state: FloatArray, push: FloatArray) -> FloatArray:
     """:func:`cart_pole_euler` of every row of ``state`` (B, 4) under ``push`` (B,)."""
     out = np.empty_like(state)
@@ -592,7 +592,7 @@ def cart_pole_euler_rows(params: FloatArray, state: FloatArray, push: FloatArray
     return out
 
 
-@numba.njit(cache=True)
+@compiled
 def outcome_rows(
     code: int, params: FloatArray, state: FloatArray, out: npt.NDArray[np.int64]
 ) -> None:

@@ -47,10 +47,10 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any, Literal, TypeAlias
 
-import numba
 import numpy as np
 import numpy.typing as npt
 
+from rlci._jit import compiled
 from rlci._typing import BoolArray, FloatArray, IntArray
 
 __all__ = ["TileCoder", "TileKernelArgs", "encode_row", "tile_coder_for", "tiling_bounds"]
@@ -77,7 +77,7 @@ _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _NAN_AS_INT64 = np.iinfo(np.int64).min
 
 
-@numba.njit(cache=True)
+@compiled
 def _splitmix64(z: np.uint64) -> np.uint64:
     """SplitMix64's finaliser (Steele, Lea and Flood 2014) on one uint64."""
     z = (z ^ (z >> np.uint64(30))) * _MIX_1
@@ -85,7 +85,7 @@ def _splitmix64(z: np.uint64) -> np.uint64:
     return z ^ (z >> np.uint64(31))
 
 
-@numba.njit(cache=True)
+@compiled
 def _tile_units(
     value: float, low: float, scale: float, tiles: int, wrap: bool, num_tilings: int
 ) -> int:
@@ -102,7 +102,7 @@ def _tile_units(
     return int(np.floor(x * num_tilings))
 
 
-@numba.njit(cache=True)
+@compiled
 def _split_units(q: int, num_tilings: int, tiles: int, wrap: bool) -> tuple[int, int]:
     """(q // T, q % T), the first taken mod ``tiles`` when wrapped: :func:`_coordinate`'s parts."""
     whole = q // num_tilings
@@ -110,7 +110,7 @@ def _split_units(q: int, num_tilings: int, tiles: int, wrap: bool) -> tuple[int,
     return (whole % tiles if wrap else whole), part
 
 
-@numba.njit(cache=True)
+@compiled
 def _coordinate(
     whole: int, part: int, offset_rem: int, num_tilings: int, tiles: int, wrap: bool
 ) -> int:
@@ -123,7 +123,7 @@ def _coordinate(
     return 0 if wrap and c == tiles else c
 
 
-@numba.njit(cache=True)
+@compiled
 def encode_row(
     low: FloatArray,
     scale: FloatArray,
@@ -171,7 +171,7 @@ def encode_row(
             out[t] = np.int64(h & mask if power_of_two else h % modulus)
 
 
-@numba.njit(cache=True)
+@compiled
 def _encode_rows(
     low: FloatArray,
     scale: FloatArray,
@@ -203,7 +203,7 @@ def _encode_rows(
     return out
 
 
-@numba.njit(cache=True)
+@compiled
 def _coordinate_rows(
     low: FloatArray,
     scale: FloatArray,

@@ -1,0 +1,116 @@
+"""The compiled training loop against the Python loop: the same records, bit for bit.
+
+``train`` compiles its loop on rlci's own tasks; wrapping the same env in a Gymnasium
+``VectorWrapper`` hides the task, so ``train`` drives the same dynamics from Python. Both
+must give identical results, weights and random-stream positions.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import rlci.envs  # noqa: F401 - registers the tasks
+from rlci.agents import EpsilonGreedy, Greedy, SarsaLambda, Softmax, Uniform, _compiled_train, train
+from rlci.agents.train import TrainResult
+
+train_module = importlib.import_module("rlci.agents.train")  # the module, not the function
+
+CASES: dict[str, tuple[str, dict[str, Any]]] = {
+    "epsilon": ("rlci/FlashingGoal-v0", {"policy": EpsilonGreedy(0.1)}),
+    "optimistic": ("rlci/FlashingGoal-v0", {"policy": Greedy(), "initial_value": 5.0}),
+    "softmax": ("rlci/FlashingGoal-v0", {"policy": Softmax(0.5)}),
+    "uniform": ("rlci/MovingGoal-v0", {"policy": Uniform(), "lam": 0.0}),
+    "accumulating": (
+        "rlci/MovingGoal-v1",
+        {"policy": EpsilonGreedy(0.2), "traces": "accumulating", "initial_value": 1.0},
+    ),
+    "clear_other": ("rlci/FlashingGoal-v0", {"policy": Greedy(), "clear_other_traces": True}),
+    "hashed": ("rlci/FlashingGoal-v0", {"policy": EpsilonGreedy(0.1), "table_size": 256}),
+    "pole": ("rlci/PoleBalancing-v0", {"policy": Greedy(), "initial_value": 10.0}),
+    # a step size this large overflows the weights: runs diverge mid-episode
+    "diverging": ("rlci/PoleBalancing-v0", {"policy": Greedy(), "alpha": 1e300}),
+}
+
+
+def _train(
+    env_id: str, settings: dict[str, Any], compiled: bool, **train_kwargs: Any
+) -> tuple[TrainResult, SarsaLambda]:
+    env = gym.make_vec(env_id, num_envs=4, vectorization_mode="vector_entry_point")
+    keywords = {"alpha": 0.5, "lam": 0.9} | settings
+    table_size = keywords.pop("table_size", 4096)
+    agent = SarsaLambda.for_env(
+        env, num_tilings=4, tiles_per_dim=5, table_size=table_size, seed=7, **keywords
+    )
+    driven: Any = env if compiled else gym.vector.VectorWrapper(env)
+    return train(agent, driven, 6, **train_kwargs), agent
+
+
+def _assert_same(a: TrainResult, b: TrainResult) -> None:
+    np.testing.assert_array_equal(a.steps, b.steps)
+    np.testing.assert_array_equal(a.returns, b.returns)
+    np.testing.assert_array_equal(a.outcomes, b.outcomes)
+    np.testing.assert_array_equal(a.diverged, b.diverged)
+    np.testing.assert_array_equal(a.diverged_episode, b.diverged_episode)
+    assert len(a.trajectories) == len(b.trajectories)
+    for s, t in zip(a.trajectories, b.trajectories, strict=True):
+        assert (s.run, s.episode, s.outcome) == (t.run, t.episode, t.outcome)
+        np.testing.assert_array_equal(s.positions, t.positions)
+        np.testing.assert_array_equal(s.actions, t.actions)
+        np.testing.assert_array_equal(s.rewards, t.rewards)
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_compiled_loop_equals_the_python_loop(case: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    env_id, settings = CASES[case]
+    calls = []
+    compiled_train = _compiled_train.train_compiled
+    monkeypatch.setattr(
+        train_module, "train_compiled", lambda *a, **k: calls.append(1) or compiled_train(*a, **k)
+    )
+    seen: dict[bool, list[tuple[int, int, int, float, str]]] = {True: [], False: []}
+    results = {}
+    for compiled in (True, False):
+        results[compiled] = _train(
+            env_id,
+            settings,
+            compiled,
+            record_episodes=(0, 3, 5),
+            on_episode=lambda e, c=compiled: seen[c].append(
+                (e.run, e.episode, e.steps, e.episode_return, e.outcome)
+            ),
+        )
+    assert calls == [1]  # the compiled loop ran for the task, the Python loop for the wrapper
+    (fast, fast_agent), (slow, slow_agent) = results[True], results[False]
+    _assert_same(fast, slow)
+    assert seen[True] == seen[False] and seen[True]
+    np.testing.assert_array_equal(fast_agent.weights, slow_agent.weights)
+    np.testing.assert_array_equal(fast_agent.eligibility_traces(), slow_agent.eligibility_traces())
+    # every random stream stopped at the same place: the next draws agree
+    np.testing.assert_array_equal(
+        fast_agent.act(np.zeros((4, fast_agent.features.low.size))),
+        slow_agent.act(np.zeros((4, slow_agent.features.low.size))),
+    )
+    if case == "diverging":
+        assert fast.diverged.any()
+
+
+def test_compiled_loop_leaves_the_env_where_the_python_loop_does() -> None:
+    """After training, the env continues identically (its Generators were settled)."""
+    envs = []
+    for compiled in (True, False):
+        env = gym.make_vec(
+            "rlci/FlashingGoal-v0", num_envs=3, vectorization_mode="vector_entry_point"
+        )
+        agent = SarsaLambda.for_env(env, policy=EpsilonGreedy(0.3), seed=1)
+        train(agent, env if compiled else gym.vector.VectorWrapper(env), 3)
+        envs.append(env)
+    actions = np.array([0, 1, 2])
+    for _ in range(50):
+        a, b = envs[0].step(actions), envs[1].step(actions)
+        np.testing.assert_array_equal(a[0], b[0])
+        np.testing.assert_array_equal(a[1], b[1])
