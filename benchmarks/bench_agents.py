@@ -72,10 +72,10 @@ def measure(policy: str, task: str, runs: int, episodes: int) -> dict[str, float
 
     def make() -> tuple[Any, Any]:
         env = gym.make_vec(TASKS[task], num_envs=runs, vectorization_mode="vector_entry_point")
-        return env, SarsaLambda.for_env(env, seed=0, **agent_settings(policy, task))
+        return SarsaLambda.for_env(env, seed=0, **agent_settings(policy, task)), env
 
     train(*make(), 1)
-    env, agent = make()
+    agent, env = make()
     cpu, wall = time.process_time(), time.perf_counter()
     result = train(agent, env, episodes)
     cpu, wall = time.process_time() - cpu, time.perf_counter() - wall

@@ -64,14 +64,55 @@ def pairwise_sum(values: FloatArray) -> float:
 
 
 @compiled
+def _tile_sum(w: FloatArray, offset: int, tiles: IntArray) -> float:
+    """sum(w[offset + tiles]) in numpy's pairwise order (:func:`pairwise_sum`), unrolled over
+    the 8 partial sums so that a step gathers nothing into a temporary array."""
+    n = tiles.shape[0]
+    if n < 8:
+        total = 0.0
+        for t in range(n):
+            total += w[offset + tiles[t]]
+        return float(total)
+    if n > 128:
+        gathered = np.empty(n)
+        for t in range(n):
+            gathered[t] = w[offset + tiles[t]]
+        return pairwise_sum(gathered)
+    r0, r1, r2, r3 = (
+        w[offset + tiles[0]],
+        w[offset + tiles[1]],
+        w[offset + tiles[2]],
+        w[offset + tiles[3]],
+    )
+    r4, r5, r6, r7 = (
+        w[offset + tiles[4]],
+        w[offset + tiles[5]],
+        w[offset + tiles[6]],
+        w[offset + tiles[7]],
+    )
+    i = 8
+    while i < n - n % 8:
+        r0 += w[offset + tiles[i]]
+        r1 += w[offset + tiles[i + 1]]
+        r2 += w[offset + tiles[i + 2]]
+        r3 += w[offset + tiles[i + 3]]
+        r4 += w[offset + tiles[i + 4]]
+        r5 += w[offset + tiles[i + 5]]
+        r6 += w[offset + tiles[i + 6]]
+        r7 += w[offset + tiles[i + 7]]
+        i += 8
+    total = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        total += w[offset + tiles[i]]
+        i += 1
+    return float(total)
+
+
+@compiled
 def q_row(w: FloatArray, base: int, d: int, tiles: IntArray, out: FloatArray) -> None:
     """Q(s, a) = sum of the weights of the T active tiles, for every action a, into ``out``."""
-    gathered = np.empty(tiles.shape[0])
     for a in range(out.shape[0]):
-        offset = base + a * d
-        for t in range(tiles.shape[0]):
-            gathered[t] = w[offset + tiles[t]]
-        out[a] = pairwise_sum(gathered)
+        out[a] = _tile_sum(w, base + a * d, tiles)
 
 
 @compiled
