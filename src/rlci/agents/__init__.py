@@ -76,10 +76,16 @@ Policies (frozen dataclasses, :mod:`rlci.agents.policies`):
 ``DenseSarsaLambda(DenseFeatures(function, d), n_actions, *, ...)``: ``SarsaLambda`` on
     dense features with their defaults (``alpha=0.01``, accumulating traces).
 
+Compiled: the agent's step is numba code (:mod:`rlci.agents._kernels`); on rlci's own tasks
+with a policy that acts on Q and a fixed lambda, :func:`train` runs its whole loop compiled
+(the same numbers as the Python loop, bit for bit). The first process compiles the kernels
+(seconds) and numba caches them on disk; ``warm_up()`` does it up front.
+
 Seeds: run ``r`` draws from ``rlci._rng.run_seed_sequence(seed, run_ids[r])`` (env, policy
 and bootstrap streams spawned from it), so a run's records do not depend on R or batching.
 """
 
+from rlci.agents._warmup import warm_up
 from rlci.agents.dense import DenseSarsaLambda
 from rlci.agents.lambda_tuning import ConfidenceLambda, normalized_lambda
 from rlci.agents.policies import (
@@ -123,4 +129,5 @@ __all__ = [
     "normalized_lambda",
     "run_streams",
     "train",
+    "warm_up",
 ]

@@ -3,7 +3,9 @@
 The CLI first builds what a command needs (:func:`variant`, :func:`reproduce_variants`,
 :func:`~rlci.experiments.executors.make_executor`); their ValueError, TypeError and
 :class:`~rlci.experiments.executors.SchedulerUnreachable` are bad input. Then it calls
-the command, which prints a short summary to ``stdout`` and failures to ``stderr`` and
+the command, which first compiles (or loads from numba's cache) the agents' kernels once
+in this process (:func:`rlci.agents.warm_up`: the workers then find them cached), then
+prints a short summary to ``stdout`` and failures to ``stderr`` and
 returns True when every job is done and every analysis ran. Only the building step is
 treated as bad input, so a bug raising ValueError while running or reporting is not
 mistaken for it.
@@ -17,6 +19,7 @@ import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
+from rlci.agents import warm_up
 from rlci.experiments.executors import Executor
 from rlci.experiments.experiment import Experiment
 from rlci.experiments.registry import get_experiment, reproduced_experiments
@@ -69,6 +72,7 @@ def run_command(
     argv: Sequence[str] = (),
 ) -> bool:
     """``rlci run``: run (or resume) one experiment into ``out/results.sqlite``."""
+    warm_up(None if quiet else sys.stderr)
     (outcome,) = run_experiments(
         [experiment], out, executor=executor, quiet=quiet, argv=argv, check=False
     )
@@ -100,6 +104,7 @@ def reproduce_command(
 ) -> bool:
     """``rlci reproduce``: run every experiment of the paper (and coverage), then report."""
     clock = time.perf_counter()
+    warm_up(None if quiet else sys.stderr)
     outcomes = run_experiments(
         experiments, out, executor=executor, quiet=quiet, argv=argv, check=False
     )
