@@ -47,10 +47,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Literal
 
-import numba
 import numpy as np
 import numpy.typing as npt
 
+from rlci._jit import compiled
 from rlci._typing import FloatArray
 from rlci._validation import check_choice, check_real, show
 from rlci.agents.policies import BootstrapUCB, NormalUCB
@@ -101,7 +101,7 @@ class ConfidenceLambda:
         check_choice(self.rule, "rule", ("normalized", "history"))
 
 
-@numba.njit(cache=True)
+@compiled
 def smooth_scalar(previous: float, new: float, beta: float) -> float:
     """(1 - beta) previous + beta new for one run (njit); ``new`` if ``previous`` is unset (NaN),
     ``previous`` if ``new`` is not finite."""
@@ -112,7 +112,7 @@ def smooth_scalar(previous: float, new: float, beta: float) -> float:
     return new
 
 
-@numba.njit(cache=True)
+@compiled
 def normalized_lambda_scalar(ucb: float, center: float) -> float:
     """lambda = h / (h + |c|), h = max(ucb - c, 0), for one run (njit; :func:`normalized_lambda`).
 
@@ -138,7 +138,7 @@ def normalized_lambda_scalar(ucb: float, center: float) -> float:
     return ratio
 
 
-@numba.njit(cache=True)
+@compiled
 def tuned_lambda_scalar(
     ucb_bar: float, center_bar: float, ucb: float, center: float, beta: float
 ) -> tuple[float, float, float]:
@@ -151,7 +151,7 @@ def tuned_lambda_scalar(
     return ucb_next, center_next, normalized_lambda_scalar(ucb_next, center_next)
 
 
-@numba.njit(cache=True)
+@compiled
 def _smooth_rows(previous: FloatArray, new: FloatArray, beta: float) -> FloatArray:
     """:func:`smooth_scalar` over equal-length 1-D arrays."""
     out = np.empty(previous.shape[0])
@@ -160,7 +160,7 @@ def _smooth_rows(previous: FloatArray, new: FloatArray, beta: float) -> FloatArr
     return out
 
 
-@numba.njit(cache=True)
+@compiled
 def _normalized_lambda_rows(ucb: FloatArray, center: FloatArray) -> FloatArray:
     """:func:`normalized_lambda_scalar` over equal-length 1-D arrays."""
     out = np.empty(ucb.shape[0])
@@ -169,7 +169,7 @@ def _normalized_lambda_rows(ucb: FloatArray, center: FloatArray) -> FloatArray:
     return out
 
 
-@numba.njit(cache=True)
+@compiled
 def _tuned_lambda_rows(
     ucb_bar: FloatArray, center_bar: FloatArray, ucb: FloatArray, center: FloatArray, beta: float
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
