@@ -4,9 +4,22 @@ from __future__ import annotations
 
 import math
 from statistics import NormalDist
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from ideal_reference import (
+    EXACT_MAX_MULTISETS,
+    SKEW_LIMIT,
+    _multiset_count,
+    _Problem,
+    _standardise,
+    _third_moments,
+    reference_interval,
+)
+from ideal_reference import _convolution_quantiles as numpy_convolution
+from ideal_reference import _saddlepoint_quantile as numpy_saddlepoint
+from ideal_reference import ideal_resample_mean_quantiles as numpy_quantiles
 
 from rlci.stats import SparseWeightEstimator, bootstrap_interval, paper_block_length
 from rlci.stats._core import Blocks, needs_rescale, power_of_two_scale
@@ -26,17 +39,7 @@ from rlci.stats._ideal_kernels import (
     ideal_window_interval_route,
     resample_mean_quantiles,
 )
-from rlci.stats._saddlepoint import (
-    EXACT_MAX_MULTISETS,
-    SKEW_LIMIT,
-    _multiset_count,
-    _Problem,
-    _standardise,
-    _third_moments,
-    ideal_resample_mean_quantiles,
-)
-from rlci.stats._saddlepoint import _convolution_quantiles as numpy_convolution
-from rlci.stats._saddlepoint import _saddlepoint_quantile as numpy_saddlepoint
+from rlci.stats._saddlepoint import ideal_resample_mean_quantiles
 
 METHODS = {"basic": METHOD_BASIC, "percentile": METHOD_PERCENTILE}
 LENGTHS = (10, 11, 12, 15, 23, 35, 53, 80, 100)
@@ -101,6 +104,17 @@ def numpy_route(window: np.ndarray, block_length: int, alpha: float, need: tuple
     return ROUTE_SADDLEPOINT if solved else ROUTE_CONVOLUTION
 
 
+def numpy_interval(
+    windows: np.ndarray, block_length: int, alpha: float = 0.05, method: str = "basic"
+) -> SimpleNamespace:
+    """low, high, center of 0.2.0's numpy ideal bootstrap (shape of windows[..., 0])."""
+    low, high, center = reference_interval(windows, block_length, alpha, method)
+    shape = np.shape(windows)[:-1]
+    return SimpleNamespace(
+        low=low.reshape(shape), high=high.reshape(shape), center=center.reshape(shape)
+    )
+
+
 def assert_close(got: float, expected: float, width: float) -> None:
     """Within 1e-12 of the interval's width, plus a few ulps of the endpoint itself (an
     endpoint far from 0 against a narrow interval rounds at its own magnitude)."""
@@ -121,10 +135,7 @@ def test_kernel_is_bootstrap_interval_on_every_kind_of_window(n):
             routes = [numpy_route(w, block_length, alpha, (0, 1)) for w in windows]
             seen.update(routes)
             for method, code in METHODS.items():
-                expected = bootstrap_interval(
-                    windows, n_resamples=None, alpha=alpha, block_length=block_length,
-                    method=method,
-                )  # fmt: skip
+                expected = numpy_interval(windows, block_length, alpha, method)
                 for k, window in enumerate(windows):
                     low, high, center, route = ideal_window_interval_route(
                         window, block_length, alpha, code, True
@@ -153,7 +164,7 @@ def test_every_route_is_taken_and_is_numpy_s():
             window, block_length, 0.05, METHOD_BASIC, True
         )
         assert taken == route
-        expected = bootstrap_interval(window, n_resamples=None, block_length=block_length)
+        expected = numpy_interval(window, block_length)
         width = float(expected.high - expected.low)
         assert_close(low, float(expected.low), width)
         assert_close(high, float(expected.high), width)
@@ -180,7 +191,7 @@ def test_a_saddlepoint_root_not_found_sends_the_window_to_the_grid_as_numpy_does
             # the upper bound alone is then the saddlepoint's where its own root is found
             _, _, _, alone = ideal_window_interval_route(window, 2, 0.05, code, False)
             assert alone == one_each[0 if code == METHOD_BASIC else 1]
-        expected = bootstrap_interval(window, n_resamples=None, block_length=2)
+        expected = numpy_interval(window, 2)
         low, high, _ = ideal_window_interval(window, 2, 0.05, METHOD_BASIC, True)
         width = float(expected.high - expected.low)
         assert_close(low, float(expected.low), width)
@@ -208,14 +219,22 @@ def test_without_the_low_quantile_high_is_the_one_level_numpy_result(method):
             centred = window[None] - window.mean()
             means = Blocks(centred, block_length, n // block_length).means
             p = np.array([0.025 if level == 0 else 0.975])
-            q = ideal_resample_mean_quantiles(means, n // block_length, p)[0, 0]
+            q = numpy_quantiles(means, n // block_length, p)[0, 0]
             expected = window.mean() - q if method == "basic" else window.mean() + q
-            full = bootstrap_interval(window, n_resamples=None, method=method)
+            full = numpy_interval(window, block_length, 0.05, method)
             assert_close(high, expected, float(full.high - full.low))
 
 
+@pytest.mark.parametrize("quantiles", ["library", "numpy"])
 @pytest.mark.parametrize("method", ["basic", "percentile"])
-def test_kernel_is_the_sparse_estimator_s_ideal_bound_of_each_history(method):
+def test_kernel_is_the_sparse_estimator_s_ideal_bound_of_each_history(
+    method, quantiles, monkeypatch
+):
+    # "numpy": the sparse estimator's own ragged path with 0.2.0's numpy quantiles
+    if quantiles == "numpy":
+        monkeypatch.setattr(
+            "rlci.stats._sparse_ideal.ideal_resample_mean_quantiles", numpy_quantiles
+        )
     rng = np.random.default_rng(9)
     n_runs, n_weights = 2, 8
     changes = rng.integers(10, 110, size=(n_runs, n_weights))
@@ -241,6 +260,40 @@ def test_kernel_is_the_sparse_estimator_s_ideal_bound_of_each_history(method):
             assert center == pytest.approx(float(ci.center[r, i]), rel=1e-15)
 
 
+@pytest.mark.parametrize("method", ["basic", "percentile"])
+def test_bootstrap_interval_is_the_kernel_window_by_window(method):
+    # One implementation: the batch entry point runs the same kernels on the same numbers.
+    rng = np.random.default_rng(10)
+    for n in (10, 35, 100):
+        windows = np.stack([make(n, rng) for make in KINDS.values() for _ in range(3)])
+        for block_length in (paper_block_length(n), 2):
+            ci = bootstrap_interval(
+                windows, n_resamples=None, block_length=block_length, method=method
+            )
+            for k, window in enumerate(windows):
+                got = ideal_window_interval(window, block_length, 0.05, METHODS[method], True)
+                assert got == (ci.low[k], ci.high[k], ci.center[k])
+
+
+def test_ragged_rows_match_numpy_s_ragged_quantiles():
+    rng = np.random.default_rng(18)
+    lengths = [10, 15, 23, 35, 53, 80, 100, 100, 15]
+    rows = [ar1(n, rng) if k % 2 else few_extreme_blocks(n, rng) for k, n in enumerate(lengths)]
+    blocks = [paper_block_length(n) for n in lengths]
+    padded = np.zeros((len(rows), 100))
+    for k, (x, b) in enumerate(zip(rows, blocks, strict=True)):
+        means = np.convolve(x - x.mean(), np.ones(b) / b, mode="valid")
+        padded[k, : means.size] = means
+        padded[k, means.size :] = 1e6  # ignored beyond each row's own N
+    n_values = np.array([n - b + 1 for n, b in zip(lengths, blocks, strict=True)])
+    n_blocks = np.array([n // b for n, b in zip(lengths, blocks, strict=True)])
+    levels = np.array([0.025, 0.3, 0.975])
+    got = ideal_resample_mean_quantiles(padded, n_blocks, levels, n_values=n_values)
+    expected = numpy_quantiles(padded, n_blocks, levels, n_values=n_values)
+    width = expected[:, -1] - expected[:, 0]
+    assert np.all(np.abs(got - expected) <= 1e-12 * width[:, None])
+
+
 # --------------------------------------------------------------------------- magnitudes
 
 
@@ -261,9 +314,7 @@ def test_tiny_and_huge_windows_match_numpy_s_rescaled_arithmetic(scale, n):
     windows = np.stack([scale * make(n, rng) for make in KINDS.values()])
     block_length = paper_block_length(n)
     for method, code in METHODS.items():
-        expected = bootstrap_interval(
-            windows, n_resamples=None, block_length=block_length, method=method
-        )
+        expected = numpy_interval(windows, block_length, 0.05, method)
         for k, window in enumerate(windows):
             low, high, center = ideal_window_interval(window, block_length, 0.05, code, True)
             width = float(expected.high[k] - expected.low[k])
@@ -289,9 +340,7 @@ def test_near_constant_windows_match_numpy(offset, spread):
             if np.all(w == w[0]):
                 continue
             for method, code in METHODS.items():
-                expected = bootstrap_interval(
-                    w, n_resamples=None, block_length=block_length, method=method
-                )
+                expected = numpy_interval(w, block_length, 0.05, method)
                 low, high, center = ideal_window_interval(w, block_length, 0.05, code, True)
                 width = float(expected.high - expected.low)
                 assert_close(low, float(expected.low), width)
@@ -324,7 +373,7 @@ def test_exact_walk_from_either_tail_is_numpy_s_exact_quantile(values, n_blocks)
     total = n_values**n_blocks
     # flats: F = k / N^M exactly at an atom, for small k; and ordinary levels
     levels = [1.0 / total, 2.0 / total, 0.025, 0.1, 1.0 / 3.0, 0.5, 0.7, 0.975, 1 - 1 / total]
-    expected = ideal_resample_mean_quantiles(means, n_blocks, np.array(levels))[0]
+    expected = numpy_quantiles(means, n_blocks, np.array(levels))[0]
     centre = means.mean()
     width = expected[-1] - expected[0]
     for p, want in zip(levels, expected, strict=True):
@@ -350,10 +399,10 @@ def test_grid_convolution_kernel_is_numpy_s():
         levels = np.array([0.025, 0.975])
         expected = numpy_convolution(standard, counts, np.full(5, n_blocks), levels)
         for k in range(5):
-            low, high = _convolution_quantiles(standard[k].copy(), n_blocks, 0.025, 0.975)
+            got = np.empty(2)
+            _convolution_quantiles(standard[k].copy(), n_blocks, levels, got)
             width = expected[k, 1] - expected[k, 0]
-            assert abs(low - expected[k, 0]) <= 1e-12 * width
-            assert abs(high - expected[k, 1]) <= 1e-12 * width
+            assert np.all(np.abs(got - expected[k]) <= 1e-12 * width)
 
 
 def test_saddlepoint_kernel_is_numpy_s_and_fails_where_it_fails():

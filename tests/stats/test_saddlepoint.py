@@ -10,16 +10,24 @@ import numpy as np
 import pytest
 
 from rlci.stats import bootstrap_interval, paper_block_length
+from rlci.stats._ideal_kernels import (
+    _convolution_quantiles,
+    _normal_quantile,
+    _saddlepoint_quantile,
+    _standardise,
+)
 from rlci.stats._saddlepoint import (
     EXACT_MAX_MULTISETS,
     SKEW_LIMIT,
-    _convolution_quantiles,
-    _Problem,
-    _saddlepoint_quantile,
-    _standardise,
     ideal_quantiles,
     ideal_resample_mean_quantiles,
 )
+
+
+def standardised(means: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """scale (K,) and standardised block means (K, N) of each row (the kernels' own)."""
+    rows = [_standardise(row.copy()) for row in means]
+    return np.array([r[1] for r in rows]), np.stack([r[2] for r in rows])
 
 
 def block_means(windows: np.ndarray, block_length: int) -> np.ndarray:
@@ -129,12 +137,13 @@ def test_exact_route_with_tied_block_means_matches_enumeration(p):
 def test_grid_convolution_agrees_with_enumeration():
     rng = np.random.default_rng(1)
     means = rng.standard_t(2, size=(4, 8))
-    _, scale, standard = _standardise(means, np.full(4, 8))
+    scale, standard = standardised(means)
     probabilities = np.array([0.025, 0.5, 0.975])
     exact = ideal_resample_mean_quantiles(means, 4, probabilities)  # C(11, 4) = 330
-    grid = means.mean(axis=-1)[:, None] + scale[:, None] * _convolution_quantiles(
-        standard, np.full(4, 8), np.full(4, 4), probabilities
-    )
+    on_grid = np.empty((4, 3))
+    for k in range(4):
+        _convolution_quantiles(standard[k], 4, probabilities, on_grid[k])
+    grid = means.mean(axis=-1)[:, None] + scale[:, None] * on_grid
     width = exact[:, 2] - exact[:, 0]
     # A discrete distribution of 330 atoms against its continuous grid version: within
     # a lattice gap or so.
@@ -188,22 +197,20 @@ def test_a_window_gets_the_same_quantiles_alone_as_in_a_batch():
 def test_saddlepoint_reports_the_roots_it_cannot_find():
     # One outlying block mean far on one side: below the bulk, r* never reaches the
     # lower quantile's z, so the saddlepoint must say so and leave the row to the grid.
-    standard = _standardise(np.array([[0.0] * 95 + [60.0]]), np.array([96]))[2]
-    rho_3 = np.mean(standard**3, axis=-1) / math.sqrt(20)
-    assert abs(rho_3[0]) > SKEW_LIMIT  # and the dispatcher would not even try it
-    problem = _Problem.of(standard, np.array([96]), np.array([20]), rho_3)
-    _, solved = _saddlepoint_quantile(problem, 0.025)
-    assert not solved[0]
+    standard = standardised(np.array([[0.0] * 95 + [60.0]]))[1][0]
+    rho_3 = np.mean(standard**3) / math.sqrt(20)
+    assert abs(rho_3) > SKEW_LIMIT  # and the dispatcher would not even try it
+    assert math.isnan(_saddlepoint_quantile(standard, 20, rho_3 / 6.0, _normal_quantile(0.025)))
 
 
 def test_saddlepoint_root_is_a_root_of_the_tail_formula():
     rng = np.random.default_rng(5)
     means = block_means(ar1(5, 100, rng), 5)
-    _, _, standard = _standardise(means, np.full(5, 96))
+    standard = standardised(means)[1]
     rho_3 = np.mean(standard**3, axis=-1) / math.sqrt(20)
-    problem = _Problem.of(standard, np.full(5, 96), np.full(5, 20), rho_3)
-    quantile, solved = _saddlepoint_quantile(problem, 0.05)
-    assert solved.all()
+    z = _normal_quantile(0.05)
+    quantile = [_saddlepoint_quantile(standard[k], 20, rho_3[k] / 6.0, z) for k in range(5)]
+    assert not np.isnan(quantile).any()
     for k in range(5):
         # Solve K'(theta) = x by bisection and check Phi(r*) = p there, independently.
         c = standard[k]

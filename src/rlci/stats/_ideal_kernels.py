@@ -39,16 +39,32 @@ import numpy as np
 
 from rlci._typing import FloatArray
 from rlci.stats._core import FLOAT_MAX, HUGE_MAGNITUDE, SAFE_MAGNITUDE
-from rlci.stats._saddlepoint import (
-    _GRID_STEP,
-    _MAX_ITERATIONS,
-    _SAFE_SQUARES_HIGH,
-    _SAFE_SQUARES_LOW,
-    _SMALL_W,
-    _TOLERANCE,
-    EXACT_MAX_MULTISETS,
-    SKEW_LIMIT,
-)
+
+EXACT_MAX_MULTISETS = 4096
+"""Largest C(N + M - 1, M) for which the distribution of T* is enumerated exactly."""
+
+SKEW_LIMIT = 0.7
+"""Windows whose resample mean has |skewness| = |mean(c^3)| / sqrt(M) above this (c the
+standardised block means) take the grid convolution instead of the saddlepoint: there a few
+extreme block means make the distribution lumpy (picked 0, 1, 2, ... times), which the
+saddlepoint smooths over by up to several per cent of the interval width."""
+
+_SAFE_SQUARES_LOW, _SAFE_SQUARES_HIGH = 2.0**-900, 2.0**900
+"""Sums of squared deviations in this range are standardised without a prescale."""
+
+_GRID_STEP = 0.02
+"""Grid spacing of the convolution fallback, in standard deviations of the block means."""
+
+_MAX_ITERATIONS = 8
+"""Newton steps at most; the iteration typically converges in 2-3, and a root not found
+by then goes to the grid convolution (it is then usually a lumpy distribution)."""
+
+_TOLERANCE = 1e-2
+"""|r*(t) - z| below which one last Newton step, taken in x, ends the search (z is a
+standard-normal quantile; that step's error is of the order of this squared)."""
+
+_SMALL_W = 1e-5
+"""Below this |w|, r* uses its limit w + kappa_3 / (6 kappa_2^{3/2}) (0/0 otherwise)."""
 
 ROUTE_DEGENERATE = 0
 """Constant window, or block means all equal: T* is a point, the interval has zero width."""
@@ -672,9 +688,10 @@ def _grid_quantile(cumulative: FloatArray, p: float, lowest: float, n_blocks: in
 
 @_jit
 def _convolution_quantiles(
-    c: FloatArray, n_blocks: int, p_low: float, p_high: float
-) -> tuple[float, float]:
-    """The p_low and p_high quantiles of the standardised T* on the grid of spacing h.
+    c: FloatArray, n_blocks: int, probabilities: FloatArray, out: FloatArray
+) -> None:
+    """out[k] = the probabilities[k] quantile of the standardised T* on a grid of spacing h
+    (NaN for a NaN probability).
 
     As _convolution_quantiles: each block mean's 1/N split between its two grid points in
     proportion to its distance from them, the M-fold convolution (here the M-th power of a
@@ -711,65 +728,102 @@ def _convolution_quantiles(
         running += max(sums[k], 0.0)
         cumulative[k] = running
     cumulative /= cumulative[support - 1]
-    low = _grid_quantile(cumulative, p_low, lowest, n_blocks) if p_low == p_low else np.nan
-    high = _grid_quantile(cumulative, p_high, lowest, n_blocks) if p_high == p_high else np.nan
-    return low, high
+    for k in range(probabilities.size):
+        p = probabilities[k]
+        out[k] = _grid_quantile(cumulative, p, lowest, n_blocks) if p == p else np.nan
 
 
 # --------------------------------------------------------------------------- the routes
 
 
 @_jit
-def resample_mean_quantiles(
-    block_means: FloatArray, n_blocks: int, p_low: float, p_high: float
-) -> tuple[float, float, int]:
-    """The p_low and p_high quantiles of T* (mean of M iid picks among ``block_means``).
+def quantiles_into(
+    block_means: FloatArray, n_blocks: int, probabilities: FloatArray, out: FloatArray
+) -> int:
+    """out[k] = the probabilities[k] quantile of T*, the mean of M iid picks among the block
+    means; returns the route (ROUTE_*).
 
     Parameters
     ----------
     block_means : float64[::1], shape (N,)
-        The block means of one window (finite, moderate magnitude: the callers centre and
-        rescale the window first).
+        The block means of one window (finite; the callers centre and rescale the window
+        first, so their magnitude is moderate).
     n_blocks : int
         M >= 1, the picks per resample.
-    p_low, p_high : float
-        Probabilities in (0, 1), p_low <= 1/2 < p_high (the exact route walks p_low from
-        the lower tail and p_high from the upper one); NaN skips that quantile (NaN out).
+    probabilities : float64[::1], shape (P,)
+        Levels in (0, 1); a NaN level is skipped (NaN out) and plays no part in the route.
+    out : float64[::1], shape (P,)
+        Written in place.
 
     Returns
     -------
-    (q_low, q_high, route)
-        The quantiles and the route code (ROUTE_*), chosen as
-        :func:`rlci.stats._saddlepoint.ideal_resample_mean_quantiles` chooses it.
+    int
+        The route, chosen as in :mod:`rlci.stats._saddlepoint`: exact when C(N + M - 1, M)
+        <= :data:`EXACT_MAX_MULTISETS`; else the grid convolution when |rho_3| >
+        :data:`SKEW_LIMIT` or when the saddlepoint finds no root for some level; else the
+        saddlepoint.
     """
     n_values = block_means.size
     centre, scale, c = _standardise(block_means)
-    want_low = p_low == p_low
-    want_high = p_high == p_high
-    nan = np.nan
+    n_levels = probabilities.size
     if not scale > 0.0:
-        return (centre if want_low else nan), (centre if want_high else nan), ROUTE_DEGENERATE
+        for k in range(n_levels):
+            out[k] = centre if probabilities[k] == probabilities[k] else np.nan
+        return ROUTE_DEGENERATE
+    route = ROUTE_CONVOLUTION
     if _multiset_count_at_most(n_values, n_blocks, EXACT_MAX_MULTISETS):
         ordered = np.sort(c)
-        low = _exact_quantile(ordered, n_blocks, p_low, False) if want_low else nan
-        high = _exact_quantile(ordered, n_blocks, p_high, True) if want_high else nan
-        return centre + scale * low, centre + scale * high, ROUTE_EXACT
-    third = 0.0
-    for j in range(n_values):
-        third += c[j] * c[j] * c[j]
-    rho_3 = third / n_values / math.sqrt(n_blocks)
-    route = ROUTE_CONVOLUTION
-    if not abs(rho_3) > SKEW_LIMIT:
-        skew = rho_3 / 6.0
-        low = _saddlepoint_quantile(c, n_blocks, skew, _normal_quantile(p_low)) if want_low else nan
-        high = (
-            _saddlepoint_quantile(c, n_blocks, skew, _normal_quantile(p_high)) if want_high else nan
-        )
-        if (low == low or not want_low) and (high == high or not want_high):
+        for k in range(n_levels):
+            p = probabilities[k]
+            # from the nearer tail: the walk visits about min(p, 1 - p) of the multisets
+            out[k] = _exact_quantile(ordered, n_blocks, p, p > 0.5) if p == p else np.nan
+        route = ROUTE_EXACT
+    else:
+        third = 0.0
+        for j in range(n_values):
+            third += c[j] * c[j] * c[j]
+        rho_3 = third / n_values / math.sqrt(n_blocks)
+        if not abs(rho_3) > SKEW_LIMIT:
             route = ROUTE_SADDLEPOINT
-    if route == ROUTE_CONVOLUTION:
-        low, high = _convolution_quantiles(c, n_blocks, p_low, p_high)
-    return centre + scale * low, centre + scale * high, route
+            for k in range(n_levels):
+                p = probabilities[k]
+                if p == p:
+                    out[k] = _saddlepoint_quantile(c, n_blocks, rho_3 / 6.0, _normal_quantile(p))
+                    if out[k] != out[k]:
+                        route = ROUTE_CONVOLUTION
+                else:
+                    out[k] = np.nan
+        if route == ROUTE_CONVOLUTION:
+            _convolution_quantiles(c, n_blocks, probabilities, out)
+    for k in range(n_levels):
+        out[k] = centre + scale * out[k]
+    return route
+
+
+@_jit
+def resample_mean_quantiles(
+    block_means: FloatArray, n_blocks: int, p_low: float, p_high: float
+) -> tuple[float, float, int]:
+    """The p_low and p_high quantiles of T* and the route (:func:`quantiles_into`; NaN
+    skips a level)."""
+    levels = np.empty(2)
+    levels[0], levels[1] = p_low, p_high
+    out = np.empty(2)
+    route = quantiles_into(block_means, n_blocks, levels, out)
+    return out[0], out[1], route
+
+
+@_jit
+def rows_quantiles(
+    block_means: FloatArray, n_values: np.ndarray, n_blocks: np.ndarray, probabilities: FloatArray
+) -> FloatArray:
+    """Quantiles (K, P) of T* for each row k of ``block_means`` (K, W), which holds its
+    ``n_values[k]`` block means first, with ``n_blocks[k]`` picks (:func:`quantiles_into`)."""
+    rows = block_means.shape[0]
+    out = np.empty((rows, probabilities.size))
+    for k in range(rows):
+        quantiles_into(block_means[k, : n_values[k]], n_blocks[k], probabilities, out[k])
+    return out
 
 
 @_jit
