@@ -1,21 +1,26 @@
-"""Per-window time of the compiled ideal bootstrap against numpy, one window per call.
+"""Per-window time of the compiled ideal bootstrap against 0.2.0's numpy, one window per call.
 
     python benchmarks/bench_ideal_kernel.py [--quick]
 
-For each route of the ideal bootstrap (exact enumeration, saddlepoint, grid convolution),
-a set of windows that takes it, and the time per window (microseconds, best of a few
-repetitions) of ``ideal_window_interval`` (the numba kernel) and of
-``bootstrap_interval(window, n_resamples=None)`` (numpy, validation included) and of
-``ideal_quantiles`` on the window's block means (numpy's quantile kernel alone), each
-called once per window.
+For each route of the ideal bootstrap (exact, saddlepoint, grid convolution), a set of
+windows that takes it, and the time per window (microseconds, best of a few repetitions),
+each called once per window, of:
+
+- ``kernel``: ``ideal_window_interval`` (numba), both bounds; ``high``: the upper bound
+  alone (``need_low=False``, as the sparse estimator asks for it);
+- ``library``: ``bootstrap_interval(window, n_resamples=None)`` (validation, then the kernels);
+- ``0.2.0``: the numpy implementation it replaced (tests/stats/ideal_reference.py) through
+  the same interval code, and ``0.2.0 q``: its quantile function alone on the block means.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import sys
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 
@@ -29,7 +34,9 @@ from rlci.stats._ideal_kernels import (
     ideal_window_interval,
     ideal_window_interval_route,
 )
-from rlci.stats._saddlepoint import ideal_quantiles
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "stats"))
+from ideal_reference import ideal_quantiles, reference_interval
 
 ALPHA = 0.05
 
@@ -73,40 +80,40 @@ def per_window(call: Callable[[np.ndarray], object], windows: np.ndarray, repeat
     return best
 
 
-def time_route(windows: np.ndarray, block_length: int, repeats: int) -> tuple[float, ...]:
-    """Seconds per window of the kernel, of bootstrap_interval and of ideal_quantiles."""
+def time_route(windows: np.ndarray, block_length: int, repeats: int) -> list[float]:
+    """Seconds per window: kernel, kernel (high only), library, 0.2.0, 0.2.0 quantiles."""
     n_blocks = windows.shape[-1] // block_length
     means = block_sums(windows - windows.mean(axis=-1, keepdims=True), block_length)
     means /= block_length
-    kernel = per_window(
-        lambda w: ideal_window_interval(w, block_length, ALPHA, 0, True), windows, repeats
-    )
-    numpy = per_window(
-        lambda w: bootstrap_interval(w, n_resamples=None, block_length=block_length),
-        windows,
-        repeats,
-    )
-    quantiles = per_window(lambda b: ideal_quantiles(b[None], n_blocks, ALPHA), means, repeats)
-    return kernel, numpy, quantiles
+    calls: list[tuple[Callable[[np.ndarray], object], np.ndarray]] = [
+        (lambda w: ideal_window_interval(w, block_length, ALPHA, 0, True), windows),
+        (lambda w: ideal_window_interval(w, block_length, ALPHA, 0, False), windows),
+        (lambda w: bootstrap_interval(w, n_resamples=None, block_length=block_length), windows),
+        (lambda w: reference_interval(w[None], block_length, ALPHA, "basic"), windows),
+        (lambda b: ideal_quantiles(b[None], n_blocks, ALPHA), means),
+    ]
+    return [per_window(call, rows, repeats) for call, rows in calls]
 
 
 def main() -> None:
-    """Print the per-window times of each route."""
+    """Print the per-window times (microseconds) of each route."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer windows and repetitions")
     args = parser.parse_args()
     rows, repeats = (50, 2) if args.quick else (300, 3)
     rng = np.random.default_rng(0)
     print(machine())
-    print(f"{'route':<12} {'n':>4} {'l':>3} {'kernel us':>10} {'numpy us':>10} "
-          f"{'quantiles us':>13} {'speed-up':>9}")  # fmt: skip
+    columns = ["kernel", "high", "library", "0.2.0", "0.2.0 q"]
+    print(f"{'route':<12} {'n':>4} {'l':>3} " + " ".join(f"{c:>9}" for c in columns)
+          + f" {'0.2.0/kernel':>13}")  # fmt: skip
     for name, route, n, block_length, make in CASES:
         windows = make(rows, n, rng)
         taken = [ideal_window_interval_route(w, block_length, ALPHA, 0, True)[3] for w in windows]
         windows = windows[np.array(taken) == route]
-        kernel, numpy, quantiles = time_route(windows, block_length, repeats)
-        print(f"{name:<12} {n:>4} {block_length:>3} {kernel * 1e6:>10.1f} {numpy * 1e6:>10.1f} "
-              f"{quantiles * 1e6:>13.1f} {numpy / kernel:>8.0f}x")  # fmt: skip
+        times = time_route(windows, block_length, repeats)
+        print(f"{name:<12} {n:>4} {block_length:>3} "
+              + " ".join(f"{t * 1e6:>9.1f}" for t in times)
+              + f" {times[3] / times[0]:>12.0f}x")  # fmt: skip
 
 
 if __name__ == "__main__":

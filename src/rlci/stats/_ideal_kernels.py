@@ -580,7 +580,8 @@ def _complex_fft(re: FloatArray, im: FloatArray, tw_re: FloatArray, tw_im: Float
     """In-place forward DFT of (re + i im), length H a power of two, by radix-2 steps.
 
     ``tw_re``, ``tw_im`` are e^{-2 pi i k / (2 H)}, k < H (the H-point twiddles are every
-    other one).
+    other one). The first two steps (twiddles 1 and -i) have no multiplications; the later
+    ones go two at a time, with their twiddles copied into contiguous runs first.
     """
     size = re.size
     j = 0
@@ -593,22 +594,73 @@ def _complex_fft(re: FloatArray, im: FloatArray, tw_re: FloatArray, tw_im: Float
         if i < j:
             re[i], re[j] = re[j], re[i]
             im[i], im[j] = im[j], im[i]
-    length = 2
-    while length <= size:
+    if size >= 2:
+        for a in range(0, size, 2):
+            r0, i0, r1, i1 = re[a], im[a], re[a + 1], im[a + 1]
+            re[a], im[a], re[a + 1], im[a + 1] = r0 + r1, i0 + i1, r0 - r1, i0 - i1
+    if size >= 4:
+        for a in range(0, size, 4):
+            r0, i0, r2, i2 = re[a], im[a], re[a + 2], im[a + 2]
+            re[a], im[a], re[a + 2], im[a + 2] = r0 + r2, i0 + i2, r0 - r2, i0 - i2
+            # times -i: (r + i x) (-i) = x - i r
+            r1, i1, r3, i3 = re[a + 1], im[a + 1], im[a + 3], -re[a + 3]
+            re[a + 1], im[a + 1], re[a + 3], im[a + 3] = r1 + r3, i1 + i3, r1 - r3, i1 - i3
+    # then two steps at a time (spans m and 2m fused, twiddles W = w_{2m}^k, V = w_{4m}^k
+    # and w_{4m}^{k+m} = -i V): one pass over memory instead of two
+    w_re = np.empty(max(size // 2, 1))
+    w_im = np.empty(max(size // 2, 1))
+    v_re = np.empty(max(size // 2, 1))
+    v_im = np.empty(max(size // 2, 1))
+    length = 8
+    while 2 * length <= size:
+        m = length // 2
+        stride_w = 2 * (size // length)
+        stride_v = stride_w // 2
+        for k in range(m):
+            w_re[k], w_im[k] = tw_re[k * stride_w], tw_im[k * stride_w]
+            v_re[k], v_im[k] = tw_re[k * stride_v], tw_im[k * stride_v]
+        for start in range(0, size, 4 * m):
+            for k in range(m):
+                i0 = start + k
+                i1 = i0 + m
+                i2 = i1 + m
+                i3 = i2 + m
+                wr, wi = w_re[k], w_im[k]
+                t1r = wr * re[i1] - wi * im[i1]
+                t1i = wr * im[i1] + wi * re[i1]
+                t3r = wr * re[i3] - wi * im[i3]
+                t3i = wr * im[i3] + wi * re[i3]
+                y0r, y0i = re[i0] + t1r, im[i0] + t1i
+                y1r, y1i = re[i0] - t1r, im[i0] - t1i
+                y2r, y2i = re[i2] + t3r, im[i2] + t3i
+                y3r, y3i = re[i2] - t3r, im[i2] - t3i
+                vr, vi = v_re[k], v_im[k]
+                u2r = vr * y2r - vi * y2i
+                u2i = vr * y2i + vi * y2r
+                # -i V y3 = (u3i, -u3r) with u3 = V y3
+                u3r = vr * y3r - vi * y3i
+                u3i = vr * y3i + vi * y3r
+                re[i0], im[i0] = y0r + u2r, y0i + u2i
+                re[i2], im[i2] = y0r - u2r, y0i - u2i
+                re[i1], im[i1] = y1r + u3i, y1i - u3r
+                re[i3], im[i3] = y1r - u3i, y1i + u3r
+        length *= 4
+    if length <= size:  # one radix-2 step left
         half = length // 2
         stride = 2 * (size // length)
         for k in range(half):
-            wr = tw_re[k * stride]
-            wi = tw_im[k * stride]
-            for a in range(k, size, length):
+            w_re[k] = tw_re[k * stride]
+            w_im[k] = tw_im[k * stride]
+        for start in range(0, size, length):
+            for k in range(half):
+                a = start + k
                 b = a + half
-                tr = wr * re[b] - wi * im[b]
-                ti = wr * im[b] + wi * re[b]
+                tr = w_re[k] * re[b] - w_im[k] * im[b]
+                ti = w_re[k] * im[b] + w_im[k] * re[b]
                 re[b] = re[a] - tr
                 im[b] = im[a] - ti
                 re[a] += tr
                 im[a] += ti
-        length *= 2
 
 
 @_jit
@@ -640,16 +692,19 @@ def _convolution_power(mass: FloatArray, n_blocks: int, size: int) -> FloatArray
         o_re = 0.5 * (z_im[p] + z_im[q])
         o_im = -0.5 * (z_re[p] - z_re[q])
         w_re, w_im = (tw_re[k], tw_im[k]) if k < half else (-1.0, 0.0)
-        base = complex(e_re + w_re * o_re - w_im * o_im, e_im + w_re * o_im + w_im * o_re)
-        power = complex(1.0, 0.0)
+        b_re = e_re + w_re * o_re - w_im * o_im
+        b_im = e_im + w_re * o_im + w_im * o_re
+        p_re, p_im = 1.0, 0.0
         exponent = n_blocks
-        while exponent > 0:
+        while True:
             if exponent & 1:
-                power *= base
-            base *= base
+                p_re, p_im = p_re * b_re - p_im * b_im, p_re * b_im + p_im * b_re
             exponent >>= 1
-        y_re[k] = power.real
-        y_im[k] = power.imag
+            if exponent == 0:
+                break
+            b_re, b_im = b_re * b_re - b_im * b_im, 2.0 * b_re * b_im
+        y_re[k] = p_re
+        y_im[k] = p_im
     # back: E_k = (Y_k + Y_{k+H}) / 2, O_k = (Y_k - Y_{k+H}) / (2 W^k), Y_{k+H} = conj
     # Y_{H-k}; Z = E + i O, and z = conj(DFT(conj Z)) / H
     for k in range(half):
