@@ -1,9 +1,10 @@
-"""The ideal (B -> infinity) block bootstrap of one window, compiled (numba).
+"""The ideal (B -> infinity) block bootstrap, compiled (numba): the one implementation.
 
 :func:`ideal_window_interval` is :func:`rlci.stats.bootstrap_interval` with
-``n_resamples=None`` for one window: the same centring and power-of-two rescaling
-(:mod:`rlci.stats._core`), the same standardisation of the block means and the same three
-routes with the same rules and constants (:mod:`rlci.stats._saddlepoint`):
+``n_resamples=None`` for one window, for other kernels to call: the same centring and
+power-of-two rescaling (:mod:`rlci.stats._core`), the same standardisation of the block
+means and the same three routes, rules and constants (described in
+:mod:`rlci.stats._saddlepoint`, whose batch functions loop :func:`rows_quantiles`):
 
 - exact, when C(N + M - 1, M) <= EXACT_MAX_MULTISETS: the quantile of the multinomial
   distribution over multisets, with the midpoint on flats of F;
@@ -20,14 +21,19 @@ frontier pops the multisets in sorted order of their sums, each once, with its
 multinomial weight M! / prod c_j! updated by one ratio per step. The walk stops at the
 atom where the integer mass reaches p N^M (and peeks at the next atom for the flat
 rule), so it visits about p C multisets from the nearer tail (about 5% of them at
-p = 0.025) instead of all C.
+p = 0.025) instead of all C. Ties need no care: the quantile and the flat rule depend on
+the atoms only through F, not on the order of equal atoms.
 
-The grid convolution uses the same grid and interpolation; its M-fold convolution is done
-by a radix-2 FFT (numpy's uses a 2^a 3^b 5^c length): the same numbers up to round-off.
-Nothing here is bitwise numpy's where numpy sums by SIMD lanes (einsum), multiplies by
-BLAS (the exact route's atoms), takes exponentials by its own SIMD routine or transforms
-by pocketfft; the window mean (numpy's pairwise sum), block sums, standardisation steps
-and the normal quantile (CPython's AS241) are transcribed in numpy's and CPython's order.
+Against the numpy code of 0.2.0 (tests/stats/ideal_reference.py, the tests' oracle): the
+window mean (numpy's pairwise sum), centring, block means, the rescaling and the normal
+quantile (CPython's AS241) are transcribed in the same order and are bitwise the same.
+The rest agrees to round-off, not bitwise: sums of squares and moments here are plain
+loops where numpy's einsum sums by SIMD lanes with fused multiply-adds; the exact route's
+atoms are sums built along the walk where numpy multiplied by BLAS; exponentials come
+from libm where numpy has its own SIMD routine; and the convolution uses a radix-2 FFT
+of its own where numpy used pocketfft at a 2^a 3^b 5^c length. Measured over AR(1),
+lognormal, t2 and few-extreme-block windows of n = 10..100: at most 3e-15 of the
+interval's width on the exact route, 1e-14 on the saddlepoint, 1.2e-13 on the grid.
 """
 
 from __future__ import annotations

@@ -258,17 +258,17 @@ def bootstrap_interval(
     Biometrika 75, 417-431): with the cumulant generating function
     K(t) = M log((1/N) sum_j exp(t b_j / M)) of T*, P(T* <= K'(t)) ~ Phi(r*) with
     r* = w + log(u/w)/w, w = sign(t) sqrt(2 (t K'(t) - K(t))), u = t sqrt(K''(t)), solved
-    for each quantile by a Newton iteration on all windows at once. Short windows whose
-    C(N + M - 1, M) multisets of picks are few (n <= 11 under the paper's rule) are
-    enumerated exactly; windows with a few extreme block means (strong skewness, or no
-    saddlepoint root) get the M-fold convolution on a fine grid. The endpoints are then as
-    for B resamples (basic: 2 mean - T*; percentile: T*). Accuracy: a median error of
-    about 0.1% of the interval width at n = 15..100 against 200,000 resamples, where
-    B = 1000 misses the ideal quantiles by a median 1.2-1.5%; it is weakest for short
-    windows with lumpy distributions at M = 7 or so (n = 15 to 23 under the paper's rule:
-    up to a few per cent of the width in rare windows) and for lattice-like data with few
-    distinct block means (within about one lattice step of the ideal atom). Constant
-    windows keep zero width. See :mod:`rlci.stats._saddlepoint`.
+    for each quantile by a Newton iteration, window by window in compiled code. Short
+    windows whose C(N + M - 1, M) multisets of picks are few (n <= 11 under the paper's
+    rule) get the exact distribution; windows with a few extreme block means (strong
+    skewness, or no saddlepoint root) get the M-fold convolution on a fine grid. The
+    endpoints are then as for B resamples (basic: 2 mean - T*; percentile: T*). Accuracy:
+    a median error of about 0.1% of the interval width at n = 15..100 against 200,000
+    resamples, where B = 1000 misses the ideal quantiles by a median 1.2-1.5%; it is
+    weakest for short windows with lumpy distributions at M = 7 or so (n = 15 to 23 under
+    the paper's rule: up to a few per cent of the width in rare windows) and for
+    lattice-like data with few distinct block means (within about one lattice step of the
+    ideal atom). Constant windows keep zero width. See :mod:`rlci.stats._saddlepoint`.
 
     Examples
     --------
