@@ -967,9 +967,11 @@ def ideal_window_interval(
     Returns
     -------
     (low, high, center) : floats
-        ``bootstrap_interval(window[None], n_resamples=None, ...)``'s endpoints and mean to
-        round-off (see the module docstring): same route, same quantile definitions.
-    """
+        Bitwise ``bootstrap_interval(window, n_resamples=None, block_length=l, ...)``'s
+        endpoints and mean (the same kernels on the same numbers). Without ``need_low`` the
+        route is chosen on the one quantile computed, as the sparse estimator's upper
+        bounds do (where the other quantile's saddlepoint root is not found, the full
+        interval takes the grid convolution and this bound the saddlepoint)."""
     low, high, center, _ = ideal_window_interval_route(
         window, block_length, alpha, method, need_low
     )

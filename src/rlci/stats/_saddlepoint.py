@@ -42,7 +42,7 @@ window, or strong skewness) make T* a mixture of lumps, the extreme blocks picke
 width. Windows whose resample mean has a skewness above :data:`SKEW_LIMIT`, and any window
 whose root the Newton iteration does not find, take instead the M-fold convolution of the
 block means' distribution put on a fine grid (by FFT): exact up to the grid spacing, and
-several times slower than the saddlepoint.
+tens of times slower than the saddlepoint (50-250 us a window at n = 35-100, against 2-3).
 
 Quantile convention. As B -> infinity, Algorithm 1's type-8 quantile of B resample means
 converges to the quantile F^{-1}(p) = min{x : F(x) >= p} of the ideal distribution F,
