@@ -11,6 +11,9 @@ each called once per window, of:
 - ``library``: ``bootstrap_interval(window, n_resamples=None)`` (validation, then the kernels);
 - ``0.2.0``: the numpy implementation it replaced (tests/stats/ideal_reference.py) through
   the same interval code, and ``0.2.0 q``: its quantile function alone on the block means.
+
+Then batches: ``bootstrap_interval`` of K windows in one call (the kernels row by row)
+against 0.2.0's vectorised numpy on the same K windows (best of a few), per window.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ import math
 import sys
 import time
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -114,6 +118,38 @@ def main() -> None:
         print(f"{name:<12} {n:>4} {block_length:>3} "
               + " ".join(f"{t * 1e6:>9.1f}" for t in times)
               + f" {times[3] / times[0]:>12.0f}x")  # fmt: skip
+    batches(500 if args.quick else 2000, repeats)
+
+
+def per_call(call: Callable[[np.ndarray], object], windows: np.ndarray, repeats: int) -> float:
+    """Best time per window (seconds) of one call on all ``windows``."""
+    best = math.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        call(windows)
+        best = min(best, time.perf_counter() - start)
+    return best / windows.shape[0]
+
+
+def batches(rows: int, repeats: int) -> None:
+    """Print the per-window times of one call on ``rows`` windows, library against 0.2.0."""
+    rng = np.random.default_rng(1)
+    print(f"\n{'batch':<12} {'n':>4} {'l':>3} {'K':>6} {'library':>9} {'0.2.0':>9}")
+    for name, _, n, block_length, make in CASES:
+        windows = make(rows, n, rng)
+        library = per_call(
+            partial(bootstrap_interval, n_resamples=None, block_length=block_length),
+            windows,
+            repeats,
+        )
+        numpy = per_call(
+            partial(reference_interval, block_length=block_length, alpha=ALPHA, method="basic"),
+            windows,
+            repeats,
+        )
+        times = [library, numpy]
+        print(f"{name:<12} {n:>4} {block_length:>3} {rows:>6} "
+              + " ".join(f"{t * 1e6:>9.1f}" for t in times))  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -103,14 +103,23 @@ def _pairwise_leaf(values: FloatArray, start: int, count: int) -> float:
         for i in range(start, start + count):
             total += values[i]
         return total
-    r = values[start : start + 8].copy()
+    at = start
+    r0, r1, r2, r3 = values[at], values[at + 1], values[at + 2], values[at + 3]
+    r4, r5, r6, r7 = values[at + 4], values[at + 5], values[at + 6], values[at + 7]
     i = 8
     stop = count - count % 8
     while i < stop:
-        for j in range(8):
-            r[j] += values[start + i + j]
+        at = start + i
+        r0 += values[at]
+        r1 += values[at + 1]
+        r2 += values[at + 2]
+        r3 += values[at + 3]
+        r4 += values[at + 4]
+        r5 += values[at + 5]
+        r6 += values[at + 6]
+        r7 += values[at + 7]
         i += 8
-    total = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    total = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
     while i < count:
         total += values[start + i]
         i += 1
@@ -262,9 +271,12 @@ def _normal_quantile(p: float) -> float:
 
 @_jit
 def _block_means(centred: FloatArray, block_length: int) -> FloatArray:
-    """Means of the N = n - l + 1 overlapping blocks, from sequential cumulative sums."""
+    """Means of the N = n - l + 1 overlapping blocks, from sequential cumulative sums (as
+    np.cumsum); ``centred`` is overwritten by its cumulative sums."""
     n = centred.size
-    cums = np.cumsum(centred)
+    cums = centred
+    for i in range(1, n):
+        cums[i] += cums[i - 1]
     means = np.empty(n - block_length + 1)
     means[0] = cums[block_length - 1] / block_length
     for j in range(1, n - block_length + 1):
@@ -910,8 +922,11 @@ def ideal_window_interval_route(
     outer = _power_of_two(peak) if peak >= HUGE_MAGNITUDE else 1.0
     values = window / outer if outer != 1.0 else window
     mean = _pairwise_sum(values, 0, n) / n
-    centred = values - mean
-    inner_peak = np.max(np.abs(centred))
+    centred = np.empty(n)
+    inner_peak = 0.0
+    for i in range(n):
+        centred[i] = values[i] - mean
+        inner_peak = max(inner_peak, abs(centred[i]))
     rescaled = _needs_rescale(inner_peak)
     inner = _power_of_two(inner_peak) if rescaled else 1.0
     if rescaled:
