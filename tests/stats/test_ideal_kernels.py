@@ -1,4 +1,4 @@
-"""The compiled ideal bootstrap of one window against the numpy implementation."""
+"""The compiled ideal bootstrap against 0.2.0's numpy implementation (ideal_reference)."""
 
 from __future__ import annotations
 
@@ -126,7 +126,7 @@ def assert_close(got: float, expected: float, width: float) -> None:
 
 
 @pytest.mark.parametrize("n", LENGTHS)
-def test_kernel_is_bootstrap_interval_on_every_kind_of_window(n):
+def test_kernel_is_the_numpy_ideal_interval_on_every_kind_of_window(n):
     rng = np.random.default_rng(1000 + n)
     windows = np.stack([make(n, rng) for make in KINDS.values() for _ in range(4)])
     seen = set()
