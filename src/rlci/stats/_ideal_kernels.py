@@ -32,8 +32,9 @@ loops where numpy's einsum sums by SIMD lanes with fused multiply-adds; the exac
 atoms are sums built along the walk where numpy multiplied by BLAS; exponentials come
 from libm where numpy has its own SIMD routine; and the convolution uses a radix-2 FFT
 of its own where numpy used pocketfft at a 2^a 3^b 5^c length. Measured over AR(1),
-lognormal, t2 and few-extreme-block windows of n = 10..100: at most 3e-15 of the
-interval's width on the exact route, 1e-14 on the saddlepoint, 1.2e-13 on the grid.
+lognormal, t2 and few-extreme-block windows of n = 10..100 (some 40,000 intervals): at
+most 3e-14 of the interval's width on the exact route, 1e-14 on the saddlepoint and
+1.2e-13 on the grid.
 """
 
 from __future__ import annotations
