@@ -40,7 +40,9 @@ def test_compiled_falls_back_to_memory_when_no_cache_can_be_written(
 def test_a_changed_kernel_source_drops_the_cached_kernels(tmp_path: Path) -> None:
     package = tmp_path / "pkg"
     (package / "__pycache__").mkdir(parents=True)
-    (package / "kernels.py").write_text("@compiled\ndef f(x):\n    return x\n")
+    (package / "kernels.py").write_text(
+        "from rlci._jit import compiled\n@compiled\ndef f(x):\n    return x\n"
+    )
     (package / "plain.py").write_text("x = 1\n")
     cached = [package / "__pycache__" / name for name in ("kernels.f-2.py311.nbi", "k.nbc")]
     for path in cached:
@@ -53,7 +55,9 @@ def test_a_changed_kernel_source_drops_the_cached_kernels(tmp_path: Path) -> Non
     (package / "plain.py").write_text("x = 2\n")  # no kernel in it: keep
     assert not _jit.drop_stale_cache(package)
     assert all(p.exists() for p in cached)
-    (package / "kernels.py").write_text("@compiled\ndef f(x):\n    return x + 1\n")
+    (package / "kernels.py").write_text(
+        "from rlci._jit import compiled\n@compiled\ndef f(x):\n    return x + 1\n"
+    )
     assert _jit.drop_stale_cache(package)
     assert not any(p.exists() for p in cached)
 

@@ -20,7 +20,7 @@ import os
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, TypeVar, overload
 
 import numba
 
@@ -33,11 +33,11 @@ _DIGEST = "kernels.sha256"
 
 
 def _kernel_digest(package: Path) -> str:
-    """A digest of the source of every module of ``package`` that defines a kernel."""
+    """A digest of the source of every module of ``package`` that compiles kernels."""
     digest = hashlib.sha256()
     for path in sorted(package.rglob("*.py")):
         source = path.read_bytes()
-        if b"@compiled" in source:
+        if b"import compiled" in source:
             digest.update(path.relative_to(package).as_posix().encode() + b"\0" + source)
     return digest.hexdigest()
 
@@ -66,13 +66,24 @@ def drop_stale_cache(package: Path = _PACKAGE) -> bool:
     return True
 
 
-def compiled(function: F) -> F:
-    """``numba.njit(cache=True)(function)``, or without the cache where none can be written."""
+@overload
+def compiled(function: F, /) -> F: ...
+
+
+@overload
+def compiled(function: None = None, /, **options: Any) -> Callable[[F], F]: ...
+
+
+def compiled(function: F | None = None, /, **options: Any) -> F | Callable[[F], F]:
+    """``numba.njit(cache=True, **options)(function)``, or without the cache where none can be
+    written; with options only, the decorator (``@compiled(error_model="numpy")``)."""
+    if function is None:
+        return lambda f: compiled(f, **options)
     try:
-        kernel = numba.njit(cache=True)(function)
+        kernel = numba.njit(cache=True, **options)(function)
     except RuntimeError:  # "cannot cache function ...: no locator available"
-        kernel = numba.njit(function)
-    return kernel  # type: ignore[return-value]
+        kernel = numba.njit(**options)(function)
+    return kernel  # type: ignore[no-any-return]
 
 
 drop_stale_cache()

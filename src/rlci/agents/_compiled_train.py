@@ -131,7 +131,8 @@ def train_compiled(
     position = np.array([uniforms.position], dtype=np.int64)
     coder = agent.features.kernel_args()
     settings = values.kernel_settings(agent.gamma)
-    lam = float(agent.lam)  # compiled_env refused a ConfidenceLambda
+    assert not isinstance(agent.lam, ConfidenceLambda)  # can_compile refused it
+    lam = float(agent.lam)
     report = on_episode is not None
     while True:
         traces = values.traces

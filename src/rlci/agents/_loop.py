@@ -20,7 +20,7 @@ from rlci._typing import FloatArray, IntArray
 from rlci.agents._kernels import OK, choose, learn_rows, q_rows
 from rlci.agents._traces import clear_rows, make_room
 from rlci.envs._kernels import vector_step
-from rlci.features.tile_coding import encode_rows
+from rlci.features.tile_coding import TileKernelArgs, encode_rows
 
 DONE = 0
 """Every run has finished its episodes."""
@@ -62,7 +62,7 @@ def _close(
 @compiled
 def run_steps(
     env: tuple,  # type: ignore[type-arg]
-    coder: tuple,  # type: ignore[type-arg]
+    coder: TileKernelArgs,
     agent: tuple,  # type: ignore[type-arg]
     book: tuple,  # type: ignore[type-arg]
     record: tuple,  # type: ignore[type-arg]

@@ -35,7 +35,7 @@ def _tiny_trainings() -> list[Callable[[], object]]:
         env = gym.make_vec(
             env_id, num_envs=2, vectorization_mode="vector_entry_point", max_episode_steps=12
         )
-        agent = SarsaLambda.for_env(env, policy=policy, lam=lam, seed=0)  # type: ignore[arg-type]
+        agent = SarsaLambda.for_env(env, policy=policy, lam=lam, seed=0)
         return train(agent, env, 1)
 
     return [

@@ -51,6 +51,7 @@ from rlci.agents._results import (
     observations_iv,
 )
 from rlci.agents.sarsa import SarsaLambda
+from rlci.envs._core import TaskVectorEnv
 
 __all__ = ["EpisodeSummary", "EpisodeTrajectory", "TrainResult", "train"]
 
@@ -320,6 +321,7 @@ def train(
     book = Bookkeeping(agent.n_runs, args.n_episodes)
     q_track = None
     if can_compile(agent, vec, args.track_obs is not None):
+        assert isinstance(vec, TaskVectorEnv)
         done = train_compiled(agent, vec, book, args.record_episodes, on_episode)
     else:
         done, q_track = _train_python(agent, args, book, on_episode)

@@ -41,9 +41,9 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
+from rlci._jit import compiled
 from rlci._typing import FloatArray
 from rlci.stats._core import FLOAT_MAX, HUGE_MAGNITUDE, SAFE_MAGNITUDE
 
@@ -89,8 +89,8 @@ METHOD_PERCENTILE = 1
 
 _PW_BLOCKSIZE = 128  # numpy's pairwise-summation block
 
-_jit = numba.njit(cache=True, error_model="numpy")  # IEEE division (inf, NaN), as numpy
-_inline = numba.njit(cache=True, error_model="numpy", inline="always")  # no call, no refcounts
+_jit = compiled(error_model="numpy")  # IEEE division (inf, NaN), as numpy
+_inline = compiled(error_model="numpy", inline="always")  # no call, no refcounts
 
 
 # --------------------------------------------------------------------------- arithmetic
