@@ -23,10 +23,13 @@ from pathlib import Path
 from typing import Any, TypeVar, overload
 
 import numba
+import numpy as np
+
+from rlci._typing import FloatArray
 
 F = TypeVar("F", bound=Callable[..., Any])
 
-__all__ = ["compiled", "drop_stale_cache"]
+__all__ = ["compiled", "drop_stale_cache", "pairwise_sum"]
 
 _PACKAGE = Path(__file__).resolve().parent
 _DIGEST = "kernels.sha256"
@@ -37,7 +40,7 @@ def _kernel_digest(package: Path) -> str:
     digest = hashlib.sha256()
     for path in sorted(package.rglob("*.py")):
         source = path.read_bytes()
-        if b"import compiled" in source:
+        if b"import compiled" in source or path.name == "_jit.py":
             digest.update(path.relative_to(package).as_posix().encode() + b"\0" + source)
     return digest.hexdigest()
 
@@ -86,4 +89,78 @@ def compiled(function: F | None = None, /, **options: Any) -> F | Callable[[F], 
     return kernel  # type: ignore[no-any-return]
 
 
-drop_stale_cache()
+drop_stale_cache()  # before any kernel of rlci is loaded from the cache
+
+_PAIRWISE_BLOCK = 128
+"""numpy's pairwise-summation block."""
+
+
+@compiled
+def _pairwise_leaf(values: FloatArray, start: int, count: int) -> float:
+    """numpy's pairwise sum of at most 128 values: 8 running sums, then the rest in turn."""
+    if count < 8:
+        total = 0.0
+        for i in range(start, start + count):
+            total += values[i]
+        return total
+    at = start
+    r0, r1, r2, r3 = values[at], values[at + 1], values[at + 2], values[at + 3]
+    r4, r5, r6, r7 = values[at + 4], values[at + 5], values[at + 6], values[at + 7]
+    i = 8
+    stop = count - count % 8
+    while i < stop:
+        at = start + i
+        r0 += values[at]
+        r1 += values[at + 1]
+        r2 += values[at + 2]
+        r3 += values[at + 3]
+        r4 += values[at + 4]
+        r5 += values[at + 5]
+        r6 += values[at + 6]
+        r7 += values[at + 7]
+        i += 8
+    total = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < count:
+        total += values[start + i]
+        i += 1
+    return float(total)
+
+
+@compiled
+def pairwise_sum(values: FloatArray, start: int, count: int) -> float:
+    """sum(values[start:start + count]) in numpy's pairwise order (bitwise np.sum).
+
+    numpy halves a range of more than 128 values (the first half a multiple of 8) and adds
+    the halves' sums; the halving is walked here with an explicit stack (a recursive
+    function would not survive numba's cache).
+    """
+    if count <= _PAIRWISE_BLOCK:
+        return _pairwise_leaf(values, start, count)
+    starts = np.empty(64, dtype=np.int64)
+    counts = np.empty(64, dtype=np.int64)
+    stages = np.zeros(64, dtype=np.int64)
+    sums = np.empty(64)
+    top = 0
+    n_sums = 0
+    starts[0], counts[0] = start, count
+    while top >= 0:
+        s, c = starts[top], counts[top]
+        half = c // 2
+        half -= half % 8
+        if c <= _PAIRWISE_BLOCK:
+            sums[n_sums] = _pairwise_leaf(values, s, c)
+            n_sums += 1
+            top -= 1
+        elif stages[top] == 0:
+            stages[top] = 1
+            top += 1
+            starts[top], counts[top], stages[top] = s, half, 0
+        elif stages[top] == 1:
+            stages[top] = 2
+            top += 1
+            starts[top], counts[top], stages[top] = s + half, c - half, 0
+        else:
+            n_sums -= 1
+            sums[n_sums - 1] = sums[n_sums - 1] + sums[n_sums]
+            top -= 1
+    return float(sums[0])

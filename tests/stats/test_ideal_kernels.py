@@ -21,6 +21,7 @@ from ideal_reference import _convolution_quantiles as numpy_convolution
 from ideal_reference import _saddlepoint_quantile as numpy_saddlepoint
 from ideal_reference import ideal_resample_mean_quantiles as numpy_quantiles
 
+from rlci._jit import pairwise_sum
 from rlci.stats import SparseWeightEstimator, bootstrap_interval, paper_block_length
 from rlci.stats._core import Blocks, needs_rescale, power_of_two_scale
 from rlci.stats._ideal_kernels import (
@@ -33,7 +34,6 @@ from rlci.stats._ideal_kernels import (
     _convolution_quantiles,
     _exact_quantile,
     _normal_quantile,
-    _pairwise_sum,
     _saddlepoint_quantile,
     ideal_window_interval,
     ideal_window_interval_route,
@@ -440,7 +440,7 @@ def test_pairwise_sum_and_normal_quantile_are_bitwise_numpy_s_and_cpython_s():
     rng = np.random.default_rng(17)
     for count in (1, 7, 8, 9, 100, 128, 129, 300, 1000, 4097):
         values = rng.standard_normal(count) * 10.0 ** rng.uniform(-5, 5, count)
-        assert _pairwise_sum(values, 0, count) == values.sum()
+        assert pairwise_sum(values, 0, count) == values.sum()
     for p in np.concatenate([rng.uniform(1e-9, 1 - 1e-9, 500), [0.025, 0.975, 0.05, 1e-300]]):
         assert _normal_quantile(float(p)) == NormalDist().inv_cdf(float(p))
 

@@ -12,19 +12,19 @@ does not depend on the batch.
 
 The arithmetic is that of the rules of :mod:`rlci.agents.rules`, in the same order, so the
 results are those of the numpy transcription bit for bit; sums over the T tiles follow
-numpy's pairwise order (:func:`pairwise_sum`).
+numpy's pairwise order (:func:`rlci._jit.pairwise_sum`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from rlci._jit import compiled
+from rlci._jit import compiled, pairwise_sum
 from rlci._typing import BoolArray, FloatArray, IntArray
 from rlci.agents._traces import decay, make_room, visit
 from rlci.agents.policies import select_action
 
-__all__ = ["choose", "learn_rows", "pairwise_sum", "q_row", "q_rows"]
+__all__ = ["choose", "learn_rows", "q_row", "q_rows"]
 
 OK = 0
 """Status of :func:`learn_rows`: the step was taken."""
@@ -33,40 +33,9 @@ GROW_TRACES = 1
 
 
 @compiled
-def pairwise_sum(values: FloatArray) -> float:
-    """sum(values) in numpy's order (its pairwise summation of float64, blocks of 8).
-
-    numpy adds fewer than 8 values in turn, up to 128 in 8 interleaved partial sums combined
-    as ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7)) plus the rest in turn, and more by
-    halves (multiples of 8); following it keeps Q bit for bit equal to ``sum(axis=-1)``.
-    """
-    n = values.shape[0]
-    if n < 8:
-        total = 0.0
-        for i in range(n):
-            total += values[i]
-        return total
-    if n > 128:
-        half = n // 2
-        half -= half % 8
-        return pairwise_sum(values[:half]) + pairwise_sum(values[half:])
-    r = values[:8].copy()
-    i = 8
-    while i < n - n % 8:
-        for j in range(8):
-            r[j] += values[i + j]
-        i += 8
-    total = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
-    while i < n:
-        total += values[i]
-        i += 1
-    return float(total)
-
-
-@compiled
 def _tile_sum(w: FloatArray, offset: int, tiles: IntArray) -> float:
-    """sum(w[offset + tiles]) in numpy's pairwise order (:func:`pairwise_sum`), unrolled over
-    the 8 partial sums so that a step gathers nothing into a temporary array."""
+    """sum(w[offset + tiles]) in numpy's pairwise order (:func:`rlci._jit.pairwise_sum`),
+    unrolled over the 8 partial sums so that a step gathers nothing into a temporary array."""
     n = tiles.shape[0]
     if n < 8:
         total = 0.0
@@ -77,7 +46,7 @@ def _tile_sum(w: FloatArray, offset: int, tiles: IntArray) -> float:
         gathered = np.empty(n)
         for t in range(n):
             gathered[t] = w[offset + tiles[t]]
-        return pairwise_sum(gathered)
+        return pairwise_sum(gathered, 0, n)
     r0, r1, r2, r3 = (
         w[offset + tiles[0]],
         w[offset + tiles[1]],

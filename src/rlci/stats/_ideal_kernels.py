@@ -43,7 +43,7 @@ import math
 
 import numpy as np
 
-from rlci._jit import compiled
+from rlci._jit import compiled, pairwise_sum
 from rlci._typing import FloatArray
 from rlci.stats._core import FLOAT_MAX, HUGE_MAGNITUDE, SAFE_MAGNITUDE
 
@@ -87,84 +87,12 @@ METHOD_BASIC = 0
 METHOD_PERCENTILE = 1
 """``method`` code of the percentile interval: (T*_{alpha/2}, T*_{1-alpha/2})."""
 
-_PW_BLOCKSIZE = 128  # numpy's pairwise-summation block
 
 _jit = compiled(error_model="numpy")  # IEEE division (inf, NaN), as numpy
 _inline = compiled(error_model="numpy", inline="always")  # no call, no refcounts
 
 
 # --------------------------------------------------------------------------- arithmetic
-
-
-@_jit
-def _pairwise_leaf(values: FloatArray, start: int, count: int) -> float:
-    """numpy's pairwise sum of at most 128 values: 8 running sums, then the rest in turn."""
-    if count < 8:
-        total = 0.0
-        for i in range(start, start + count):
-            total += values[i]
-        return total
-    at = start
-    r0, r1, r2, r3 = values[at], values[at + 1], values[at + 2], values[at + 3]
-    r4, r5, r6, r7 = values[at + 4], values[at + 5], values[at + 6], values[at + 7]
-    i = 8
-    stop = count - count % 8
-    while i < stop:
-        at = start + i
-        r0 += values[at]
-        r1 += values[at + 1]
-        r2 += values[at + 2]
-        r3 += values[at + 3]
-        r4 += values[at + 4]
-        r5 += values[at + 5]
-        r6 += values[at + 6]
-        r7 += values[at + 7]
-        i += 8
-    total = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-    while i < count:
-        total += values[start + i]
-        i += 1
-    return float(total)
-
-
-@_jit
-def _pairwise_sum(values: FloatArray, start: int, count: int) -> float:
-    """sum(values[start:start + count]) in numpy's pairwise order (bitwise np.sum).
-
-    numpy halves a range of more than 128 values (the first half a multiple of 8) and adds
-    the halves' sums; the halving is walked here with an explicit stack (a recursive
-    function would not survive numba's cache).
-    """
-    if count <= _PW_BLOCKSIZE:
-        return _pairwise_leaf(values, start, count)
-    starts = np.empty(64, dtype=np.int64)
-    counts = np.empty(64, dtype=np.int64)
-    stages = np.zeros(64, dtype=np.int64)
-    sums = np.empty(64)
-    top = 0
-    n_sums = 0
-    starts[0], counts[0] = start, count
-    while top >= 0:
-        s, c = starts[top], counts[top]
-        half = c // 2
-        half -= half % 8
-        if c <= _PW_BLOCKSIZE:
-            sums[n_sums] = _pairwise_leaf(values, s, c)
-            n_sums += 1
-            top -= 1
-        elif stages[top] == 0:
-            stages[top] = 1
-            top += 1
-            starts[top], counts[top], stages[top] = s, half, 0
-        elif stages[top] == 1:
-            stages[top] = 2
-            top += 1
-            starts[top], counts[top], stages[top] = s + half, c - half, 0
-        else:
-            n_sums -= 1
-            sums[n_sums - 1] = sums[n_sums - 1] + sums[n_sums]
-            top -= 1
-    return float(sums[0])
 
 
 @_jit
@@ -289,7 +217,7 @@ def _block_means(centred: FloatArray, block_length: int) -> FloatArray:
 def _standardise(means: FloatArray) -> tuple[float, float, FloatArray]:
     """centre, scale and (b - centre) / scale (zeros when scale is 0), as _standardise."""
     count = means.size
-    centre = _pairwise_sum(means, 0, count) / count
+    centre = pairwise_sum(means, 0, count) / count
     deviations = means - centre
     squares = 0.0
     for j in range(count):
@@ -922,7 +850,7 @@ def ideal_window_interval_route(
     # difference overflows; the endpoints are multiplied back (clamped to the float range)
     outer = _power_of_two(peak) if peak >= HUGE_MAGNITUDE else 1.0
     values = window / outer if outer != 1.0 else window
-    mean = _pairwise_sum(values, 0, n) / n
+    mean = pairwise_sum(values, 0, n) / n
     centred = np.empty(n)
     inner_peak = 0.0
     for i in range(n):
