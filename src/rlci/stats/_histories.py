@@ -6,9 +6,10 @@ from typing import Any
 
 import numpy as np
 
-from rlci._typing import FloatArray, IntArray
+from rlci._typing import BoolArray, FloatArray, IntArray
+from rlci.stats import _sparse_kernels as kernels
 
-_NEVER = np.iinfo(np.int32).max
+_NEVER = kernels.NEVER
 """``since`` of a weight never bootstrapped."""
 
 
@@ -41,7 +42,6 @@ class Histories:
         self.history = np.zeros((capacity, window))
         self.filled = np.zeros(capacity, dtype=np.int64)
         self.since = np.full(current.shape, _NEVER, dtype=np.int32)
-        self._mark = np.zeros(current.size, dtype=np.intp)  # record's scratch
         self._n_slots = 0
 
     def state(self) -> dict[str, Any]:
@@ -77,91 +77,48 @@ class Histories:
 
     def filled_of(self, runs: IntArray, weights: IntArray) -> tuple[IntArray, IntArray]:
         """The pool rows (-1: none) and the values received of the given (run, weight)s."""
-        slots = self.slot[runs, weights]
-        filled = np.where(slots >= 0, self.filled[np.maximum(slots, 0)], 0)
+        keys = runs * self.slot.shape[1] + weights
+        slots: IntArray
+        filled: IntArray
+        slots, filled = kernels.filled_of(self.slot.reshape(-1), self.filled, keys)
         return slots, filled
 
     def windows(self, slots: IntArray, filled: IntArray, length: int) -> FloatArray:
         """The last ``length`` values of each history (K, length), oldest first."""
-        time = np.arange(length)
-        # chronological: the oldest kept value sits at (filled - length) mod w
-        columns = (filled[:, None] - length + time[None, :]) % self.window
-        windows: FloatArray = self.history[slots[:, None], columns]
+        windows: FloatArray = kernels.windows_of(self.history, slots, filled, length)
         return windows
 
-    def forget(self, runs: IntArray) -> None:
+    def forget(self, runs: IntArray, fresh: BoolArray) -> None:
         """Empty every history of the ``runs`` (their rows stay theirs; values are kept).
 
         The rows are zeroed as well as their counts: a partly refilled ring must hold 0 in
-        its unused tail, as a new one does.
+        its unused tail, as a new one does. Their weights are marked stale in ``fresh``
+        (R, n_weights).
         """
-        slots = self.slot[runs]
-        used = slots[slots >= 0]
-        self.history[used] = 0.0
-        self.filled[used] = 0
-        self.since[runs] = _NEVER
+        kernels.forget_runs(self.slot, self.history, self.filled, self.since, fresh, runs)
 
-    def record(self, keys: IntArray, vals: FloatArray) -> IntArray:
-        """Append the values that differ from the current ones; return their keys.
+    def record(self, keys: IntArray, vals: FloatArray, fresh: BoolArray) -> int:
+        """Append the values that differ from the current ones; return how many did.
 
-        A key listed more than once is appended in the given order.
+        A key listed more than once is appended in the given order, each entry compared
+        with the value before the call. Each changed key is marked stale in ``fresh``
+        (R * n_weights, flat).
         """
-        changed = vals != self.current.ravel()[keys]
-        if not changed.all():
-            keys, vals = keys[changed], vals[changed]
-        if keys.size == 0:
-            return keys
-        # Duplicate keys (rare: hashed tiles) are appended in rounds, in the given order.
-        # Detected without sorting: after mark[keys] = position, an entry whose mark is
-        # not its own position shares its key with a later entry.
-        positions = np.arange(keys.size)
-        self._mark[keys] = positions
-        if (self._mark[keys] == positions).all():
-            self._append(keys, vals)
-            return keys
-        rank = _occurrence_rank(keys)
-        for k in range(int(rank.max()) + 1):
-            at = rank == k
-            self._append(keys[at], vals[at])
-        return keys
+        while True:
+            changed, rows = kernels.record_values(
+                self.current.reshape(-1), self.slot.reshape(-1), self.since.reshape(-1),
+                fresh, self.history, self.filled, self._n_slots, keys, vals,
+            )  # fmt: skip
+            if changed >= 0:
+                self._n_slots = rows
+                return int(changed)
+            self._grow(rows)  # too few free rows: nothing was changed
 
-    def _append(self, keys: IntArray, vals: FloatArray) -> None:
-        """Append one value to each (distinct) key's history."""
-        slot_f = self.slot.ravel()
-        slots = slot_f[keys]
-        new = slots < 0
-        if new.any():
-            slots[new] = self._allocate(int(new.sum()))
-            slot_f[keys[new]] = slots[new]
-        filled = self.filled[slots]
-        self.history[slots, filled % self.window] = vals
-        self.filled[slots] = filled + 1
-        self.current.ravel()[keys] = vals
-        since_f = self.since.ravel()
-        since = since_f[keys]
-        since_f[keys] = np.where(since < _NEVER, since + 1, since)
-
-    def _allocate(self, count: int) -> IntArray:
-        """``count`` new history rows, growing the pool by doubling."""
-        needed = self._n_slots + count
-        if needed > self.history.shape[0]:
-            capacity = max(needed, 2 * self.history.shape[0])
-            grown = np.zeros((capacity, self.window))
-            grown[: self._n_slots] = self.history[: self._n_slots]
-            filled = np.zeros(capacity, dtype=np.int64)
-            filled[: self._n_slots] = self.filled[: self._n_slots]
-            self.history, self.filled = grown, filled
-        slots = np.arange(self._n_slots, needed, dtype=np.int64)
-        self._n_slots = needed
-        return slots
-
-
-def _occurrence_rank(keys: IntArray) -> IntArray:
-    """For each entry, how many earlier entries have the same key (0 for the first)."""
-    order = np.argsort(keys, kind="stable")
-    sorted_keys = keys[order]
-    starts = np.diff(sorted_keys, prepend=sorted_keys[:1] - 1) != 0
-    group_start = np.maximum.accumulate(np.where(starts, np.arange(keys.size), 0))
-    rank = np.empty_like(order)
-    rank[order] = np.arange(keys.size) - group_start
-    return rank
+    def _grow(self, needed: int) -> None:
+        """Room for ``needed`` history rows, growing the pool by doubling."""
+        capacity = max(needed, 2 * self.history.shape[0])
+        grown = np.zeros((capacity, self.window))
+        grown[: self._n_slots] = self.history[: self._n_slots]
+        filled = np.zeros(capacity, dtype=np.int64)
+        filled[: self._n_slots] = self.filled[: self._n_slots]
+        self.history, self.filled = grown, filled

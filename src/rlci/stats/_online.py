@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from typing import Any, Literal, TypeAlias
 
 import numpy as np
+import numpy.typing as npt
 
 from rlci._rng import as_seed_sequence
 from rlci._typing import FloatArray, IntArray, RNGLike
@@ -35,6 +36,7 @@ from rlci.stats._resample import (
     transposed_counts,
 )
 from rlci.stats._saddlepoint import IdealBootstrap
+from rlci.stats._sparse_kernels import picks_from_counts
 
 EstimatorMethod: TypeAlias = Literal["basic", "percentile", "studentized", "normal"]
 Unvisited: TypeAlias = "float | Literal['inf', 'value']"
@@ -161,6 +163,8 @@ class PlanCache:
         self._dtype = dtype  # of the stacked count matrices (small integers: exact in float32)
         self._plans: dict[tuple[int, int], tuple[ResamplingPlan, int]] = {}
         self._stacked: dict[tuple[int, int], tuple[FloatArray, IntArray]] = {}
+        # (n, l) -> (R, M, B) picks of the stacked plans, derived from their counts
+        self._picks: dict[tuple[int, int], npt.NDArray[np.int32]] = {}
 
     @property
     def _resamples(self) -> int:
@@ -224,6 +228,35 @@ class PlanCache:
             )
             for c in state["stacked"]
         }
+        self._sync_picks()
+
+    def keep_picks(self, keys: Sequence[tuple[int, int]]) -> tuple[npt.NDArray[np.int32], IntArray]:
+        """Keep the picks of the stacked plans of these (n, l) in one flat int32 buffer.
+
+        Returns the buffer and the offset of each key's (R, M, B) block in it. The picks
+        of a plan are derived from its count matrix (ascending block per resample,
+        :func:`rlci.stats._sparse_kernels.picks_from_counts`) whenever it is drawn or
+        restored, so they never enter :meth:`state`.
+        """
+        s = self._settings
+        sizes = [s.n_runs * (n // length) * self._resamples for n, length in keys]
+        offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+        flat = np.zeros(sum(sizes), dtype=np.int32)
+        self._picks = {
+            (n, length): flat[at : at + size].reshape(s.n_runs, n // length, self._resamples)
+            for (n, length), at, size in zip(keys, offsets.tolist(), sizes, strict=True)
+        }
+        self._sync_picks()
+        return flat, offsets
+
+    def _sync_picks(self) -> None:
+        """The kept picks of every stacked plan from its counts (after a restore)."""
+        for key, picks in self._picks.items():
+            picks[...] = 0
+            if key in self._stacked:
+                counts = self._stacked[key][0]
+                for run in range(counts.shape[0]):
+                    picks_from_counts(counts[run], picks[run])
 
     def stacked(
         self, runs: IntArray, n: int, block_length: int, call: int | IntArray
@@ -246,6 +279,8 @@ class PlanCache:
             # ascending run order; each draw uses only that run's own stream
             plan = draw_plan_unchecked(n, block_length, self._resamples, self._generators[run])
             transposed_counts(plan, out=counts[run])
+            if key in self._picks:
+                picks_from_counts(counts[run], self._picks[key][run])
             drawn[run] = at
         return counts
 
@@ -303,13 +338,7 @@ def windows_intervals(
     # A plan used once is cheaper gathered than turned into a count matrix for few rows.
     few_rows = settings.plan_refresh == 1 and rows.shape[0] <= GATHER_MAX_ROWS * settings.n_runs
     if cached and settings.block_length != "auto" and not few_rows:
-        length = paper_block_length(n) if settings.block_length is None else settings.block_length
-        counts = plans.stacked(np.unique(runs), n, int(length), call)
-        rule = quantile_rule(plans._resamples, settings.alpha)
-        distribution = MonteCarlo(stacked_resampler(counts, runs), rule)
-        return interval_rows(
-            rows, int(length), n // int(length), distribution, settings.method, chunk_rows=None
-        )
+        return stacked_windows_intervals(rows, runs, settings, plans, call)
     low, high, center = (np.empty(rows.shape[0]) for _ in range(3))
     edges = np.flatnonzero(np.diff(runs)) + 1
     for part in np.split(np.arange(runs.size), edges):
@@ -319,6 +348,25 @@ def windows_intervals(
             rows[part], run, settings, plans, run_call
         )
     return low, high, center
+
+
+def stacked_windows_intervals(
+    rows: FloatArray,
+    runs: IntArray,
+    settings: Settings,
+    plans: PlanCache,
+    call: int | IntArray,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """:func:`windows_intervals` of windows of a cached length with the runs' stacked plans
+    (a fixed block-length rule), in one batched matmul; ``runs`` sorted."""
+    n = rows.shape[-1]
+    length = paper_block_length(n) if settings.block_length is None else settings.block_length
+    counts = plans.stacked(np.unique(runs), n, int(length), call)
+    rule = quantile_rule(plans._resamples, settings.alpha)
+    distribution = MonteCarlo(stacked_resampler(counts, runs), rule)
+    return interval_rows(
+        rows, int(length), n // int(length), distribution, settings.method, chunk_rows=None
+    )
 
 
 def ideal_windows_intervals(

@@ -12,6 +12,8 @@ its recording and query logic stay in :mod:`rlci.stats._sparse_weights`.
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable
+from dataclasses import dataclass
 from statistics import NormalDist
 
 import numpy as np
@@ -20,9 +22,78 @@ import numpy.typing as npt
 from rlci._typing import BoolArray, FloatArray, IntArray
 from rlci.stats._core import plus_offset, power_of_two_scale, times_scale, window_mean
 from rlci.stats._histories import Histories
-from rlci.stats._online import PlanCache, Settings, windows_intervals
+from rlci.stats import _sparse_kernels as kernels
+from rlci.stats._online import (
+    PlanCache,
+    Settings,
+    stacked_windows_intervals,
+    windows_intervals,
+)
+from rlci.stats._quantile import quantile_rule
+from rlci.stats._resample import GATHER_MAX_ROWS
 from rlci.stats._sparse_fused import FusedBootstrap, fused_intervals
 from rlci.stats._sparse_ideal import ideal_history_intervals
+
+
+WindowsPath = Callable[
+    [FloatArray, IntArray, Settings, PlanCache, IntArray],
+    tuple[FloatArray, FloatArray, FloatArray],
+]
+"""A numpy path from windows (K, n) of sorted runs to low, high, center."""
+
+
+@dataclass(frozen=True, eq=False)
+class QueryKernel:
+    """Constants of the compiled query path (:func:`rlci.stats._sparse_kernels.compute_bounds`).
+
+    It serves "normal" and, for "basic" and "percentile", the fused setting (the history
+    grid, a fixed block-length rule, B resamples, float64 products): the paper's.
+    """
+
+    grid: IntArray
+    block_lengths: IntArray
+    scales: FloatArray
+    picks: npt.NDArray[np.int32]
+    pick_offsets: IntArray
+    n_resamples: int
+    lower_index: int
+    lower_weight: float
+    upper_index: int
+    upper_weight: float
+    method: int
+    z: float
+
+    @classmethod
+    def for_settings(
+        cls,
+        s: Settings,
+        fused: FusedBootstrap | None,
+        plans: PlanCache,
+        dtype: type[np.floating],
+    ) -> QueryKernel | None:
+        """The kernel's constants, or None where the numpy path serves (see the Notes of
+        :class:`~rlci.stats.SparseWeightEstimator`)."""
+        z = NormalDist().inv_cdf(1.0 - s.alpha / 2.0)
+        if s.method == "normal":
+            none = np.zeros(1, dtype=np.int64)
+            grid = np.array([s.min_history], dtype=np.int64)
+            return cls(
+                grid, none, np.ones(1), np.zeros(1, np.int32), none, 2, 0, 0.0, 0, 0.0,
+                kernels.NORMAL_METHOD, z,
+            )  # fmt: skip
+        if fused is None or dtype is not np.float64 or s.n_resamples is None:
+            return None
+        grid = fused.grid.astype(np.int64)
+        blocks = fused.block_lengths.astype(np.int64)
+        picks, offsets = plans.keep_picks(
+            [(int(n), int(b)) for n, b in zip(grid, blocks, strict=True)]
+        )
+        rule = quantile_rule(s.n_resamples, s.alpha)
+        method = kernels.BASIC if s.method == "basic" else kernels.PERCENTILE
+        return cls(
+            grid, blocks, fused.scales, picks, offsets, s.n_resamples, rule.lower_index,
+            rule.lower_weight, rule.upper_index, rule.upper_weight, method, z,
+        )  # fmt: skip
 
 
 class CachedBounds:
@@ -42,6 +113,58 @@ class CachedBounds:
     _calls: npt.NDArray[np.int64]
     _plans: PlanCache
     _fused: FusedBootstrap | None
+    _query: QueryKernel | None
+
+    def _compute_keys(self, keys: IntArray) -> None:
+        """Bounds of distinct sorted flat keys into the cache, by the compiled kernels.
+
+        One kernel pass classifies the keys and lists the (run, grid length) plans they
+        need; Python then draws the due plans in ascending grid length (each run's draws
+        in the order of the numpy path), or bootstraps a grid length of few rows with
+        single-use plans by the numpy path at its turn; the bounds kernel computes the
+        rest, and the rare windows it leaves (extreme magnitudes) take the numpy path.
+        """
+        s, q, pool = self.settings, self._query, self._pool
+        assert q is not None
+        classes, need, sizes = kernels.classify_dirty(
+            keys, s.n_weights, pool.slot, pool.filled, pool.since, self._low, s.window,
+            s.min_history, q.grid, self._width_refresh, q.method == kernels.NORMAL_METHOD,
+            False, s.n_runs,
+        )  # fmt: skip
+        skip = np.zeros(q.grid.size, dtype=np.bool_)
+        if q.method != kernels.NORMAL_METHOD:
+            for g in np.flatnonzero(sizes).tolist():  # ascending grid length
+                length = int(q.grid[g])
+                if s.plan_refresh == 1 and sizes[g] <= GATHER_MAX_ROWS * s.n_runs:
+                    skip[g] = True  # single-use plans for a few rows: gathered, in numpy
+                    self._general(keys[classes == g], length, windows_intervals)
+                else:
+                    runs = np.flatnonzero(need[g])
+                    self._plans.stacked(runs, length, int(q.block_lengths[g]), self._calls)
+        left = kernels.compute_bounds(
+            keys, classes, skip, s.n_weights, pool.history, pool.filled, pool.slot,
+            pool.current, pool.since, self._fresh, self._low, self._high, self._center,
+            q.grid, q.block_lengths, q.scales, q.picks, q.pick_offsets, q.n_resamples,
+            q.lower_index, q.lower_weight, q.upper_index, q.upper_weight, q.method,
+            s.half_width, q.z,
+        )  # fmt: skip
+        if left.size:  # windows that need a power-of-two rescaling; their plans are drawn
+            grid_index = classes[left]
+            for g in np.unique(grid_index).tolist():
+                self._general(keys[left[grid_index == g]], int(q.grid[g]), stacked_windows_intervals)
+
+    def _general(self, keys: IntArray, length: int, path: WindowsPath) -> None:
+        """Bootstrap the last ``length`` values of the histories of ``keys`` by ``path``."""
+        s = self.settings
+        runs, weights = keys // s.n_weights, keys % s.n_weights
+        slots, filled = self._pool.filled_of(runs, weights)
+        windows = self._pool.windows(slots, filled, length)
+        low, high, center = path(windows, runs, s, self._plans, self._calls)
+        self._low[runs, weights] = low
+        self._high[runs, weights] = high
+        self._center[runs, weights] = center
+        self._pool.since[runs, weights] = 0
+        self._fresh[runs, weights] = True
 
     def _compute(self, runs: IntArray, weights: IntArray, need_low: bool = True) -> None:
         """Bounds of the given distinct (run, weight) pairs into the cache."""

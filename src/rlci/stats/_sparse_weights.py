@@ -13,8 +13,9 @@ import numpy as np
 import numpy.typing as npt
 
 from rlci._typing import BoolArray, FloatArray, IntArray
-from rlci._validation import check_choice, check_indices, check_int
-from rlci.stats._change import level_shift_test
+from rlci._validation import check_choice, check_indices, check_int, check_real
+from rlci.stats import _sparse_kernels as kernels
+from rlci.stats._change import MIN_REFERENCE, level_shift_test
 from rlci.stats._histories import Histories
 from rlci.stats._interval import Interval
 from rlci.stats._online import (
@@ -26,7 +27,7 @@ from rlci.stats._online import (
     run_generators,
     settings_iv,
 )
-from rlci.stats._sparse_bounds import CachedBounds
+from rlci.stats._sparse_bounds import CachedBounds, QueryKernel
 from rlci.stats._sparse_fused import FusedBootstrap, precision_iv
 
 
@@ -176,6 +177,8 @@ class SparseWeightEstimator(CachedBounds):
         self._all_runs: IntArray = np.arange(s.n_runs, dtype=np.intp)
         self._plans = PlanCache(run_generators(rng, s.n_runs), s, dtype)
         self._fused = FusedBootstrap.for_settings(s, dtype)
+        self._query = QueryKernel.for_settings(s, self._fused, self._plans, dtype)
+        self._critical: dict[tuple[int, float], FloatArray] = {}
 
     # ----------------------------------------------------------------- state
 
@@ -254,8 +257,7 @@ class SparseWeightEstimator(CachedBounds):
 
     def _record_unchecked(self, runs: IntArray, weights: IntArray, vals: FloatArray) -> None:
         """:meth:`record` for valid intp indices and finite values."""
-        changed = self._pool.record(runs * self.settings.n_weights + weights, vals)
-        self._fresh.ravel()[changed] = False
+        self._pool.record(runs * self.settings.n_weights + weights, vals, self._fresh.reshape(-1))
 
     def forget(self, runs: npt.ArrayLike) -> None:
         """Empty every history of the given runs; the weights' current values are kept.
@@ -265,8 +267,7 @@ class SparseWeightEstimator(CachedBounds):
         detected change (:class:`rlci.agents.RestartOnChange`).
         """
         rows = check_indices(np.atleast_1d(np.asarray(runs)), "runs", size=self.settings.n_runs)
-        self._pool.forget(rows)
-        self._fresh[rows] = False
+        self._pool.forget(rows, self._fresh)
 
     def level_shift(
         self,
@@ -286,16 +287,38 @@ class SparseWeightEstimator(CachedBounds):
         runs = check_indices(run_idx, "run_idx", size=self.settings.n_runs)
         weights = check_indices(weight_idx, "weight_idx", size=self.settings.n_weights)
         min_length = check_int(min_length, "min_length", minimum=1)
-        slots, filled = self._pool.filled_of(runs, weights)
+        recent = check_int(recent, "recent", minimum=1)
+        alpha = check_real(alpha, "alpha", low=0.0, high=0.5, low_open=True, high_open=True)
+        if min_length >= recent + MIN_REFERENCE:
+            pool = self._pool
+            keys = runs * self.settings.n_weights + weights
+            alarm: BoolArray = kernels.level_shift_alarms(
+                pool.history, pool.slot, pool.filled, keys.ravel(), recent, min_length,
+                self._critical_values(recent, alpha),
+            )[0]  # fmt: skip
+            return alarm.reshape(keys.shape)
+        # too short a reference allowed: the numpy test (it raises for such windows)
+        slots, filled = self._pool.filled_of(runs.ravel(), weights.ravel())
         n = np.minimum(filled, self.settings.window)
-        alarm = np.zeros(runs.shape, dtype=np.bool_)
+        alarm = np.zeros(n.shape, dtype=np.bool_)
         tested = n >= min_length
         for length in np.unique(n[tested]):
             group = tested & (n == length)
             windows = self._pool.windows(slots[group], filled[group], int(length))
             test = level_shift_test(windows, recent=recent, alpha=alpha, alternative="less")
             alarm[group] = test.alarm
-        return alarm
+        return alarm.reshape(runs.shape)
+
+    def _critical_values(self, recent: int, alpha: float) -> FloatArray:
+        """Student's t critical values of the "less" test by window length n (w + 1,)."""
+        key = (recent, alpha)
+        if key not in self._critical:
+            from scipy.special import stdtrit  # the inverse Student t CDF, as _change
+
+            df = np.arange(self.settings.window + 1) - recent - 3
+            with np.errstate(invalid="ignore"):
+                self._critical[key] = np.where(df >= 2, stdtrit(np.maximum(df, 1), alpha), np.nan)
+        return self._critical[key]
 
     # ----------------------------------------------------------------- queries
 
@@ -342,6 +365,14 @@ class SparseWeightEstimator(CachedBounds):
         ``width_refresh`` > 1 that bootstrap restarts the weight's re-centring count).
         """
         s = self.settings
+        if self._query is not None:
+            keys = kernels.dirty_keys(
+                _as_rows(idx, rows.size), rows, s.n_weights, self._fresh, self._low, False,
+                self._calls,
+            )  # fmt: skip
+            if keys.size:
+                self._compute_keys(keys)
+            return rows
         self._calls[rows] += 1
         per_row = idx[0].size if idx.ndim > 1 else 1
         runs: IntArray = np.repeat(rows, per_row).reshape(idx.shape)
@@ -362,7 +393,15 @@ class SparseWeightEstimator(CachedBounds):
         still learning so that finished runs cost nothing.
         """
         idx, rows = self._query_iv(weight_idx, runs)
-        return self._high[self._refresh(idx, rows, need_low=False), idx]
+        return self._upper_unchecked(idx, rows)
+
+    def _upper_unchecked(self, idx: IntArray, rows: IntArray) -> FloatArray:
+        """:meth:`upper` for valid intp ``idx`` (len(rows), ...) and strictly increasing runs."""
+        if self._query is None:
+            return self._high[self._refresh(idx, rows, need_low=False), idx]
+        self._refresh(idx, rows, need_low=False)
+        high: FloatArray = kernels.gather(self._high, _as_rows(idx, rows.size), rows)
+        return high.reshape(idx.shape)
 
     def interval(self, weight_idx: npt.ArrayLike, *, runs: npt.ArrayLike | None = None) -> Interval:
         """Intervals of the weights ``weight_idx`` (R, ...), each field of the same shape.
@@ -371,6 +410,20 @@ class SparseWeightEstimator(CachedBounds):
         """
         idx, rows = self._query_iv(weight_idx, runs)
         run_idx = self._refresh(idx, rows)
+        if self._query is not None:
+            flat = _as_rows(idx, rows.size)
+            low, high, center = (
+                kernels.gather(a, flat, rows).reshape(idx.shape)
+                for a in (self._low, self._high, self._center)
+            )
+            return Interval(low, high, center)
         return Interval(
             self._low[run_idx, idx], self._high[run_idx, idx], self._center[run_idx, idx]
         )
+
+
+def _as_rows(idx: IntArray, n_rows: int) -> IntArray:
+    """Query indices (n_rows, ...) as a C-contiguous int64 (n_rows, P) array."""
+    per_row = int(np.prod(idx.shape[1:], dtype=np.int64))
+    rows: IntArray = np.ascontiguousarray(idx.reshape(n_rows, per_row), dtype=np.int64)
+    return rows

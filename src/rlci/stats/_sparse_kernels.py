@@ -1,0 +1,706 @@
+"""Compiled kernels of the sparse-weight estimator: its histories, its query path, its detector.
+
+The estimator of section 4.2 is called once per agent step with a few hundred changed
+weights and about a thousand queried ones; as numpy calls on arrays of tens of elements
+that is per-call overhead. These numba kernels do the same arithmetic in loops:
+
+- the history pool (:class:`rlci.stats._histories.Histories`): appends, lengths, windows,
+  forgetting;
+- the query path: which queried weights are dirty, which (run, grid length) plans they
+  need, and their bounds (the ``unvisited`` interval of short histories, the closed-form
+  normal interval, re-centring, and the moving-block bootstrap on the history grid with
+  the type-8 quantile rule of :mod:`rlci.stats._quantile`);
+- :func:`rlci.stats.level_shift_test`'s statistic for one window.
+
+Bit-for-bit rules. Means are numpy's pairwise sums (:func:`pairwise_sum`), sums of
+squares are numpy's einsum order (:func:`einsum_dot`), cumulative sums are sequential as
+in ``np.cumsum``: so windows, means, block sums, the normal interval and the level-shift
+statistic are those of the numpy code bit for bit. The resample sums are gathered from
+each plan's picks in ascending block order (:func:`picks_from_counts`): the same numbers
+as the count-matrix product up to the summation order of BLAS (last bits).
+
+Random numbers never enter a kernel: plans are drawn in Python (``PlanCache``) between
+:func:`classify_dirty` (which plans a call needs) and :func:`compute_bounds`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+NEVER = np.int32(np.iinfo(np.int32).max)
+"""``since`` of a weight never bootstrapped (as in :mod:`rlci.stats._histories`)."""
+
+SAFE_MAGNITUDE = 2.0**100
+"""As :data:`rlci.stats._core.SAFE_MAGNITUDE`: centred peaks outside (2^-100, 2^100) rescale."""
+
+FLOAT_MAX = float(np.finfo(np.float64).max)
+
+SHORT = -1
+"""Class of an entry whose history is shorter than ``min_history``: the unvisited interval."""
+RECENTRE = -2
+"""Class of an entry moved with its history's mean (``width_refresh`` > 1)."""
+NORMAL = -3
+"""Class of an entry given the closed-form normal interval."""
+
+BASIC, PERCENTILE, NORMAL_METHOD = 0, 1, 2
+"""Method codes of :func:`compute_bounds`."""
+
+
+# --------------------------------------------------------------------------- numpy's sums
+
+
+@numba.njit(cache=True)
+def _pairwise_leaf(a: np.ndarray, lo: int, n: int) -> float:  # pragma: no cover - compiled
+    """numpy's pairwise sum of a[lo : lo + n] for n <= 128: 8 accumulators, then the tail."""
+    if n < 8:
+        res = 0.0
+        for i in range(n):
+            res += a[lo + i]
+        return res
+    r0, r1, r2, r3 = a[lo], a[lo + 1], a[lo + 2], a[lo + 3]
+    r4, r5, r6, r7 = a[lo + 4], a[lo + 5], a[lo + 6], a[lo + 7]
+    i = 8
+    stop = n - n % 8
+    while i < stop:
+        r0 += a[lo + i]
+        r1 += a[lo + i + 1]
+        r2 += a[lo + i + 2]
+        r3 += a[lo + i + 3]
+        r4 += a[lo + i + 4]
+        r5 += a[lo + i + 5]
+        r6 += a[lo + i + 6]
+        r7 += a[lo + i + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[lo + i]
+        i += 1
+    return res
+
+
+@numba.njit(cache=True)
+def pairwise_sum(a: np.ndarray, lo: int, n: int) -> float:  # pragma: no cover - compiled
+    """Sum of a[lo : lo + n] in numpy's pairwise order (``np.add.reduce`` of float64).
+
+    numpy splits n > 128 into halves (the first a multiple of 8) recursively; the recursion
+    is an explicit stack here (numba's cache cannot hold a recursive function's callers).
+    """
+    if n <= 128:
+        return _pairwise_leaf(a, lo, n)
+    depth = 64
+    start = np.empty(depth, dtype=np.int64)
+    size = np.empty(depth, dtype=np.int64)
+    stage = np.empty(depth, dtype=np.int64)
+    partial = np.empty(depth)
+    start[0], size[0], stage[0] = lo, n, 0
+    top = 1
+    done = 0
+    while top > 0:
+        top -= 1
+        at, m = start[top], size[top]
+        if m <= 128:
+            partial[done] = _pairwise_leaf(a, at, m)
+            done += 1
+            continue
+        if stage[top] == 1:  # both halves summed: left + right
+            partial[done - 2] = partial[done - 2] + partial[done - 1]
+            done -= 1
+            continue
+        half = m // 2
+        half -= half % 8
+        stage[top] = 1
+        start[top + 1], size[top + 1], stage[top + 1] = at + half, m - half, 0
+        start[top + 2], size[top + 2], stage[top + 2] = at, half, 0
+        top += 3
+    return partial[0]
+
+
+@numba.njit(cache=True)
+def einsum_dot(a: np.ndarray, lo_a: int, b: np.ndarray, lo_b: int, n: int) -> float:  # pragma: no cover
+    """sum a[lo_a + i] b[lo_b + i] in the order of ``np.einsum("...i,...i->...")``.
+
+    numpy's baseline (SSE2) sum of products: two lanes, four vectors per step, each step
+    accumulated from the last vector to the first; the tail in pairs; the lanes added last.
+    """
+    acc0 = 0.0
+    acc1 = 0.0
+    i = 0
+    while n - i >= 8:
+        p = lo_a + i
+        q = lo_b + i
+        s0 = a[p + 6] * b[q + 6] + acc0
+        s1 = a[p + 7] * b[q + 7] + acc1
+        s0 = a[p + 4] * b[q + 4] + s0
+        s1 = a[p + 5] * b[q + 5] + s1
+        s0 = a[p + 2] * b[q + 2] + s0
+        s1 = a[p + 3] * b[q + 3] + s1
+        acc0 = a[p] * b[q] + s0
+        acc1 = a[p + 1] * b[q + 1] + s1
+        i += 8
+    while i < n:
+        acc0 = a[lo_a + i] * b[lo_b + i] + acc0
+        if i + 1 < n:
+            acc1 = a[lo_a + i + 1] * b[lo_b + i + 1] + acc1
+        i += 2
+    return 0.0 + (acc0 + acc1)
+
+
+# --------------------------------------------------------------------------- magnitudes
+
+
+@numba.njit(cache=True)
+def power_of_two_scale(peak: float) -> float:  # pragma: no cover - compiled
+    """2^e with peak / 2^e in [0.5, 1), e at most 1023 (:func:`rlci.stats._core.power_of_two_scale`)."""
+    exponent = math.frexp(peak)[1]
+    return math.ldexp(1.0, min(exponent, 1023))
+
+
+@numba.njit(cache=True)
+def clamped(total: float, finite: bool) -> float:  # pragma: no cover - compiled
+    """``total`` clipped to +-FLOAT_MAX where its operands were finite (times_scale, plus_offset)."""
+    if not finite:
+        return total
+    if total > FLOAT_MAX:
+        return FLOAT_MAX
+    if total < -FLOAT_MAX:
+        return -FLOAT_MAX
+    return total
+
+
+@numba.njit(cache=True)
+def needs_rescale(peak: float) -> bool:  # pragma: no cover - compiled
+    """A centred peak outside (2^-100, 2^100) and not 0, or not finite (_core.needs_rescale)."""
+    ordinary = peak <= SAFE_MAGNITUDE and (peak >= 1.0 / SAFE_MAGNITUDE or peak == 0.0)
+    return not ordinary
+
+
+@numba.njit(cache=True)
+def lerp(below: float, above: float, weight: float, fallback: float) -> float:  # pragma: no cover
+    """(1 - r) a + r b as :func:`rlci.stats._quantile._lerp` (exact at r = 0, 1; NaN-free)."""
+    if weight == 0.0:
+        return below
+    if weight == 1.0:
+        return above
+    mixed = (1.0 - weight) * below + weight * above
+    if below == above:
+        return below
+    if math.isnan(mixed):
+        return fallback
+    return mixed
+
+
+# --------------------------------------------------------------------------- histories
+
+
+@numba.njit(cache=True)
+def record_values(
+    current: np.ndarray,
+    slot: np.ndarray,
+    since: np.ndarray,
+    fresh: np.ndarray,
+    history: np.ndarray,
+    filled: np.ndarray,
+    n_slots: int,
+    keys: np.ndarray,
+    vals: np.ndarray,
+) -> tuple[int, int]:  # pragma: no cover - compiled
+    """Append the values that differ from the current ones, in order; (changed, rows used).
+
+    ``current``, ``slot``, ``since`` and ``fresh`` are flat (R * n_weights). An entry is a
+    change if it differs from the weight's value *before* the call (a key listed twice is
+    compared twice with that value, as the numpy rounds did). If the pool has too few
+    free rows nothing is changed and (-1, rows needed) is returned: grow and call again.
+    """
+    m = keys.size
+    window = history.shape[1]
+    changed = np.empty(m, dtype=np.bool_)
+    needed = 0
+    for i in range(m):
+        key = keys[i]
+        changed[i] = vals[i] != current[key]
+        if changed[i] and slot[key] == -1:
+            slot[key] = -2  # counted once; restored below
+            needed += 1
+    for i in range(m):
+        if slot[keys[i]] == -2:
+            slot[keys[i]] = -1
+    if n_slots + needed > history.shape[0]:
+        return -1, n_slots + needed
+    count = 0
+    for i in range(m):
+        if not changed[i]:
+            continue
+        key = keys[i]
+        row = slot[key]
+        if row < 0:
+            row = n_slots
+            n_slots += 1
+            slot[key] = row
+        f = filled[row]
+        history[row, f % window] = vals[i]
+        filled[row] = f + 1
+        current[key] = vals[i]
+        if since[key] < NEVER:
+            since[key] += 1
+        fresh[key] = False
+        count += 1
+    return count, n_slots
+
+
+@numba.njit(cache=True)
+def filled_of(
+    slot: np.ndarray, filled: np.ndarray, keys: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - compiled
+    """Pool rows (-1: none) and values received of flat keys."""
+    rows = np.empty(keys.size, dtype=np.int64)
+    counts = np.zeros(keys.size, dtype=np.int64)
+    for i in range(keys.size):
+        rows[i] = slot[keys[i]]
+        if rows[i] >= 0:
+            counts[i] = filled[rows[i]]
+    return rows, counts
+
+
+@numba.njit(cache=True)
+def windows_of(
+    history: np.ndarray, slots: np.ndarray, filled: np.ndarray, length: int
+) -> np.ndarray:  # pragma: no cover - compiled
+    """The last ``length`` values of each history row (K, length), oldest first."""
+    window = history.shape[1]
+    out = np.empty((slots.size, length))
+    for k in range(slots.size):
+        start = filled[k] - length
+        for t in range(length):
+            out[k, t] = history[slots[k], (start + t) % window]
+    return out
+
+
+@numba.njit(cache=True)
+def forget_runs(
+    slot: np.ndarray,
+    history: np.ndarray,
+    filled: np.ndarray,
+    since: np.ndarray,
+    fresh: np.ndarray,
+    runs: np.ndarray,
+) -> None:  # pragma: no cover - compiled
+    """Zero the rows and counts of every history of ``runs``; mark their weights stale."""
+    for r in runs:
+        for j in range(slot.shape[1]):
+            row = slot[r, j]
+            if row >= 0:
+                history[row, :] = 0.0
+                filled[row] = 0
+            since[r, j] = NEVER
+            fresh[r, j] = False
+
+
+# --------------------------------------------------------------------------- query path
+
+
+@numba.njit(cache=True)
+def dirty_keys(
+    idx: np.ndarray, rows: np.ndarray, n_weights: int, fresh: np.ndarray, low: np.ndarray,
+    stale_nan_low: bool, calls: np.ndarray,
+) -> np.ndarray:  # pragma: no cover - compiled
+    """Count a call for each run of ``rows``; the sorted distinct dirty keys of ``idx`` (Q, P).
+
+    Row q of ``idx`` belongs to run ``rows[q]``. A key is dirty if it is not fresh (or,
+    with ``stale_nan_low``, its cached ``low`` is NaN: the ideal bootstrap's upper-only).
+    """
+    fresh_f = fresh.ravel()
+    low_f = low.ravel()
+    keys = np.empty(idx.size, dtype=np.int64)
+    n = 0
+    for q in range(idx.shape[0]):
+        r = rows[q]
+        calls[r] += 1
+        for p in range(idx.shape[1]):
+            key = r * n_weights + idx[q, p]
+            if not fresh_f[key] or (stale_nan_low and math.isnan(low_f[key])):
+                keys[n] = key
+                n += 1
+    found = np.sort(keys[:n])
+    distinct = 0
+    for i in range(n):
+        if i == 0 or found[i] != found[i - 1]:
+            found[distinct] = found[i]
+            distinct += 1
+    return found[:distinct]
+
+
+@numba.njit(cache=True)
+def gather(values: np.ndarray, idx: np.ndarray, rows: np.ndarray) -> np.ndarray:  # pragma: no cover
+    """values[rows[q], idx[q, p]] as (Q, P)."""
+    out = np.empty(idx.shape)
+    for q in range(idx.shape[0]):
+        for p in range(idx.shape[1]):
+            out[q, p] = values[rows[q], idx[q, p]]
+    return out
+
+
+@numba.njit(cache=True)
+def grid_floor(grid: np.ndarray, n: int) -> int:  # pragma: no cover - compiled
+    """Index of the largest grid length <= n (n >= grid[0])."""
+    g = 0
+    while g + 1 < grid.size and grid[g + 1] <= n:
+        g += 1
+    return g
+
+
+@numba.njit(cache=True)
+def classify_dirty(
+    keys: np.ndarray, n_weights: int, slot: np.ndarray, filled: np.ndarray,
+    since: np.ndarray, low: np.ndarray, window: int, min_history: int, grid: np.ndarray,
+    width_refresh: int, normal: bool, recentre_needs_low: bool, n_runs: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # pragma: no cover - compiled
+    """Each dirty key's class and the plans the call needs: (class (K,), need (G, R), sizes (G,)).
+
+    Class: SHORT, NORMAL, RECENTRE, or the grid index g >= 0 of a bootstrap of its last
+    grid[g] values; ``need[g, r]``: run r has a bootstrap of grid length g in this call;
+    ``sizes[g]``: how many.
+    """
+    slot_f = slot.ravel()
+    since_f = since.ravel()
+    low_f = low.ravel()
+    classes = np.empty(keys.size, dtype=np.int64)
+    need = np.zeros((grid.size, n_runs), dtype=np.bool_)
+    sizes = np.zeros(grid.size, dtype=np.int64)
+    for k in range(keys.size):
+        key = keys[k]
+        row = slot_f[key]
+        n = min(filled[row], window) if row >= 0 else 0
+        if n < min_history:
+            classes[k] = SHORT
+        elif normal:
+            classes[k] = NORMAL
+        elif since_f[key] < width_refresh and not (
+            recentre_needs_low and math.isnan(low_f[key])
+        ):
+            classes[k] = RECENTRE
+        else:
+            g = grid_floor(grid, n)
+            classes[k] = g
+            need[g, key // n_weights] = True
+            sizes[g] += 1
+    return classes, need, sizes
+
+
+@numba.njit(cache=True)
+def picks_from_counts(counts_t: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover
+    """The picks (M, B) of a plan from its transposed counts (N, B), ascending per resample.
+
+    Resample b picks block k ``counts_t[k, b]`` times; summing its picks in this order
+    depends on the counts only, so a plan restored from its stored counts sums the same.
+    """
+    n_starts, n_resamples = counts_t.shape
+    m = np.zeros(n_resamples, dtype=np.int64)
+    for k in range(n_starts):
+        for b in range(n_resamples):
+            for _ in range(int(counts_t[k, b])):
+                out[m[b], b] = k
+                m[b] += 1
+
+
+@numba.njit(cache=True)
+def _window_into(
+    out: np.ndarray, history: np.ndarray, row: int, filled: int, length: int
+) -> None:  # pragma: no cover - compiled
+    """The last ``length`` values of ring ``row`` into out[:length], oldest first."""
+    window = history.shape[1]
+    start = filled - length
+    for t in range(length):
+        out[t] = history[row, (start + t) % window]
+
+
+@numba.njit(cache=True)
+def _window_mean(x: np.ndarray, length: int, scratch: np.ndarray) -> float:  # pragma: no cover
+    """:func:`rlci.stats._core.window_mean` of x[:length] (huge windows scaled first)."""
+    mean = pairwise_sum(x, 0, length) / length
+    if math.isfinite(mean):
+        return mean
+    peak = 0.0
+    for t in range(length):
+        peak = max(peak, abs(x[t]))
+    scale = power_of_two_scale(peak)
+    for t in range(length):
+        scratch[t] = x[t] / scale
+    return pairwise_sum(scratch, 0, length) / length * scale
+
+
+@numba.njit(cache=True)
+def _moved(before: float, old_center: float, center: float) -> float:  # pragma: no cover
+    """A bound shifted by center - old_center; where that overflows, by quarters (clamped)."""
+    after = before + (center - old_center)
+    if not math.isfinite(after) and math.isfinite(before):
+        quarter = center / 4.0 + (before / 4.0 - old_center / 4.0)
+        after = clamped(quarter * 4.0, math.isfinite(quarter))
+    return after
+
+
+@numba.njit(cache=True)
+def _normal_into(
+    history: np.ndarray, row: int, n: int, z: float, scratch: np.ndarray
+) -> tuple[float, float, float]:  # pragma: no cover - compiled
+    """(low, high, center) of ``CachedBounds._normal`` for one ring row holding n values."""
+    window = history.shape[1]
+    peak = 0.0
+    for t in range(window):
+        peak = max(peak, abs(history[row, t]))
+    scale = power_of_two_scale(peak)
+    for t in range(window):
+        scratch[t] = history[row, t] / scale
+    mean = pairwise_sum(scratch, 0, window) / n
+    for t in range(window):
+        scratch[t] = scratch[t] - mean if t < n else 0.0
+    sd = math.sqrt(einsum_dot(scratch, 0, scratch, 0, window) / (n - 1))
+    half = z * sd / math.sqrt(n)
+    low = mean - half
+    high = mean + half
+    return (
+        clamped(low * scale, math.isfinite(low)),
+        clamped(high * scale, math.isfinite(high)),
+        mean * scale,
+    )
+
+
+@numba.njit(cache=True)
+def _insert_low(kept: np.ndarray, value: float) -> None:  # pragma: no cover - compiled
+    """Insert ``value`` into the ascending ``kept`` smallest values, dropping the largest."""
+    i = kept.size - 1
+    while i > 0 and kept[i - 1] > value:
+        kept[i] = kept[i - 1]
+        i -= 1
+    kept[i] = value
+
+
+@numba.njit(cache=True)
+def _insert_high(kept: np.ndarray, value: float) -> None:  # pragma: no cover - compiled
+    """Insert ``value`` into the ascending ``kept`` largest values, dropping the smallest."""
+    i = 0
+    while i + 1 < kept.size and kept[i + 1] < value:
+        kept[i] = kept[i + 1]
+        i += 1
+    kept[i] = value
+
+
+@numba.njit(cache=True)
+def order_statistics(
+    sums: np.ndarray, lower_index: int, upper_index: int, low_kept: np.ndarray,
+    high_kept: np.ndarray,
+) -> tuple[float, float, float, float]:  # pragma: no cover - compiled
+    """The order statistics lo, lo + 1, hi, hi + 1 (0-based) of ``sums`` (B,).
+
+    One pass keeps the lo + 2 smallest and B - hi largest values in sorted buffers (a
+    value enters only if it beats the buffer's edge): the same four values as partitions.
+    """
+    n = sums.size
+    n_low = lower_index + 2
+    n_high = n - upper_index
+    for b in range(n_low):
+        low_kept[b] = np.inf
+    for b in range(n_high):
+        high_kept[b] = -np.inf
+    lows = low_kept[:n_low]
+    highs = high_kept[:n_high]
+    for b in range(n):
+        v = sums[b]
+        if v < lows[n_low - 1]:
+            _insert_low(lows, v)
+        if v > highs[0]:
+            _insert_high(highs, v)
+    return lows[lower_index], lows[lower_index + 1], highs[0], highs[1]
+
+
+@numba.njit(cache=True)
+def compute_bounds(
+    keys: np.ndarray, classes: np.ndarray, skip: np.ndarray, n_weights: int,
+    history: np.ndarray, filled: np.ndarray, slot: np.ndarray, current: np.ndarray,
+    since: np.ndarray, fresh: np.ndarray, low: np.ndarray, high: np.ndarray,
+    center: np.ndarray, grid: np.ndarray, block_lengths: np.ndarray, scales: np.ndarray,
+    picks: np.ndarray, pick_offsets: np.ndarray, n_resamples: int, lower_index: int,
+    lower_weight: float, upper_index: int, upper_weight: float, method: int,
+    half_width: float, z: float,
+) -> np.ndarray:  # pragma: no cover - compiled
+    """Bounds of the classified dirty keys into the cache; the entries left to Python.
+
+    Bootstraps of grid index g with ``skip[g]`` (computed in Python) and windows whose
+    centred peak needs a power-of-two rescaling (rare) are returned, not computed. Run r's
+    picks of grid index g are ``picks[pick_offsets[g] + r M B :]`` as (M, B).
+    """
+    window = history.shape[1]
+    slot_f = slot.ravel()
+    current_f = current.ravel()
+    since_f = since.ravel()
+    fresh_f = fresh.ravel()
+    low_f, high_f, center_f = low.ravel(), high.ravel(), center.ravel()
+    x = np.empty(window)
+    scratch = np.empty(window)
+    sums = np.empty(n_resamples)
+    low_kept = np.empty(lower_index + 2)
+    high_kept = np.empty(n_resamples - upper_index)
+    left = np.empty(keys.size, dtype=np.int64)
+    n_left = 0
+    for k in range(keys.size):
+        key = keys[k]
+        c = classes[k]
+        row = slot_f[key]
+        if c == SHORT:
+            value = current_f[key]
+            lo = value - half_width
+            hi = value + half_width
+            finite = math.isfinite(half_width)
+            low_f[key] = clamped(lo, finite)
+            high_f[key] = clamped(hi, finite)
+            center_f[key] = value
+        elif c == NORMAL:
+            n = min(filled[row], window)
+            bounds = _normal_into(history, row, n, z, scratch)
+            low_f[key] = bounds[0]
+            high_f[key] = bounds[1]
+            center_f[key] = bounds[2]
+        elif c == RECENTRE:
+            length = grid[grid_floor(grid, min(filled[row], window))]
+            _window_into(x, history, row, filled[row], length)
+            mean = _window_mean(x, length, scratch)
+            old = center_f[key]
+            low_f[key] = _moved(low_f[key], old, mean)
+            high_f[key] = _moved(high_f[key], old, mean)
+            center_f[key] = mean
+        else:
+            if skip[c]:  # computed in Python before this call
+                continue
+            length = grid[c]
+            block = block_lengths[c]
+            _window_into(x, history, row, filled[row], length)
+            mean = pairwise_sum(x, 0, length) / length
+            peak = 0.0
+            undefined = False  # a NaN difference (an overflowed mean): np.max gives NaN
+            constant = True
+            for t in range(length):
+                gap = abs(x[t] - mean)
+                if math.isnan(gap):
+                    undefined = True
+                elif gap > peak:
+                    peak = gap
+                constant = constant and x[t] == x[0]
+            if undefined or needs_rescale(peak):
+                left[n_left] = k
+                n_left += 1
+                continue
+            since_f[key] = 0
+            fresh_f[key] = True
+            if constant:
+                low_f[key] = x[0]
+                high_f[key] = x[0]
+                center_f[key] = x[0]
+                continue
+            # block sums from the sequential cumulative sum of the centred window (np.cumsum)
+            running = 0.0
+            for t in range(length):
+                running += x[t] - mean
+                scratch[t] = running
+            n_starts = length - block + 1
+            for j in range(n_starts - 1, 0, -1):
+                scratch[j + block - 1] -= scratch[j - 1]
+            blocks_sums = scratch[block - 1 : block - 1 + n_starts]
+            m_blocks = length // block
+            start = pick_offsets[c] + (key // n_weights) * m_blocks * n_resamples
+            sums[:] = 0.0
+            for m in range(m_blocks):
+                base = start + m * n_resamples
+                for b in range(n_resamples):
+                    sums[b] += blocks_sums[picks[base + b]]
+            a, b_, c_, d = order_statistics(sums, lower_index, upper_index, low_kept, high_kept)
+            t_low = lerp(a, b_, lower_weight, a) * scales[c]
+            t_high = lerp(c_, d, upper_weight, d) * scales[c]
+            if method == BASIC:
+                low_f[key] = mean + -t_high
+                high_f[key] = mean + -t_low
+            else:
+                low_f[key] = mean + t_low
+                high_f[key] = mean + t_high
+            center_f[key] = mean
+            continue
+        fresh_f[key] = True
+    return left[:n_left]
+
+
+# --------------------------------------------------------------------------- level shift
+
+
+@numba.njit(cache=True)
+def forecast_statistic(x: np.ndarray, n: int, recent: int) -> float:  # pragma: no cover
+    """t of :func:`rlci.stats._change.forecast_statistic` for the window x[:n], bit for bit."""
+    k = n - recent
+    z_bar = pairwise_sum(x, 0, k - 1) / (k - 1)
+    y_bar = pairwise_sum(x, 1, k - 1) / (k - 1)
+    zc = np.empty(k - 1)
+    yc = np.empty(k - 1)
+    for i in range(k - 1):
+        zc[i] = x[i] - z_bar
+        yc[i] = x[i + 1] - y_bar
+    s_zz = einsum_dot(zc, 0, zc, 0, k - 1)
+    flat = s_zz == 0.0
+    safe_zz = 1.0 if flat else s_zz
+    b = 0.0 if flat else einsum_dot(zc, 0, yc, 0, k - 1) / safe_zz
+    for i in range(k - 1):
+        yc[i] = yc[i] - b * zc[i]  # the residuals
+    s2 = einsum_dot(yc, 0, yc, 0, k - 1) / (k - 3)
+    b_tilde = b + (1.0 + 3.0 * b) / (k - 1)
+    if b_tilde < -1.0:
+        b_tilde = -1.0
+    elif b_tilde > 1.0:
+        b_tilde = 1.0
+    a_tilde = y_bar - b_tilde * z_bar
+    errors = np.empty(recent)
+    for i in range(recent):
+        errors[i] = x[k + i] - (a_tilde + b_tilde * x[k - 1 + i])
+    total = pairwise_sum(errors, 0, recent)
+    lever = 0.0
+    if not flat:
+        gap = pairwise_sum(x, k - 1, recent) - recent * z_bar
+        lever = gap * gap / safe_zz
+    scale = math.sqrt(s2 * (recent + recent**2 / (k - 1) + lever))
+    if scale > 0.0:
+        t = total / scale
+    elif total > 0.0:
+        t = np.inf
+    elif total < 0.0:
+        t = -np.inf
+    else:
+        t = np.nan  # sign(0) * inf, or NaN: replaced below where total == 0
+    if scale == 0.0 and total == 0.0:
+        t = 0.0
+    return t
+
+
+@numba.njit(cache=True)
+def level_shift_alarms(
+    history: np.ndarray, slot: np.ndarray, filled: np.ndarray, keys: np.ndarray,
+    recent: int, min_length: int, critical: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - compiled
+    """("less" alarm, t) of each key's last min(n, w) values; never for n < min_length.
+
+    ``critical[n]`` is Student's t critical value for a window of n (df = n - recent - 3).
+    Untested keys get t = NaN.
+    """
+    window = history.shape[1]
+    slot_f = slot.ravel()
+    x = np.empty(window)
+    alarm = np.zeros(keys.size, dtype=np.bool_)
+    stats = np.full(keys.size, np.nan)
+    for k in range(keys.size):
+        row = slot_f[keys[k]]
+        if row < 0:
+            continue
+        n = min(filled[row], window)
+        if n < min_length:
+            continue
+        _window_into(x, history, row, filled[row], n)
+        stats[k] = forecast_statistic(x, n, recent)
+        alarm[k] = stats[k] < critical[n]
+    return alarm, stats
