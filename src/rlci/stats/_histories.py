@@ -77,7 +77,7 @@ class Histories:
 
     def filled_of(self, runs: IntArray, weights: IntArray) -> tuple[IntArray, IntArray]:
         """The pool rows (-1: none) and the values received of the given (run, weight)s."""
-        keys = runs * self.slot.shape[1] + weights
+        keys = runs * self.current.shape[-1] + weights
         slots: IntArray
         filled: IntArray
         slots, filled = kernels.filled_of(self.slot.reshape(-1), self.filled, keys)

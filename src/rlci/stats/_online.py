@@ -163,7 +163,7 @@ class PlanCache:
         self._dtype = dtype  # of the stacked count matrices (small integers: exact in float32)
         self._plans: dict[tuple[int, int], tuple[ResamplingPlan, int]] = {}
         self._stacked: dict[tuple[int, int], tuple[FloatArray, IntArray]] = {}
-        # (n, l) -> (R, M, B) picks of the stacked plans, derived from their counts
+        # (n, l) -> (R, B, M) picks of the stacked plans, derived from their counts
         self._picks: dict[tuple[int, int], npt.NDArray[np.int32]] = {}
 
     @property
@@ -233,7 +233,7 @@ class PlanCache:
     def keep_picks(self, keys: Sequence[tuple[int, int]]) -> tuple[npt.NDArray[np.int32], IntArray]:
         """Keep the picks of the stacked plans of these (n, l) in one flat int32 buffer.
 
-        Returns the buffer and the offset of each key's (R, M, B) block in it. The picks
+        Returns the buffer and the offset of each key's (R, B, M) block in it. The picks
         of a plan are derived from its count matrix (ascending block per resample,
         :func:`rlci.stats._sparse_kernels.picks_from_counts`) whenever it is drawn or
         restored, so they never enter :meth:`state`.
@@ -243,7 +243,7 @@ class PlanCache:
         offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
         flat = np.zeros(sum(sizes), dtype=np.int32)
         self._picks = {
-            (n, length): flat[at : at + size].reshape(s.n_runs, n // length, self._resamples)
+            (n, length): flat[at : at + size].reshape(s.n_runs, self._resamples, n // length)
             for (n, length), at, size in zip(keys, offsets.tolist(), sizes, strict=True)
         }
         self._sync_picks()

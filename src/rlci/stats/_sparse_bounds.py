@@ -20,9 +20,9 @@ import numpy as np
 import numpy.typing as npt
 
 from rlci._typing import BoolArray, FloatArray, IntArray
+from rlci.stats import _sparse_kernels as kernels
 from rlci.stats._core import plus_offset, power_of_two_scale, times_scale, window_mean
 from rlci.stats._histories import Histories
-from rlci.stats import _sparse_kernels as kernels
 from rlci.stats._online import (
     PlanCache,
     Settings,
@@ -33,7 +33,6 @@ from rlci.stats._quantile import quantile_rule
 from rlci.stats._resample import GATHER_MAX_ROWS
 from rlci.stats._sparse_fused import FusedBootstrap, fused_intervals
 from rlci.stats._sparse_ideal import ideal_history_intervals
-
 
 WindowsPath = Callable[
     [FloatArray, IntArray, Settings, PlanCache, IntArray],
@@ -62,6 +61,8 @@ class QueryKernel:
     upper_weight: float
     method: int
     z: float
+    z_low: float = 0.0
+    z_high: float = 0.0
 
     @classmethod
     def for_settings(
@@ -90,9 +91,13 @@ class QueryKernel:
         )
         rule = quantile_rule(s.n_resamples, s.alpha)
         method = kernels.BASIC if s.method == "basic" else kernels.PERCENTILE
+        # selection thresholds: normal quantiles with about twice the needed values beyond
+        b = s.n_resamples
+        z_low = -NormalDist().inv_cdf(min(0.5, 2.0 * (rule.lower_index + 2) / b))
+        z_high = -NormalDist().inv_cdf(min(0.5, 2.0 * (b - rule.upper_index) / b))
         return cls(
-            grid, blocks, fused.scales, picks, offsets, s.n_resamples, rule.lower_index,
-            rule.lower_weight, rule.upper_index, rule.upper_weight, method, z,
+            grid, blocks, fused.scales, picks, offsets, b, rule.lower_index,
+            rule.lower_weight, rule.upper_index, rule.upper_weight, method, z, z_low, z_high,
         )  # fmt: skip
 
 
@@ -146,12 +151,14 @@ class CachedBounds:
             pool.current, pool.since, self._fresh, self._low, self._high, self._center,
             q.grid, q.block_lengths, q.scales, q.picks, q.pick_offsets, q.n_resamples,
             q.lower_index, q.lower_weight, q.upper_index, q.upper_weight, q.method,
-            s.half_width, q.z,
+            s.half_width, q.z, q.z_low, q.z_high,
         )  # fmt: skip
         if left.size:  # windows that need a power-of-two rescaling; their plans are drawn
             grid_index = classes[left]
             for g in np.unique(grid_index).tolist():
-                self._general(keys[left[grid_index == g]], int(q.grid[g]), stacked_windows_intervals)
+                self._general(
+                    keys[left[grid_index == g]], int(q.grid[g]), stacked_windows_intervals
+                )
 
     def _general(self, keys: IntArray, length: int, path: WindowsPath) -> None:
         """Bootstrap the last ``length`` values of the histories of ``keys`` by ``path``."""

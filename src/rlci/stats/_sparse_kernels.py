@@ -53,7 +53,7 @@ BASIC, PERCENTILE, NORMAL_METHOD = 0, 1, 2
 
 
 @numba.njit(cache=True)
-def _pairwise_leaf(a: np.ndarray, lo: int, n: int) -> float:  # pragma: no cover - compiled
+def _pairwise_leaf(a: np.ndarray, lo: int, n: int) -> float:
     """numpy's pairwise sum of a[lo : lo + n] for n <= 128: 8 accumulators, then the tail."""
     if n < 8:
         res = 0.0
@@ -78,11 +78,12 @@ def _pairwise_leaf(a: np.ndarray, lo: int, n: int) -> float:  # pragma: no cover
     while i < n:
         res += a[lo + i]
         i += 1
-    return res
+    total: float = res
+    return total
 
 
 @numba.njit(cache=True)
-def pairwise_sum(a: np.ndarray, lo: int, n: int) -> float:  # pragma: no cover - compiled
+def pairwise_sum(a: np.ndarray, lo: int, n: int) -> float:
     """Sum of a[lo : lo + n] in numpy's pairwise order (``np.add.reduce`` of float64).
 
     numpy splits n > 128 into halves (the first a multiple of 8) recursively; the recursion
@@ -115,11 +116,12 @@ def pairwise_sum(a: np.ndarray, lo: int, n: int) -> float:  # pragma: no cover -
         start[top + 1], size[top + 1], stage[top + 1] = at + half, m - half, 0
         start[top + 2], size[top + 2], stage[top + 2] = at, half, 0
         top += 3
-    return partial[0]
+    total: float = partial[0]
+    return total
 
 
 @numba.njit(cache=True)
-def einsum_dot(a: np.ndarray, lo_a: int, b: np.ndarray, lo_b: int, n: int) -> float:  # pragma: no cover
+def einsum_dot(a: np.ndarray, lo_a: int, b: np.ndarray, lo_b: int, n: int) -> float:
     """sum a[lo_a + i] b[lo_b + i] in the order of ``np.einsum("...i,...i->...")``.
 
     numpy's baseline (SSE2) sum of products: two lanes, four vectors per step, each step
@@ -145,22 +147,23 @@ def einsum_dot(a: np.ndarray, lo_a: int, b: np.ndarray, lo_b: int, n: int) -> fl
         if i + 1 < n:
             acc1 = a[lo_a + i + 1] * b[lo_b + i + 1] + acc1
         i += 2
-    return 0.0 + (acc0 + acc1)
+    total: float = 0.0 + (acc0 + acc1)
+    return total
 
 
 # --------------------------------------------------------------------------- magnitudes
 
 
 @numba.njit(cache=True)
-def power_of_two_scale(peak: float) -> float:  # pragma: no cover - compiled
-    """2^e with peak / 2^e in [0.5, 1), e at most 1023 (:func:`rlci.stats._core.power_of_two_scale`)."""
+def power_of_two_scale(peak: float) -> float:
+    """2^e with peak / 2^e in [0.5, 1), e at most 1023 (_core.power_of_two_scale)."""
     exponent = math.frexp(peak)[1]
     return math.ldexp(1.0, min(exponent, 1023))
 
 
 @numba.njit(cache=True)
-def clamped(total: float, finite: bool) -> float:  # pragma: no cover - compiled
-    """``total`` clipped to +-FLOAT_MAX where its operands were finite (times_scale, plus_offset)."""
+def clamped(total: float, finite: bool) -> float:
+    """``total`` clipped to +-FLOAT_MAX if ``finite`` (_core.times_scale, plus_offset)."""
     if not finite:
         return total
     if total > FLOAT_MAX:
@@ -171,14 +174,14 @@ def clamped(total: float, finite: bool) -> float:  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def needs_rescale(peak: float) -> bool:  # pragma: no cover - compiled
+def needs_rescale(peak: float) -> bool:
     """A centred peak outside (2^-100, 2^100) and not 0, or not finite (_core.needs_rescale)."""
     ordinary = peak <= SAFE_MAGNITUDE and (peak >= 1.0 / SAFE_MAGNITUDE or peak == 0.0)
     return not ordinary
 
 
 @numba.njit(cache=True)
-def lerp(below: float, above: float, weight: float, fallback: float) -> float:  # pragma: no cover
+def lerp(below: float, above: float, weight: float, fallback: float) -> float:
     """(1 - r) a + r b as :func:`rlci.stats._quantile._lerp` (exact at r = 0, 1; NaN-free)."""
     if weight == 0.0:
         return below
@@ -206,7 +209,7 @@ def record_values(
     n_slots: int,
     keys: np.ndarray,
     vals: np.ndarray,
-) -> tuple[int, int]:  # pragma: no cover - compiled
+) -> tuple[int, int]:
     """Append the values that differ from the current ones, in order; (changed, rows used).
 
     ``current``, ``slot``, ``since`` and ``fresh`` are flat (R * n_weights). An entry is a
@@ -253,7 +256,7 @@ def record_values(
 @numba.njit(cache=True)
 def filled_of(
     slot: np.ndarray, filled: np.ndarray, keys: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - compiled
+) -> tuple[np.ndarray, np.ndarray]:
     """Pool rows (-1: none) and values received of flat keys."""
     rows = np.empty(keys.size, dtype=np.int64)
     counts = np.zeros(keys.size, dtype=np.int64)
@@ -267,7 +270,7 @@ def filled_of(
 @numba.njit(cache=True)
 def windows_of(
     history: np.ndarray, slots: np.ndarray, filled: np.ndarray, length: int
-) -> np.ndarray:  # pragma: no cover - compiled
+) -> np.ndarray:
     """The last ``length`` values of each history row (K, length), oldest first."""
     window = history.shape[1]
     out = np.empty((slots.size, length))
@@ -286,7 +289,7 @@ def forget_runs(
     since: np.ndarray,
     fresh: np.ndarray,
     runs: np.ndarray,
-) -> None:  # pragma: no cover - compiled
+) -> None:
     """Zero the rows and counts of every history of ``runs``; mark their weights stale."""
     for r in runs:
         for j in range(slot.shape[1]):
@@ -303,9 +306,14 @@ def forget_runs(
 
 @numba.njit(cache=True)
 def dirty_keys(
-    idx: np.ndarray, rows: np.ndarray, n_weights: int, fresh: np.ndarray, low: np.ndarray,
-    stale_nan_low: bool, calls: np.ndarray,
-) -> np.ndarray:  # pragma: no cover - compiled
+    idx: np.ndarray,
+    rows: np.ndarray,
+    n_weights: int,
+    fresh: np.ndarray,
+    low: np.ndarray,
+    stale_nan_low: bool,
+    calls: np.ndarray,
+) -> np.ndarray:
     """Count a call for each run of ``rows``; the sorted distinct dirty keys of ``idx`` (Q, P).
 
     Row q of ``idx`` belongs to run ``rows[q]``. A key is dirty if it is not fresh (or,
@@ -333,7 +341,7 @@ def dirty_keys(
 
 
 @numba.njit(cache=True)
-def gather(values: np.ndarray, idx: np.ndarray, rows: np.ndarray) -> np.ndarray:  # pragma: no cover
+def gather(values: np.ndarray, idx: np.ndarray, rows: np.ndarray) -> np.ndarray:
     """values[rows[q], idx[q, p]] as (Q, P)."""
     out = np.empty(idx.shape)
     for q in range(idx.shape[0]):
@@ -343,7 +351,7 @@ def gather(values: np.ndarray, idx: np.ndarray, rows: np.ndarray) -> np.ndarray:
 
 
 @numba.njit(cache=True)
-def grid_floor(grid: np.ndarray, n: int) -> int:  # pragma: no cover - compiled
+def grid_floor(grid: np.ndarray, n: int) -> int:
     """Index of the largest grid length <= n (n >= grid[0])."""
     g = 0
     while g + 1 < grid.size and grid[g + 1] <= n:
@@ -353,10 +361,20 @@ def grid_floor(grid: np.ndarray, n: int) -> int:  # pragma: no cover - compiled
 
 @numba.njit(cache=True)
 def classify_dirty(
-    keys: np.ndarray, n_weights: int, slot: np.ndarray, filled: np.ndarray,
-    since: np.ndarray, low: np.ndarray, window: int, min_history: int, grid: np.ndarray,
-    width_refresh: int, normal: bool, recentre_needs_low: bool, n_runs: int,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # pragma: no cover - compiled
+    keys: np.ndarray,
+    n_weights: int,
+    slot: np.ndarray,
+    filled: np.ndarray,
+    since: np.ndarray,
+    low: np.ndarray,
+    window: int,
+    min_history: int,
+    grid: np.ndarray,
+    width_refresh: int,
+    normal: bool,
+    recentre_needs_low: bool,
+    n_runs: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Each dirty key's class and the plans the call needs: (class (K,), need (G, R), sizes (G,)).
 
     Class: SHORT, NORMAL, RECENTRE, or the grid index g >= 0 of a bootstrap of its last
@@ -377,9 +395,7 @@ def classify_dirty(
             classes[k] = SHORT
         elif normal:
             classes[k] = NORMAL
-        elif since_f[key] < width_refresh and not (
-            recentre_needs_low and math.isnan(low_f[key])
-        ):
+        elif since_f[key] < width_refresh and not (recentre_needs_low and math.isnan(low_f[key])):
             classes[k] = RECENTRE
         else:
             g = grid_floor(grid, n)
@@ -390,8 +406,8 @@ def classify_dirty(
 
 
 @numba.njit(cache=True)
-def picks_from_counts(counts_t: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover
-    """The picks (M, B) of a plan from its transposed counts (N, B), ascending per resample.
+def picks_from_counts(counts_t: np.ndarray, out: np.ndarray) -> None:
+    """The picks (B, M) of a plan from its transposed counts (N, B), ascending per resample.
 
     Resample b picks block k ``counts_t[k, b]`` times; summing its picks in this order
     depends on the counts only, so a plan restored from its stored counts sums the same.
@@ -401,23 +417,25 @@ def picks_from_counts(counts_t: np.ndarray, out: np.ndarray) -> None:  # pragma:
     for k in range(n_starts):
         for b in range(n_resamples):
             for _ in range(int(counts_t[k, b])):
-                out[m[b], b] = k
+                out[b, m[b]] = k
                 m[b] += 1
 
 
 @numba.njit(cache=True)
-def _window_into(
-    out: np.ndarray, history: np.ndarray, row: int, filled: int, length: int
-) -> None:  # pragma: no cover - compiled
+def _window_into(out: np.ndarray, history: np.ndarray, row: int, filled: int, length: int) -> None:
     """The last ``length`` values of ring ``row`` into out[:length], oldest first."""
     window = history.shape[1]
-    start = filled - length
-    for t in range(length):
-        out[t] = history[row, (start + t) % window]
+    start = (filled - length) % window
+    head = min(length, window - start)  # up to the end of the ring, then from its start
+    ring = history[row]
+    for t in range(head):
+        out[t] = ring[start + t]
+    for t in range(head, length):
+        out[t] = ring[t - head]
 
 
 @numba.njit(cache=True)
-def _window_mean(x: np.ndarray, length: int, scratch: np.ndarray) -> float:  # pragma: no cover
+def _window_mean(x: np.ndarray, length: int, scratch: np.ndarray) -> float:
     """:func:`rlci.stats._core.window_mean` of x[:length] (huge windows scaled first)."""
     mean = pairwise_sum(x, 0, length) / length
     if math.isfinite(mean):
@@ -432,7 +450,7 @@ def _window_mean(x: np.ndarray, length: int, scratch: np.ndarray) -> float:  # p
 
 
 @numba.njit(cache=True)
-def _moved(before: float, old_center: float, center: float) -> float:  # pragma: no cover
+def _moved(before: float, old_center: float, center: float) -> float:
     """A bound shifted by center - old_center; where that overflows, by quarters (clamped)."""
     after = before + (center - old_center)
     if not math.isfinite(after) and math.isfinite(before):
@@ -444,7 +462,7 @@ def _moved(before: float, old_center: float, center: float) -> float:  # pragma:
 @numba.njit(cache=True)
 def _normal_into(
     history: np.ndarray, row: int, n: int, z: float, scratch: np.ndarray
-) -> tuple[float, float, float]:  # pragma: no cover - compiled
+) -> tuple[float, float, float]:
     """(low, high, center) of ``CachedBounds._normal`` for one ring row holding n values."""
     window = history.shape[1]
     peak = 0.0
@@ -468,68 +486,132 @@ def _normal_into(
 
 
 @numba.njit(cache=True)
-def _insert_low(kept: np.ndarray, value: float) -> None:  # pragma: no cover - compiled
-    """Insert ``value`` into the ascending ``kept`` smallest values, dropping the largest."""
-    i = kept.size - 1
-    while i > 0 and kept[i - 1] > value:
-        kept[i] = kept[i - 1]
-        i -= 1
-    kept[i] = value
+def _smallest(values: np.ndarray, count: int, kept: np.ndarray) -> None:
+    """The ``kept.size`` smallest of values[:count] into ``kept``, ascending (count >= size)."""
+    size = kept.size
+    for i in range(size):
+        kept[i] = np.inf
+    edge = np.inf
+    for b in range(count):
+        v = values[b]
+        if v < edge:
+            i = size - 1
+            while i > 0 and kept[i - 1] > v:
+                kept[i] = kept[i - 1]
+                i -= 1
+            kept[i] = v
+            edge = kept[size - 1]
 
 
 @numba.njit(cache=True)
-def _insert_high(kept: np.ndarray, value: float) -> None:  # pragma: no cover - compiled
-    """Insert ``value`` into the ascending ``kept`` largest values, dropping the smallest."""
-    i = 0
-    while i + 1 < kept.size and kept[i + 1] < value:
-        kept[i] = kept[i + 1]
-        i += 1
-    kept[i] = value
+def _largest(values: np.ndarray, count: int, kept: np.ndarray) -> None:
+    """The ``kept.size`` largest of values[:count] into ``kept``, ascending (count >= size)."""
+    size = kept.size
+    for i in range(size):
+        kept[i] = -np.inf
+    edge = -np.inf
+    for b in range(count):
+        v = values[b]
+        if v > edge:
+            i = 0
+            while i + 1 < size and kept[i + 1] < v:
+                kept[i] = kept[i + 1]
+                i += 1
+            kept[i] = v
+            edge = kept[0]
 
 
 @numba.njit(cache=True)
 def order_statistics(
-    sums: np.ndarray, lower_index: int, upper_index: int, low_kept: np.ndarray,
+    sums: np.ndarray,
+    lower_index: int,
+    upper_index: int,
+    z_low: float,
+    z_high: float,
+    low_kept: np.ndarray,
     high_kept: np.ndarray,
-) -> tuple[float, float, float, float]:  # pragma: no cover - compiled
+    candidates: np.ndarray,
+) -> tuple[float, float, float, float]:
     """The order statistics lo, lo + 1, hi, hi + 1 (0-based) of ``sums`` (B,).
 
-    One pass keeps the lo + 2 smallest and B - hi largest values in sorted buffers (a
-    value enters only if it beats the buffer's edge): the same four values as partitions.
+    Exact whatever the values: the lo + 2 smallest are among the values <= t whenever at
+    least lo + 2 values are <= t, for any t. t is the mean - ``z_low`` standard deviations
+    (about twice lo + 2 candidates for normal-looking sums); when too few values fall
+    below it, all B values are scanned. Likewise above. ``low_kept`` (lo + 2,),
+    ``high_kept`` (B - hi,) and ``candidates`` (B,) are scratch.
     """
     n = sums.size
-    n_low = lower_index + 2
-    n_high = n - upper_index
-    for b in range(n_low):
-        low_kept[b] = np.inf
-    for b in range(n_high):
-        high_kept[b] = -np.inf
-    lows = low_kept[:n_low]
-    highs = high_kept[:n_high]
+    total = 0.0
+    squares = 0.0
     for b in range(n):
-        v = sums[b]
-        if v < lows[n_low - 1]:
-            _insert_low(lows, v)
-        if v > highs[0]:
-            _insert_high(highs, v)
-    return lows[lower_index], lows[lower_index + 1], highs[0], highs[1]
+        total += sums[b]
+        squares += sums[b] * sums[b]
+    mean = total / n
+    sd = math.sqrt(max(squares / n - mean * mean, 0.0))
+    edge = mean - z_low * sd
+    count = 0
+    for b in range(n):
+        candidates[count] = sums[b]
+        count += sums[b] <= edge
+    if count >= low_kept.size:
+        _smallest(candidates, count, low_kept)
+    else:
+        _smallest(sums, n, low_kept)
+    edge = mean + z_high * sd
+    count = 0
+    for b in range(n):
+        candidates[count] = sums[b]
+        count += sums[b] >= edge
+    if count >= high_kept.size:
+        _largest(candidates, count, high_kept)
+    else:
+        _largest(sums, n, high_kept)
+    return low_kept[lower_index], low_kept[lower_index + 1], high_kept[0], high_kept[1]
+
+
+CHUNK = 16
+"""Windows of one (run, grid length) resampled together: their block sums side by side, so
+each pick of the plan is one contiguous load of CHUNK values (a (B, CHUNK) sum buffer)."""
 
 
 @numba.njit(cache=True)
 def compute_bounds(
-    keys: np.ndarray, classes: np.ndarray, skip: np.ndarray, n_weights: int,
-    history: np.ndarray, filled: np.ndarray, slot: np.ndarray, current: np.ndarray,
-    since: np.ndarray, fresh: np.ndarray, low: np.ndarray, high: np.ndarray,
-    center: np.ndarray, grid: np.ndarray, block_lengths: np.ndarray, scales: np.ndarray,
-    picks: np.ndarray, pick_offsets: np.ndarray, n_resamples: int, lower_index: int,
-    lower_weight: float, upper_index: int, upper_weight: float, method: int,
-    half_width: float, z: float,
-) -> np.ndarray:  # pragma: no cover - compiled
+    keys: np.ndarray,
+    classes: np.ndarray,
+    skip: np.ndarray,
+    n_weights: int,
+    history: np.ndarray,
+    filled: np.ndarray,
+    slot: np.ndarray,
+    current: np.ndarray,
+    since: np.ndarray,
+    fresh: np.ndarray,
+    low: np.ndarray,
+    high: np.ndarray,
+    center: np.ndarray,
+    grid: np.ndarray,
+    block_lengths: np.ndarray,
+    scales: np.ndarray,
+    picks: np.ndarray,
+    pick_offsets: np.ndarray,
+    n_resamples: int,
+    lower_index: int,
+    lower_weight: float,
+    upper_index: int,
+    upper_weight: float,
+    method: int,
+    half_width: float,
+    z: float,
+    z_low: float,
+    z_high: float,
+) -> np.ndarray:
     """Bounds of the classified dirty keys into the cache; the entries left to Python.
 
-    Bootstraps of grid index g with ``skip[g]`` (computed in Python) and windows whose
-    centred peak needs a power-of-two rescaling (rare) are returned, not computed. Run r's
-    picks of grid index g are ``picks[pick_offsets[g] + r M B :]`` as (M, B).
+    Bootstraps of grid index g with ``skip[g]`` (computed in Python before this call) are
+    not touched; windows whose centred peak needs a power-of-two rescaling (rare) are
+    returned, not computed. Run r's picks of grid index g are the (B, M) block at
+    ``picks[pick_offsets[g] + r B M]``; ``z_low`` and ``z_high`` are the selection's
+    thresholds (:func:`order_statistics`).
     """
     window = history.shape[1]
     slot_f = slot.ravel()
@@ -539,26 +621,25 @@ def compute_bounds(
     low_f, high_f, center_f = low.ravel(), high.ravel(), center.ravel()
     x = np.empty(window)
     scratch = np.empty(window)
-    sums = np.empty(n_resamples)
-    low_kept = np.empty(lower_index + 2)
-    high_kept = np.empty(n_resamples - upper_index)
     left = np.empty(keys.size, dtype=np.int64)
     n_left = 0
+    # bootstraps to resample: their entry, window mean and block sums
+    boot = np.empty(keys.size, dtype=np.int64)
+    boot_mean = np.empty(keys.size)
+    boot_sums = np.empty((keys.size, window))
+    n_boot = 0
     for k in range(keys.size):
         key = keys[k]
         c = classes[k]
         row = slot_f[key]
         if c == SHORT:
             value = current_f[key]
-            lo = value - half_width
-            hi = value + half_width
             finite = math.isfinite(half_width)
-            low_f[key] = clamped(lo, finite)
-            high_f[key] = clamped(hi, finite)
+            low_f[key] = clamped(value - half_width, finite)
+            high_f[key] = clamped(value + half_width, finite)
             center_f[key] = value
         elif c == NORMAL:
-            n = min(filled[row], window)
-            bounds = _normal_into(history, row, n, z, scratch)
+            bounds = _normal_into(history, row, min(filled[row], window), z, scratch)
             low_f[key] = bounds[0]
             high_f[key] = bounds[1]
             center_f[key] = bounds[2]
@@ -570,11 +651,10 @@ def compute_bounds(
             low_f[key] = _moved(low_f[key], old, mean)
             high_f[key] = _moved(high_f[key], old, mean)
             center_f[key] = mean
+        elif skip[c]:
+            continue
         else:
-            if skip[c]:  # computed in Python before this call
-                continue
             length = grid[c]
-            block = block_lengths[c]
             _window_into(x, history, row, filled[row], length)
             mean = pairwise_sum(x, 0, length) / length
             peak = 0.0
@@ -592,31 +672,158 @@ def compute_bounds(
                 n_left += 1
                 continue
             since_f[key] = 0
-            fresh_f[key] = True
             if constant:
                 low_f[key] = x[0]
                 high_f[key] = x[0]
                 center_f[key] = x[0]
-                continue
-            # block sums from the sequential cumulative sum of the centred window (np.cumsum)
-            running = 0.0
-            for t in range(length):
-                running += x[t] - mean
-                scratch[t] = running
-            n_starts = length - block + 1
-            for j in range(n_starts - 1, 0, -1):
-                scratch[j + block - 1] -= scratch[j - 1]
-            blocks_sums = scratch[block - 1 : block - 1 + n_starts]
-            m_blocks = length // block
-            start = pick_offsets[c] + (key // n_weights) * m_blocks * n_resamples
-            sums[:] = 0.0
-            for m in range(m_blocks):
-                base = start + m * n_resamples
-                for b in range(n_resamples):
-                    sums[b] += blocks_sums[picks[base + b]]
-            a, b_, c_, d = order_statistics(sums, lower_index, upper_index, low_kept, high_kept)
+            else:
+                _block_sums_into(boot_sums[n_boot], x, mean, length, block_lengths[c])
+                boot[n_boot] = k
+                boot_mean[n_boot] = mean
+                n_boot += 1
+        fresh_f[key] = True
+    _resample_bounds(
+        boot[:n_boot], boot_mean, boot_sums, keys, classes, n_weights, low_f, high_f,
+        center_f, grid, block_lengths, scales, picks, pick_offsets, n_resamples, lower_index,
+        lower_weight, upper_index, upper_weight, method, z_low, z_high,
+    )  # fmt: skip
+    return left[:n_left]
+
+
+@numba.njit(cache=True)
+def _block_sums_into(out: np.ndarray, x: np.ndarray, mean: float, length: int, block: int) -> None:
+    """Block sums of the centred x[:length] into out[:length - block + 1] (_core.block_sums).
+
+    From the sequential cumulative sum (np.cumsum), differenced in place from the top.
+    """
+    running = 0.0
+    for t in range(length):
+        running += x[t] - mean
+        out[t] = running
+    for j in range(length - block, 0, -1):
+        out[j + block - 1] -= out[j - 1]
+    for j in range(length - block + 1):
+        out[j] = out[j + block - 1]
+
+
+@numba.njit(cache=True)
+def _resample_sums(
+    blocks: np.ndarray,
+    rows: np.ndarray,
+    picks: np.ndarray,
+    start: int,
+    n_blocks: int,
+    out: np.ndarray,
+) -> None:
+    """out[q, b] = sum over m of blocks[rows[q], picks[start + b M + m]], m ascending.
+
+    Four (or two) windows share each pick load; their running sums stay in registers.
+    """
+    n_resamples = out.shape[1]
+    q = 0
+    while q + 4 <= rows.size:
+        s0, s1, s2, s3 = (
+            blocks[rows[q]],
+            blocks[rows[q + 1]],
+            blocks[rows[q + 2]],
+            blocks[rows[q + 3]],
+        )
+        for b in range(n_resamples):
+            a0 = a1 = a2 = a3 = 0.0
+            base = start + b * n_blocks
+            for m in range(n_blocks):
+                j = np.uint32(picks[base + m])
+                a0 += s0[j]
+                a1 += s1[j]
+                a2 += s2[j]
+                a3 += s3[j]
+            out[q, b] = a0
+            out[q + 1, b] = a1
+            out[q + 2, b] = a2
+            out[q + 3, b] = a3
+        q += 4
+    if q + 2 <= rows.size:
+        s0, s1 = blocks[rows[q]], blocks[rows[q + 1]]
+        for b in range(n_resamples):
+            a0 = a1 = 0.0
+            base = start + b * n_blocks
+            for m in range(n_blocks):
+                j = np.uint32(picks[base + m])
+                a0 += s0[j]
+                a1 += s1[j]
+            out[q, b] = a0
+            out[q + 1, b] = a1
+        q += 2
+    while q < rows.size:
+        s0 = blocks[rows[q]]
+        for b in range(n_resamples):
+            a0 = 0.0
+            base = start + b * n_blocks
+            for m in range(n_blocks):
+                a0 += s0[np.uint32(picks[base + m])]
+            out[q, b] = a0
+        q += 1
+
+
+@numba.njit(cache=True)
+def _resample_bounds(
+    boot: np.ndarray,
+    boot_mean: np.ndarray,
+    boot_sums: np.ndarray,
+    keys: np.ndarray,
+    classes: np.ndarray,
+    n_weights: int,
+    low_f: np.ndarray,
+    high_f: np.ndarray,
+    center_f: np.ndarray,
+    grid: np.ndarray,
+    block_lengths: np.ndarray,
+    scales: np.ndarray,
+    picks: np.ndarray,
+    pick_offsets: np.ndarray,
+    n_resamples: int,
+    lower_index: int,
+    lower_weight: float,
+    upper_index: int,
+    upper_weight: float,
+    method: int,
+    z_low: float,
+    z_high: float,
+) -> None:
+    """The bootstrap bounds of the windows ``boot`` (rows of ``boot_sums``) from their block sums.
+
+    Windows of one run and grid length are resampled CHUNK at a time with that run's plan.
+    """
+    n_boot = boot.size
+    group = np.empty(n_boot, dtype=np.int64)
+    for i in range(n_boot):
+        k = boot[i]
+        group[i] = (keys[k] // n_weights) * grid.size + classes[k]
+    order = np.argsort(group * n_boot + np.arange(n_boot))  # groups contiguous
+    sums = np.empty((CHUNK, n_resamples))
+    low_kept = np.empty(lower_index + 2)
+    high_kept = np.empty(n_resamples - upper_index)
+    candidates = np.empty(n_resamples)
+    i = 0
+    while i < n_boot:
+        first = boot[order[i]]
+        c = classes[first]
+        run = keys[first] // n_weights
+        e = 1
+        while e < CHUNK and i + e < n_boot and group[order[i + e]] == group[order[i]]:
+            e += 1
+        m_blocks = grid[c] // block_lengths[c]
+        start = pick_offsets[c] + run * n_resamples * m_blocks
+        _resample_sums(boot_sums, order[i : i + e], picks, start, m_blocks, sums)
+        for q in range(e):
+            a, b_, c_, d = order_statistics(
+                sums[q], lower_index, upper_index, z_low, z_high, low_kept, high_kept,
+                candidates,
+            )  # fmt: skip
             t_low = lerp(a, b_, lower_weight, a) * scales[c]
             t_high = lerp(c_, d, upper_weight, d) * scales[c]
+            key = keys[boot[order[i + q]]]
+            mean = boot_mean[order[i + q]]
             if method == BASIC:
                 low_f[key] = mean + -t_high
                 high_f[key] = mean + -t_low
@@ -624,16 +831,14 @@ def compute_bounds(
                 low_f[key] = mean + t_low
                 high_f[key] = mean + t_high
             center_f[key] = mean
-            continue
-        fresh_f[key] = True
-    return left[:n_left]
+        i += e
 
 
 # --------------------------------------------------------------------------- level shift
 
 
 @numba.njit(cache=True)
-def forecast_statistic(x: np.ndarray, n: int, recent: int) -> float:  # pragma: no cover
+def forecast_statistic(x: np.ndarray, n: int, recent: int) -> float:
     """t of :func:`rlci.stats._change.forecast_statistic` for the window x[:n], bit for bit."""
     k = n - recent
     z_bar = pairwise_sum(x, 0, k - 1) / (k - 1)
@@ -680,9 +885,14 @@ def forecast_statistic(x: np.ndarray, n: int, recent: int) -> float:  # pragma: 
 
 @numba.njit(cache=True)
 def level_shift_alarms(
-    history: np.ndarray, slot: np.ndarray, filled: np.ndarray, keys: np.ndarray,
-    recent: int, min_length: int, critical: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - compiled
+    history: np.ndarray,
+    slot: np.ndarray,
+    filled: np.ndarray,
+    keys: np.ndarray,
+    recent: int,
+    min_length: int,
+    critical: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
     """("less" alarm, t) of each key's last min(n, w) values; never for n < min_length.
 
     ``critical[n]`` is Student's t critical value for a window of n (df = n - recent - 3).

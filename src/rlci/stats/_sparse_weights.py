@@ -365,14 +365,6 @@ class SparseWeightEstimator(CachedBounds):
         ``width_refresh`` > 1 that bootstrap restarts the weight's re-centring count).
         """
         s = self.settings
-        if self._query is not None:
-            keys = kernels.dirty_keys(
-                _as_rows(idx, rows.size), rows, s.n_weights, self._fresh, self._low, False,
-                self._calls,
-            )  # fmt: skip
-            if keys.size:
-                self._compute_keys(keys)
-            return rows
         self._calls[rows] += 1
         per_row = idx[0].size if idx.ndim > 1 else 1
         runs: IntArray = np.repeat(rows, per_row).reshape(idx.shape)
@@ -383,6 +375,14 @@ class SparseWeightEstimator(CachedBounds):
             keys = np.unique(runs[stale] * s.n_weights + idx[stale])  # sorted: run-major
             self._compute(keys // s.n_weights, keys % s.n_weights, need_low)
         return runs
+
+    def _refresh_compiled(self, flat_idx: IntArray, rows: IntArray) -> None:
+        """:meth:`_refresh` by the compiled query path, ``flat_idx`` (len(rows), P) int64."""
+        keys = kernels.dirty_keys(
+            flat_idx, rows, self.settings.n_weights, self._fresh, self._low, False, self._calls
+        )
+        if keys.size:
+            self._compute_keys(keys)
 
     def upper(self, weight_idx: npt.ArrayLike, *, runs: npt.ArrayLike | None = None) -> FloatArray:
         """Upper bounds ucb_i of the weights ``weight_idx`` (R, ...), of the same shape.
@@ -399,8 +399,9 @@ class SparseWeightEstimator(CachedBounds):
         """:meth:`upper` for valid intp ``idx`` (len(rows), ...) and strictly increasing runs."""
         if self._query is None:
             return self._high[self._refresh(idx, rows, need_low=False), idx]
-        self._refresh(idx, rows, need_low=False)
-        high: FloatArray = kernels.gather(self._high, _as_rows(idx, rows.size), rows)
+        flat_idx = _as_rows(idx, rows.size)
+        self._refresh_compiled(flat_idx, rows)
+        high: FloatArray = kernels.gather(self._high, flat_idx, rows)
         return high.reshape(idx.shape)
 
     def interval(self, weight_idx: npt.ArrayLike, *, runs: npt.ArrayLike | None = None) -> Interval:
@@ -409,14 +410,15 @@ class SparseWeightEstimator(CachedBounds):
         ``runs`` as in :meth:`upper`.
         """
         idx, rows = self._query_iv(weight_idx, runs)
-        run_idx = self._refresh(idx, rows)
         if self._query is not None:
-            flat = _as_rows(idx, rows.size)
+            flat_idx = _as_rows(idx, rows.size)
+            self._refresh_compiled(flat_idx, rows)
             low, high, center = (
-                kernels.gather(a, flat, rows).reshape(idx.shape)
-                for a in (self._low, self._high, self._center)
+                kernels.gather(values, flat_idx, rows).reshape(idx.shape)
+                for values in (self._low, self._high, self._center)
             )
             return Interval(low, high, center)
+        run_idx = self._refresh(idx, rows)
         return Interval(
             self._low[run_idx, idx], self._high[run_idx, idx], self._center[run_idx, idx]
         )

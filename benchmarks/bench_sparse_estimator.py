@@ -1,0 +1,59 @@
+"""One step of a bootstrap-UCB agent's sparse-weight estimator: ``record`` and ``upper``.
+
+    python benchmarks/bench_sparse_estimator.py [--steps 30]
+
+R = 30 runs, 4 actions, 10 tiles: each step records the new values of the 10 tiles of one
+action per run (300 changed weights) and then asks ``upper`` for all 4 x 10 bounds of every
+run (1,200 queries, the 300 changed ones dirty), at w = 100, B = 1000 (the defaults), with
+every history full. Prints the median seconds of one ``record`` and one ``upper`` call
+(plan draws included: one (run, grid length) plan per ``plan_refresh`` = 100 calls). Run it
+with another version first on the path (``PYTHONPATH=<tree>/src``) to compare.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from rlci.stats import SparseWeightEstimator
+
+R, A, T = 30, 4, 10
+FEATURES = 256
+
+
+def main() -> None:
+    """Fill every queried history, then time ``record`` and ``upper`` step by step."""
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--steps", type=int, default=30)
+    args = parser.parse_args()
+    rng = np.random.default_rng(0)
+    est = SparseWeightEstimator(R, A * FEATURES, rng=1)
+    tiles = rng.choice(FEATURES, size=(R, T))  # each run's state: the same tiles each step
+    query = (np.arange(A)[None, :, None] * FEATURES + tiles[:, None, :]).astype(np.intp)
+    level = rng.standard_normal((R, A, T))
+    run_idx = np.repeat(np.arange(R, dtype=np.intp), A * T)
+    for _ in range(110):  # every queried history full (w = 100)
+        level += 0.05 * rng.standard_normal(level.shape)
+        est.record(run_idx, query.ravel(), level.ravel())
+    est.upper(query)  # the first plans of every (run, grid length)
+    record_times, upper_times = [], []
+    runs = np.arange(R, dtype=np.intp).repeat(T)
+    for step in range(args.steps):
+        action = step % A
+        level[:, action] += 0.05 * rng.standard_normal((R, T))
+        weights = query[:, action].ravel()
+        values = level[:, action].ravel()
+        start = time.perf_counter()
+        est.record(runs, weights, values)
+        record_times.append(time.perf_counter() - start)
+        start = time.perf_counter()
+        est.upper(query)
+        upper_times.append(time.perf_counter() - start)
+    print(f"record of {runs.size} values: {np.median(record_times):.6f} s (median)")
+    print(f"upper of {query.shape} with {runs.size} dirty: {np.median(upper_times):.6f} s (median)")
+
+
+if __name__ == "__main__":
+    main()
