@@ -6,9 +6,12 @@ import pytest
 from rlci.stats import SparseWeightEstimator
 
 
-def _estimator(general: bool, **kwargs):
+def _estimator(path: str, **kwargs):
+    """ "general": the numpy per-length path; "fused": the numpy fused path; "compiled"."""
     est = SparseWeightEstimator(3, 12, window=30, rng=4, **kwargs)
-    if general:
+    if path != "compiled":
+        est._query = None  # the numpy paths
+    if path == "general":
         est._fused = None  # force the per-length path of _bootstrap
     return est
 
@@ -36,8 +39,8 @@ def _scenario(est, seed):
 @pytest.mark.parametrize("method", ["basic", "percentile"])
 @pytest.mark.parametrize("plan_refresh", [1, 5])
 def test_fused_path_equals_general_path_bit_for_bit(method, plan_refresh):
-    fused = _scenario(_estimator(False, method=method, plan_refresh=plan_refresh), 1)
-    general = _scenario(_estimator(True, method=method, plan_refresh=plan_refresh), 1)
+    fused = _scenario(_estimator("fused", method=method, plan_refresh=plan_refresh), 1)
+    general = _scenario(_estimator("general", method=method, plan_refresh=plan_refresh), 1)
     for a, b in zip(fused, general, strict=True):
         for x, y in zip(a, b, strict=True):
             np.testing.assert_array_equal(x, y)
@@ -45,10 +48,38 @@ def test_fused_path_equals_general_path_bit_for_bit(method, plan_refresh):
     assert np.all(low <= center) and np.all(center <= high)
 
 
+@pytest.mark.parametrize("method", ["basic", "percentile"])
+@pytest.mark.parametrize("plan_refresh", [1, 5])
+def test_compiled_path_equals_general_path_up_to_summation_order(method, plan_refresh):
+    # the resample sums are summed in another order than BLAS's: the last bits only
+    compiled = _scenario(_estimator("compiled", method=method, plan_refresh=plan_refresh), 1)
+    general = _scenario(_estimator("general", method=method, plan_refresh=plan_refresh), 1)
+    for (low, high, center), (g_low, g_high, g_center) in zip(compiled, general, strict=True):
+        np.testing.assert_array_equal(center, g_center)
+        width = g_high - g_low
+        finite = np.isfinite(width)
+        for x, y in ((low, g_low), (high, g_high)):
+            np.testing.assert_array_equal(x[~finite], y[~finite])
+            assert np.all(np.abs(x[finite] - y[finite]) <= 1e-12 * width[finite])
+
+
 def test_fused_path_is_used_for_the_paper_setting():
     assert SparseWeightEstimator(1, 4)._fused is not None
     assert SparseWeightEstimator(1, 4, method="studentized")._fused is None
     assert SparseWeightEstimator(1, 4, partial="exact")._fused is None
+
+
+def test_compiled_path_serves_the_paper_setting_and_normal():
+    assert SparseWeightEstimator(1, 4)._query is not None
+    assert SparseWeightEstimator(1, 4, method="normal")._query is not None
+    for kwargs in (
+        {"method": "studentized"},
+        {"partial": "exact"},
+        {"block_length": "auto"},
+        {"n_resamples": None},
+        {"precision": "float32"},
+    ):
+        assert SparseWeightEstimator(1, 4, **kwargs)._query is None, kwargs
 
 
 def _filled(n_runs, seed=2):

@@ -27,8 +27,9 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
+
+from rlci._jit import compiled
 
 NEVER = np.int32(np.iinfo(np.int32).max)
 """``since`` of a weight never bootstrapped (as in :mod:`rlci.stats._histories`)."""
@@ -52,7 +53,7 @@ BASIC, PERCENTILE, NORMAL_METHOD = 0, 1, 2
 # --------------------------------------------------------------------------- numpy's sums
 
 
-@numba.njit(cache=True)
+@compiled
 def _pairwise_leaf(a: np.ndarray, lo: int, n: int) -> float:
     """numpy's pairwise sum of a[lo : lo + n] for n <= 128: 8 accumulators, then the tail."""
     if n < 8:
@@ -82,7 +83,7 @@ def _pairwise_leaf(a: np.ndarray, lo: int, n: int) -> float:
     return total
 
 
-@numba.njit(cache=True)
+@compiled
 def pairwise_sum(a: np.ndarray, lo: int, n: int) -> float:
     """Sum of a[lo : lo + n] in numpy's pairwise order (``np.add.reduce`` of float64).
 
@@ -120,7 +121,7 @@ def pairwise_sum(a: np.ndarray, lo: int, n: int) -> float:
     return total
 
 
-@numba.njit(cache=True)
+@compiled
 def einsum_dot(a: np.ndarray, lo_a: int, b: np.ndarray, lo_b: int, n: int) -> float:
     """sum a[lo_a + i] b[lo_b + i] in the order of ``np.einsum("...i,...i->...")``.
 
@@ -154,14 +155,14 @@ def einsum_dot(a: np.ndarray, lo_a: int, b: np.ndarray, lo_b: int, n: int) -> fl
 # --------------------------------------------------------------------------- magnitudes
 
 
-@numba.njit(cache=True)
+@compiled
 def power_of_two_scale(peak: float) -> float:
     """2^e with peak / 2^e in [0.5, 1), e at most 1023 (_core.power_of_two_scale)."""
     exponent = math.frexp(peak)[1]
     return math.ldexp(1.0, min(exponent, 1023))
 
 
-@numba.njit(cache=True)
+@compiled
 def clamped(total: float, finite: bool) -> float:
     """``total`` clipped to +-FLOAT_MAX if ``finite`` (_core.times_scale, plus_offset)."""
     if not finite:
@@ -173,14 +174,14 @@ def clamped(total: float, finite: bool) -> float:
     return total
 
 
-@numba.njit(cache=True)
+@compiled
 def needs_rescale(peak: float) -> bool:
     """A centred peak outside (2^-100, 2^100) and not 0, or not finite (_core.needs_rescale)."""
     ordinary = peak <= SAFE_MAGNITUDE and (peak >= 1.0 / SAFE_MAGNITUDE or peak == 0.0)
     return not ordinary
 
 
-@numba.njit(cache=True)
+@compiled
 def lerp(below: float, above: float, weight: float, fallback: float) -> float:
     """(1 - r) a + r b as :func:`rlci.stats._quantile._lerp` (exact at r = 0, 1; NaN-free)."""
     if weight == 0.0:
@@ -198,7 +199,7 @@ def lerp(below: float, above: float, weight: float, fallback: float) -> float:
 # --------------------------------------------------------------------------- histories
 
 
-@numba.njit(cache=True)
+@compiled
 def record_values(
     current: np.ndarray,
     slot: np.ndarray,
@@ -253,7 +254,7 @@ def record_values(
     return count, n_slots
 
 
-@numba.njit(cache=True)
+@compiled
 def filled_of(
     slot: np.ndarray, filled: np.ndarray, keys: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -267,7 +268,7 @@ def filled_of(
     return rows, counts
 
 
-@numba.njit(cache=True)
+@compiled
 def windows_of(
     history: np.ndarray, slots: np.ndarray, filled: np.ndarray, length: int
 ) -> np.ndarray:
@@ -281,7 +282,7 @@ def windows_of(
     return out
 
 
-@numba.njit(cache=True)
+@compiled
 def forget_runs(
     slot: np.ndarray,
     history: np.ndarray,
@@ -304,7 +305,7 @@ def forget_runs(
 # --------------------------------------------------------------------------- query path
 
 
-@numba.njit(cache=True)
+@compiled
 def dirty_keys(
     idx: np.ndarray,
     rows: np.ndarray,
@@ -340,7 +341,7 @@ def dirty_keys(
     return found[:distinct]
 
 
-@numba.njit(cache=True)
+@compiled
 def gather(values: np.ndarray, idx: np.ndarray, rows: np.ndarray) -> np.ndarray:
     """values[rows[q], idx[q, p]] as (Q, P)."""
     out = np.empty(idx.shape)
@@ -350,7 +351,7 @@ def gather(values: np.ndarray, idx: np.ndarray, rows: np.ndarray) -> np.ndarray:
     return out
 
 
-@numba.njit(cache=True)
+@compiled
 def grid_floor(grid: np.ndarray, n: int) -> int:
     """Index of the largest grid length <= n (n >= grid[0])."""
     g = 0
@@ -359,7 +360,7 @@ def grid_floor(grid: np.ndarray, n: int) -> int:
     return g
 
 
-@numba.njit(cache=True)
+@compiled
 def classify_dirty(
     keys: np.ndarray,
     n_weights: int,
@@ -405,7 +406,7 @@ def classify_dirty(
     return classes, need, sizes
 
 
-@numba.njit(cache=True)
+@compiled
 def picks_from_counts(counts_t: np.ndarray, out: np.ndarray) -> None:
     """The picks (B, M) of a plan from its transposed counts (N, B), ascending per resample.
 
@@ -421,7 +422,7 @@ def picks_from_counts(counts_t: np.ndarray, out: np.ndarray) -> None:
                 m[b] += 1
 
 
-@numba.njit(cache=True)
+@compiled
 def _window_into(out: np.ndarray, history: np.ndarray, row: int, filled: int, length: int) -> None:
     """The last ``length`` values of ring ``row`` into out[:length], oldest first."""
     window = history.shape[1]
@@ -434,7 +435,7 @@ def _window_into(out: np.ndarray, history: np.ndarray, row: int, filled: int, le
         out[t] = ring[t - head]
 
 
-@numba.njit(cache=True)
+@compiled
 def _window_mean(x: np.ndarray, length: int, scratch: np.ndarray) -> float:
     """:func:`rlci.stats._core.window_mean` of x[:length] (huge windows scaled first)."""
     mean = pairwise_sum(x, 0, length) / length
@@ -449,7 +450,7 @@ def _window_mean(x: np.ndarray, length: int, scratch: np.ndarray) -> float:
     return pairwise_sum(scratch, 0, length) / length * scale
 
 
-@numba.njit(cache=True)
+@compiled
 def _moved(before: float, old_center: float, center: float) -> float:
     """A bound shifted by center - old_center; where that overflows, by quarters (clamped)."""
     after = before + (center - old_center)
@@ -459,7 +460,7 @@ def _moved(before: float, old_center: float, center: float) -> float:
     return after
 
 
-@numba.njit(cache=True)
+@compiled
 def _normal_into(
     history: np.ndarray, row: int, n: int, z: float, scratch: np.ndarray
 ) -> tuple[float, float, float]:
@@ -485,7 +486,7 @@ def _normal_into(
     )
 
 
-@numba.njit(cache=True)
+@compiled
 def _smallest(values: np.ndarray, count: int, kept: np.ndarray) -> None:
     """The ``kept.size`` smallest of values[:count] into ``kept``, ascending (count >= size)."""
     size = kept.size
@@ -503,7 +504,7 @@ def _smallest(values: np.ndarray, count: int, kept: np.ndarray) -> None:
             edge = kept[size - 1]
 
 
-@numba.njit(cache=True)
+@compiled
 def _largest(values: np.ndarray, count: int, kept: np.ndarray) -> None:
     """The ``kept.size`` largest of values[:count] into ``kept``, ascending (count >= size)."""
     size = kept.size
@@ -521,7 +522,7 @@ def _largest(values: np.ndarray, count: int, kept: np.ndarray) -> None:
             edge = kept[0]
 
 
-@numba.njit(cache=True)
+@compiled
 def order_statistics(
     sums: np.ndarray,
     lower_index: int,
@@ -574,7 +575,7 @@ CHUNK = 16
 each pick of the plan is one contiguous load of CHUNK values (a (B, CHUNK) sum buffer)."""
 
 
-@numba.njit(cache=True)
+@compiled
 def compute_bounds(
     keys: np.ndarray,
     classes: np.ndarray,
@@ -690,7 +691,7 @@ def compute_bounds(
     return left[:n_left]
 
 
-@numba.njit(cache=True)
+@compiled
 def _block_sums_into(out: np.ndarray, x: np.ndarray, mean: float, length: int, block: int) -> None:
     """Block sums of the centred x[:length] into out[:length - block + 1] (_core.block_sums).
 
@@ -706,7 +707,7 @@ def _block_sums_into(out: np.ndarray, x: np.ndarray, mean: float, length: int, b
         out[j] = out[j + block - 1]
 
 
-@numba.njit(cache=True)
+@compiled
 def _resample_sums(
     blocks: np.ndarray,
     rows: np.ndarray,
@@ -765,7 +766,7 @@ def _resample_sums(
         q += 1
 
 
-@numba.njit(cache=True)
+@compiled
 def _resample_bounds(
     boot: np.ndarray,
     boot_mean: np.ndarray,
@@ -837,7 +838,7 @@ def _resample_bounds(
 # --------------------------------------------------------------------------- level shift
 
 
-@numba.njit(cache=True)
+@compiled
 def forecast_statistic(x: np.ndarray, n: int, recent: int) -> float:
     """t of :func:`rlci.stats._change.forecast_statistic` for the window x[:n], bit for bit."""
     k = n - recent
@@ -883,7 +884,7 @@ def forecast_statistic(x: np.ndarray, n: int, recent: int) -> float:
     return t
 
 
-@numba.njit(cache=True)
+@compiled
 def level_shift_alarms(
     history: np.ndarray,
     slot: np.ndarray,
