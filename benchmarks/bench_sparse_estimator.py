@@ -5,9 +5,11 @@
 R = 30 runs, 4 actions, 10 tiles: each step records the new values of the 10 tiles of one
 action per run (300 changed weights) and then asks ``upper`` for all 4 x 10 bounds of every
 run (1,200 queries, the 300 changed ones dirty), at w = 100, B = 1000 (the defaults), with
-every history full. Prints the median seconds of one ``record`` and one ``upper`` call
-(plan draws included: one (run, grid length) plan per ``plan_refresh`` = 100 calls). Run it
-with another version first on the path (``PYTHONPATH=<tree>/src``) to compare.
+every history full. Prints the median seconds of one ``record`` and one ``upper`` call,
+wall and CPU time (the CPU time of the process: steadier on a shared machine; with a
+multi-threaded BLAS it adds up the threads, so compare at ``OPENBLAS_NUM_THREADS=1``).
+Plan draws are included (one per (run, grid length) per ``plan_refresh`` = 100 calls). Run
+it with another version first on the path (``PYTHONPATH=<tree>/src``) to compare.
 """
 
 from __future__ import annotations
@@ -38,21 +40,26 @@ def main() -> None:
         level += 0.05 * rng.standard_normal(level.shape)
         est.record(run_idx, query.ravel(), level.ravel())
     est.upper(query)  # the first plans of every (run, grid length)
-    record_times, upper_times = [], []
+    record_times: list[tuple[float, float]] = []
+    upper_times: list[tuple[float, float]] = []
     runs = np.arange(R, dtype=np.intp).repeat(T)
     for step in range(args.steps):
         action = step % A
         level[:, action] += 0.05 * rng.standard_normal((R, T))
         weights = query[:, action].ravel()
         values = level[:, action].ravel()
-        start = time.perf_counter()
+        wall, cpu = time.perf_counter(), time.process_time()
         est.record(runs, weights, values)
-        record_times.append(time.perf_counter() - start)
-        start = time.perf_counter()
+        record_times.append((time.perf_counter() - wall, time.process_time() - cpu))
+        wall, cpu = time.perf_counter(), time.process_time()
         est.upper(query)
-        upper_times.append(time.perf_counter() - start)
-    print(f"record of {runs.size} values: {np.median(record_times):.6f} s (median)")
-    print(f"upper of {query.shape} with {runs.size} dirty: {np.median(upper_times):.6f} s (median)")
+        upper_times.append((time.perf_counter() - wall, time.process_time() - cpu))
+    for name, times in (
+        (f"record of {runs.size} values", record_times),
+        (f"upper of {query.shape} with {runs.size} dirty", upper_times),
+    ):
+        wall_s, cpu_s = np.median(times, axis=0)
+        print(f"{name}: {wall_s:.6f} s wall, {cpu_s:.6f} s CPU (medians)")
 
 
 if __name__ == "__main__":

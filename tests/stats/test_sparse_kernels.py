@@ -180,13 +180,11 @@ def test_order_statistics_are_those_of_a_sort(lower: int, upper: int) -> None:
         rng.integers(0, 4, 1000).astype(float),  # ties
         np.sort(rng.standard_normal(1000))[::-1].copy(),
     ]
-    low_kept, high_kept = np.empty(lower + 2), np.empty(1000 - upper)
     for values in draws:
         ordered = np.sort(values)
         for z in (1.6, 0.0, 5.0):
-            got = kernels.order_statistics(
-                values, lower, upper, z, z, low_kept, high_kept, np.empty(1000)
-            )
+            scratch = np.empty(1000), np.empty(1000)
+            got = kernels.order_statistics(values, lower, upper, z, z, *scratch)
             assert got == (ordered[lower], ordered[lower + 1], ordered[upper], ordered[upper + 1])
 
 

@@ -18,7 +18,9 @@ class Histories:
 
     Histories are stored only for weights that have changed at least once, as rows of a
     pool of float64 ring buffers of length w that grows by doubling. Keys are flat
-    ``run * n_weights + weight`` indices.
+    ``run * n_weights + weight`` indices. Appends, lengths, windows and forgetting are
+    loops of :mod:`rlci.stats._sparse_kernels` (one call each, not a dozen numpy calls on
+    a few hundred values).
 
     Attributes
     ----------

@@ -7,6 +7,10 @@ lengths, the bootstrap methods the general, fused or ideal bootstrap grouped by 
 length, and weights bootstrapped less than ``width_refresh`` changes ago are re-centred
 on their history's mean keeping their width. The estimator's public API, its state and
 its recording and query logic stay in :mod:`rlci.stats._sparse_weights`.
+
+Two implementations: :meth:`CachedBounds._compute_keys` runs the compiled kernels of
+:mod:`rlci.stats._sparse_kernels` (the paper's setting and "normal"; see
+:class:`QueryKernel`), :meth:`CachedBounds._compute` the numpy path (every setting).
 """
 
 from __future__ import annotations
@@ -82,6 +86,12 @@ class QueryKernel:
                 grid, none, np.ones(1), np.zeros(1, np.int32), none, 2, 0, 0.0, 0, 0.0,
                 kernels.NORMAL_METHOD, z,
             )  # fmt: skip
+        # Ideal-bootstrap seam (n_resamples=None, the numpy path until then): once
+        # rlci.stats._ideal_kernels.ideal_window_interval exists, give it a method code and
+        # no picks here, and in kernels.compute_bounds compute a bootstrap window's (low,
+        # high, center) by ideal_window_interval(x[:length], block, alpha, method, need_low)
+        # where it is queued for _resample_bounds (marked there). dirty_keys and
+        # classify_dirty already apply the ideal's NaN-low rules (need_low is passed on).
         if fused is None or dtype is not np.float64 or s.n_resamples is None:
             return None
         grid = fused.grid.astype(np.int64)
@@ -120,21 +130,22 @@ class CachedBounds:
     _fused: FusedBootstrap | None
     _query: QueryKernel | None
 
-    def _compute_keys(self, keys: IntArray) -> None:
+    def _compute_keys(self, keys: IntArray, need_low: bool = True) -> None:
         """Bounds of distinct sorted flat keys into the cache, by the compiled kernels.
 
         One kernel pass classifies the keys and lists the (run, grid length) plans they
         need; Python then draws the due plans in ascending grid length (each run's draws
         in the order of the numpy path), or bootstraps a grid length of few rows with
         single-use plans by the numpy path at its turn; the bounds kernel computes the
-        rest, and the rare windows it leaves (extreme magnitudes) take the numpy path.
+        rest, and the rare windows it leaves (extreme magnitudes) take the numpy path
+        (:func:`~rlci.stats._online.stacked_windows_intervals`, whose plans are then drawn).
         """
         s, q, pool = self.settings, self._query, self._pool
         assert q is not None
         classes, need, sizes = kernels.classify_dirty(
             keys, s.n_weights, pool.slot, pool.filled, pool.since, self._low, s.window,
             s.min_history, q.grid, self._width_refresh, q.method == kernels.NORMAL_METHOD,
-            False, s.n_runs,
+            need_low and s.n_resamples is None, s.n_runs,
         )  # fmt: skip
         skip = np.zeros(q.grid.size, dtype=np.bool_)
         if q.method != kernels.NORMAL_METHOD:

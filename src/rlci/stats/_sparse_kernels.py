@@ -487,39 +487,36 @@ def _normal_into(
 
 
 @compiled
-def _smallest(values: np.ndarray, count: int, kept: np.ndarray) -> None:
-    """The ``kept.size`` smallest of values[:count] into ``kept``, ascending (count >= size)."""
-    size = kept.size
-    for i in range(size):
-        kept[i] = np.inf
-    edge = np.inf
-    for b in range(count):
-        v = values[b]
-        if v < edge:
-            i = size - 1
-            while i > 0 and kept[i - 1] > v:
-                kept[i] = kept[i - 1]
-                i -= 1
-            kept[i] = v
-            edge = kept[size - 1]
+def _select_pair(values: np.ndarray, count: int, k: int) -> tuple[float, float]:
+    """The k-th and (k + 1)-th smallest (0-based) of values[:count], which it reorders.
 
-
-@compiled
-def _largest(values: np.ndarray, count: int, kept: np.ndarray) -> None:
-    """The ``kept.size`` largest of values[:count] into ``kept``, ascending (count >= size)."""
-    size = kept.size
-    for i in range(size):
-        kept[i] = -np.inf
-    edge = -np.inf
-    for b in range(count):
-        v = values[b]
-        if v > edge:
-            i = 0
-            while i + 1 < size and kept[i + 1] < v:
-                kept[i] = kept[i + 1]
+    Hoare's quickselect with a median-of-three pivot (equal values split both ways, so
+    ties cost no more), then the smallest value above position k.
+    """
+    lo, hi = 0, count - 1
+    while lo < hi:
+        a, b, c = values[lo], values[(lo + hi) // 2], values[hi]
+        pivot = max(min(a, b), min(max(a, b), c))
+        i, j = lo, hi
+        while i <= j:
+            while values[i] < pivot:
                 i += 1
-            kept[i] = v
-            edge = kept[0]
+            while values[j] > pivot:
+                j -= 1
+            if i <= j:
+                values[i], values[j] = values[j], values[i]
+                i += 1
+                j -= 1
+        if k <= j:
+            hi = j
+        elif k >= i:
+            lo = i
+        else:  # between the two parts: equal to the pivot
+            break
+    following = values[k + 1]
+    for t in range(k + 2, count):
+        following = min(following, values[t])
+    return values[k], following
 
 
 @compiled
@@ -529,45 +526,46 @@ def order_statistics(
     upper_index: int,
     z_low: float,
     z_high: float,
-    low_kept: np.ndarray,
-    high_kept: np.ndarray,
-    candidates: np.ndarray,
+    below: np.ndarray,
+    above: np.ndarray,
 ) -> tuple[float, float, float, float]:
     """The order statistics lo, lo + 1, hi, hi + 1 (0-based) of ``sums`` (B,).
 
-    Exact whatever the values: the lo + 2 smallest are among the values <= t whenever at
-    least lo + 2 values are <= t, for any t. t is the mean - ``z_low`` standard deviations
-    (about twice lo + 2 candidates for normal-looking sums); when too few values fall
-    below it, all B values are scanned. Likewise above. ``low_kept`` (lo + 2,),
-    ``high_kept`` (B - hi,) and ``candidates`` (B,) are scratch.
+    Exact whatever the values: if at least lo + 2 values are <= t, for any t, the lo + 2
+    smallest are among them. t is the mean - ``z_low`` standard deviations of every 8th
+    value (about twice lo + 2 candidates for normal-looking sums); when too few fall
+    below it, all B values are the candidates. Likewise above with ``z_high``. ``below``
+    and ``above`` (B,) are scratch.
     """
     n = sums.size
     total = 0.0
     squares = 0.0
-    for b in range(n):
+    for b in range(0, n, 8):
         total += sums[b]
         squares += sums[b] * sums[b]
-    mean = total / n
-    sd = math.sqrt(max(squares / n - mean * mean, 0.0))
-    edge = mean - z_low * sd
-    count = 0
+    sampled = (n + 7) // 8
+    mean = total / sampled
+    sd = math.sqrt(max(squares / sampled - mean * mean, 0.0))
+    low_edge = mean - z_low * sd
+    high_edge = mean + z_high * sd
+    n_below = 0
+    n_above = 0
     for b in range(n):
-        candidates[count] = sums[b]
-        count += sums[b] <= edge
-    if count >= low_kept.size:
-        _smallest(candidates, count, low_kept)
-    else:
-        _smallest(sums, n, low_kept)
-    edge = mean + z_high * sd
-    count = 0
-    for b in range(n):
-        candidates[count] = sums[b]
-        count += sums[b] >= edge
-    if count >= high_kept.size:
-        _largest(candidates, count, high_kept)
-    else:
-        _largest(sums, n, high_kept)
-    return low_kept[lower_index], low_kept[lower_index + 1], high_kept[0], high_kept[1]
+        v = sums[b]
+        below[n_below] = v
+        above[n_above] = v
+        n_below += v <= low_edge
+        n_above += v >= high_edge
+    if n_below < lower_index + 2:
+        below[:] = sums
+        n_below = n
+    if n_above < n - upper_index:
+        above[:] = sums
+        n_above = n
+    low_a, low_b = _select_pair(below, n_below, lower_index)
+    # the value at position hi of all n is at position n_above - (n - hi) of those above
+    high_a, high_b = _select_pair(above, n_above, n_above - (n - upper_index))
+    return low_a, low_b, high_a, high_b
 
 
 CHUNK = 16
@@ -677,7 +675,7 @@ def compute_bounds(
                 low_f[key] = x[0]
                 high_f[key] = x[0]
                 center_f[key] = x[0]
-            else:
+            else:  # (the ideal-bootstrap seam: ideal_window_interval(x[:length], ...) here)
                 _block_sums_into(boot_sums[n_boot], x, mean, length, block_lengths[c])
                 boot[n_boot] = k
                 boot_mean[n_boot] = mean
@@ -802,9 +800,8 @@ def _resample_bounds(
         group[i] = (keys[k] // n_weights) * grid.size + classes[k]
     order = np.argsort(group * n_boot + np.arange(n_boot))  # groups contiguous
     sums = np.empty((CHUNK, n_resamples))
-    low_kept = np.empty(lower_index + 2)
-    high_kept = np.empty(n_resamples - upper_index)
-    candidates = np.empty(n_resamples)
+    below = np.empty(n_resamples)
+    above = np.empty(n_resamples)
     i = 0
     while i < n_boot:
         first = boot[order[i]]
@@ -818,9 +815,8 @@ def _resample_bounds(
         _resample_sums(boot_sums, order[i : i + e], picks, start, m_blocks, sums)
         for q in range(e):
             a, b_, c_, d = order_statistics(
-                sums[q], lower_index, upper_index, z_low, z_high, low_kept, high_kept,
-                candidates,
-            )  # fmt: skip
+                sums[q], lower_index, upper_index, z_low, z_high, below, above
+            )
             t_low = lerp(a, b_, lower_weight, a) * scales[c]
             t_high = lerp(c_, d, upper_weight, d) * scales[c]
             key = keys[boot[order[i + q]]]

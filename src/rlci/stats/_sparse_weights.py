@@ -108,6 +108,17 @@ class SparseWeightEstimator(CachedBounds):
     go into one reused (K, B) buffer, then one selection and one scatter serve them all
     (the same numbers as the per-length path, bit for bit).
 
+    Compiled path: for "normal", and for "basic" and "percentile" on the grid with a
+    fixed block-length rule and float64 products (the paper's setting), recording, the
+    query path and ``level_shift`` run as numba kernels
+    (:mod:`rlci.stats._sparse_kernels`): the same windows, means, block sums, plans and
+    order statistics, and so the same plan draws and generator states; each resample sum
+    is summed over its picks in ascending block order instead of by BLAS, so bootstrap
+    bounds may differ from the numpy path in the last bits (about 1e-15 of the width).
+    Windows of extreme magnitude, plans used once for a few rows (``plan_refresh=1``), and
+    the other settings ("studentized", "auto", ``partial="exact"``, "float32", the ideal
+    bootstrap) take the numpy path.
+
     Ideal bootstrap (``n_resamples=None``): no plans, count matrices or plan cache; the
     dirty histories a query call needs, of every length and run, are bootstrapped in one
     vectorised pass over their block means (:func:`rlci.stats.bootstrap_interval` Notes),
@@ -122,12 +133,13 @@ class SparseWeightEstimator(CachedBounds):
     pool of float64 rows of length w that grows by doubling (8 w bytes per changed
     weight: 30 runs * 4 actions * ~1000 touched tiles at w = 100 is ~100 MB at worst,
     against 390 MB for a dense (R, n_weights, w) buffer with n_weights = 16384; the first
-    2**22 / w rows, 32 MB, are reserved lazily, so pages cost only once written), plus 49
+    2**22 / w rows, 32 MB, are reserved lazily, so pages cost only once written), plus 45
     bytes per (run, weight) for the current value, the cached bounds, a change counter,
-    the slot index and a scratch index of ``record`` (24 MB for R = 30, n_weights =
-    16384), plus the cached count matrices: R B (g - l + 1) float64 per grid length g in
-    use (23 MB for the full window at R = 30, B = 1000, w = 100; about 70 MB with every
-    grid length in use).
+    the slot index and a fresh flag (22 MB for R = 30, n_weights = 16384), plus the cached
+    count matrices: R B (g - l + 1) float64 per grid length g in use (23 MB for the full
+    window at R = 30, B = 1000, w = 100; about 70 MB with every grid length in use), and
+    on the compiled path each plan's picks, R B floor(g / l) int32 per grid length (10 MB
+    for all of them at R = 30, B = 1000, w = 100, reserved lazily).
     """
 
     def __init__(
@@ -376,13 +388,16 @@ class SparseWeightEstimator(CachedBounds):
             self._compute(keys // s.n_weights, keys % s.n_weights, need_low)
         return runs
 
-    def _refresh_compiled(self, flat_idx: IntArray, rows: IntArray) -> None:
+    def _refresh_compiled(self, flat_idx: IntArray, rows: IntArray, need_low: bool = True) -> None:
         """:meth:`_refresh` by the compiled query path, ``flat_idx`` (len(rows), P) int64."""
+        # an upper-only (NaN low) cached bound is stale for ``interval``: the ideal
+        # bootstrap's, once the seam of :meth:`_compute_keys` serves it
+        nan_low = need_low and self.settings.n_resamples is None
         keys = kernels.dirty_keys(
-            flat_idx, rows, self.settings.n_weights, self._fresh, self._low, False, self._calls
+            flat_idx, rows, self.settings.n_weights, self._fresh, self._low, nan_low, self._calls
         )
         if keys.size:
-            self._compute_keys(keys)
+            self._compute_keys(keys, need_low)
 
     def upper(self, weight_idx: npt.ArrayLike, *, runs: npt.ArrayLike | None = None) -> FloatArray:
         """Upper bounds ucb_i of the weights ``weight_idx`` (R, ...), of the same shape.
@@ -400,7 +415,7 @@ class SparseWeightEstimator(CachedBounds):
         if self._query is None:
             return self._high[self._refresh(idx, rows, need_low=False), idx]
         flat_idx = _as_rows(idx, rows.size)
-        self._refresh_compiled(flat_idx, rows)
+        self._refresh_compiled(flat_idx, rows, need_low=False)
         high: FloatArray = kernels.gather(self._high, flat_idx, rows)
         return high.reshape(idx.shape)
 
