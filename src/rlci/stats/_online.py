@@ -250,12 +250,15 @@ class PlanCache:
         return flat, offsets
 
     def _sync_picks(self) -> None:
-        """The kept picks of every stacked plan from its counts (after a restore)."""
+        """The kept picks of every stacked plan from its counts (after a restore).
+
+        A run whose plan was never drawn keeps whatever its picks hold: its plan is due,
+        so it is drawn (and its picks written) before any use.
+        """
         for key, picks in self._picks.items():
-            picks[...] = 0
             if key in self._stacked:
-                counts = self._stacked[key][0]
-                for run in range(counts.shape[0]):
+                counts, drawn = self._stacked[key]
+                for run in np.flatnonzero(drawn > -(2**62)).tolist():
                     picks_from_counts(counts[run], picks[run])
 
     def stacked(

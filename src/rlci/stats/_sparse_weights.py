@@ -424,19 +424,23 @@ class SparseWeightEstimator(CachedBounds):
 
         ``runs`` as in :meth:`upper`.
         """
-        idx, rows = self._query_iv(weight_idx, runs)
-        if self._query is not None:
-            flat_idx = _as_rows(idx, rows.size)
-            self._refresh_compiled(flat_idx, rows)
-            low, high, center = (
-                kernels.gather(values, flat_idx, rows).reshape(idx.shape)
-                for values in (self._low, self._high, self._center)
+        return self._interval_unchecked(*self._query_iv(weight_idx, runs))
+
+    def _interval_unchecked(self, idx: IntArray, rows: IntArray) -> Interval:
+        """:meth:`interval` for valid intp ``idx`` (len(rows), ...) and strictly increasing
+        runs."""
+        if self._query is None:
+            run_idx = self._refresh(idx, rows)
+            return Interval(
+                self._low[run_idx, idx], self._high[run_idx, idx], self._center[run_idx, idx]
             )
-            return Interval(low, high, center)
-        run_idx = self._refresh(idx, rows)
-        return Interval(
-            self._low[run_idx, idx], self._high[run_idx, idx], self._center[run_idx, idx]
+        flat_idx = _as_rows(idx, rows.size)
+        self._refresh_compiled(flat_idx, rows)
+        low, high, center = (
+            kernels.gather(values, flat_idx, rows).reshape(idx.shape)
+            for values in (self._low, self._high, self._center)
         )
+        return Interval(low, high, center)
 
 
 def _as_rows(idx: IntArray, n_rows: int) -> IntArray:
