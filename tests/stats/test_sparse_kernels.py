@@ -183,8 +183,7 @@ def test_order_statistics_are_those_of_a_sort(lower: int, upper: int) -> None:
     for values in draws:
         ordered = np.sort(values)
         for z in (1.6, 0.0, 5.0):
-            scratch = np.empty(1000), np.empty(1000)
-            got = kernels.order_statistics(values, lower, upper, z, z, *scratch)
+            got = kernels.order_statistics(values, lower, upper, z, z, np.empty((4, 1000)))
             assert got == (ordered[lower], ordered[lower + 1], ordered[upper], ordered[upper + 1])
 
 

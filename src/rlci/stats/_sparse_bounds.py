@@ -38,6 +38,9 @@ from rlci.stats._resample import GATHER_MAX_ROWS
 from rlci.stats._sparse_fused import FusedBootstrap, fused_intervals
 from rlci.stats._sparse_ideal import ideal_history_intervals
 
+SPARE = 3.0
+"""Expected candidates of the selection per order statistic needed (normal-looking sums)."""
+
 WindowsPath = Callable[
     [FloatArray, IntArray, Settings, PlanCache, IntArray],
     tuple[FloatArray, FloatArray, FloatArray],
@@ -101,10 +104,12 @@ class QueryKernel:
         )
         rule = quantile_rule(s.n_resamples, s.alpha)
         method = kernels.BASIC if s.method == "basic" else kernels.PERCENTILE
-        # selection thresholds: normal quantiles with about twice the needed values beyond
+        # selection thresholds: normal quantiles with about three times the needed values
+        # beyond (fewer, and the selection does not start over on all B: see
+        # kernels.order_statistics)
         b = s.n_resamples
-        z_low = -NormalDist().inv_cdf(min(0.5, 2.0 * (rule.lower_index + 2) / b))
-        z_high = -NormalDist().inv_cdf(min(0.5, 2.0 * (b - rule.upper_index) / b))
+        z_low = -NormalDist().inv_cdf(min(0.5, SPARE * (rule.lower_index + 2) / b))
+        z_high = -NormalDist().inv_cdf(min(0.5, SPARE * (b - rule.upper_index) / b))
         return cls(
             grid, blocks, fused.scales, picks, offsets, b, rule.lower_index,
             rule.lower_weight, rule.upper_index, rule.upper_weight, method, z, z_low, z_high,

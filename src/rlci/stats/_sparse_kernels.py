@@ -487,36 +487,47 @@ def _normal_into(
 
 
 @compiled
-def _select_pair(values: np.ndarray, count: int, k: int) -> tuple[float, float]:
-    """The k-th and (k + 1)-th smallest (0-based) of values[:count], which it reorders.
+def _select_pair(buffers: np.ndarray, row: int, count: int, k: int) -> tuple[float, float]:
+    """The k-th and (k + 1)-th smallest (0-based) of buffers[row, :count].
 
-    Hoare's quickselect with a median-of-three pivot (equal values split both ways, so
-    ties cost no more), then the smallest value above position k.
+    Quickselect with three-way partitions (below, equal to, above a median-of-three pivot)
+    written without branches on the values (counts advance by comparisons), so its cost
+    does not depend on mispredictions; rows 2 and 3 of ``buffers`` are its scratch, and
+    ``row`` (0 or 1) is overwritten. The middle part always holds the pivot, so every
+    pass shrinks the part searched.
     """
-    lo, hi = 0, count - 1
-    while lo < hi:
-        a, b, c = values[lo], values[(lo + hi) // 2], values[hi]
+    current, spare_a, spare_b = row, 2, 3
+    above_min = np.inf  # the smallest value known to lie above the part searched
+    n = count
+    while True:
+        values = buffers[current]
+        a, b, c = values[0], values[n // 2], values[n - 1]
         pivot = max(min(a, b), min(max(a, b), c))
-        i, j = lo, hi
-        while i <= j:
-            while values[i] < pivot:
-                i += 1
-            while values[j] > pivot:
-                j -= 1
-            if i <= j:
-                values[i], values[j] = values[j], values[i]
-                i += 1
-                j -= 1
-        if k <= j:
-            hi = j
-        elif k >= i:
-            lo = i
-        else:  # between the two parts: equal to the pivot
-            break
-    following = values[k + 1]
-    for t in range(k + 2, count):
-        following = min(following, values[t])
-    return values[k], following
+        less, more = buffers[spare_a], buffers[spare_b]
+        n_less = 0
+        n_more = 0
+        for i in range(n):
+            v = values[i]
+            less[n_less] = v
+            more[n_more] = v
+            n_less += v < pivot
+            n_more += v > pivot
+        n_equal = n - n_less - n_more
+        if k < n_less:
+            above_min = pivot
+            current, spare_a = spare_a, current
+            n = n_less
+        elif k < n_less + n_equal:
+            if k + 1 < n_less + n_equal:
+                return pivot, pivot
+            following = above_min
+            for i in range(n_more):
+                following = min(following, more[i])
+            return pivot, following
+        else:
+            k -= n_less + n_equal
+            current, spare_b = spare_b, current
+            n = n_more
 
 
 @compiled
@@ -526,16 +537,15 @@ def order_statistics(
     upper_index: int,
     z_low: float,
     z_high: float,
-    below: np.ndarray,
-    above: np.ndarray,
+    buffers: np.ndarray,
 ) -> tuple[float, float, float, float]:
     """The order statistics lo, lo + 1, hi, hi + 1 (0-based) of ``sums`` (B,).
 
     Exact whatever the values: if at least lo + 2 values are <= t, for any t, the lo + 2
     smallest are among them. t is the mean - ``z_low`` standard deviations of every 8th
-    value (about twice lo + 2 candidates for normal-looking sums); when too few fall
-    below it, all B values are the candidates. Likewise above with ``z_high``. ``below``
-    and ``above`` (B,) are scratch.
+    value (about three times lo + 2 candidates for normal-looking sums); when too few
+    fall below it, all B values are the candidates. Likewise above with ``z_high``.
+    ``buffers`` (4, B) is scratch.
     """
     n = sums.size
     total = 0.0
@@ -548,6 +558,7 @@ def order_statistics(
     sd = math.sqrt(max(squares / sampled - mean * mean, 0.0))
     low_edge = mean - z_low * sd
     high_edge = mean + z_high * sd
+    below, above = buffers[0], buffers[1]
     n_below = 0
     n_above = 0
     for b in range(n):
@@ -557,14 +568,14 @@ def order_statistics(
         n_below += v <= low_edge
         n_above += v >= high_edge
     if n_below < lower_index + 2:
-        below[:] = sums
+        below[:n] = sums
         n_below = n
     if n_above < n - upper_index:
-        above[:] = sums
+        above[:n] = sums
         n_above = n
-    low_a, low_b = _select_pair(below, n_below, lower_index)
+    low_a, low_b = _select_pair(buffers, 0, n_below, lower_index)
     # the value at position hi of all n is at position n_above - (n - hi) of those above
-    high_a, high_b = _select_pair(above, n_above, n_above - (n - upper_index))
+    high_a, high_b = _select_pair(buffers, 1, n_above, n_above - (n - upper_index))
     return low_a, low_b, high_a, high_b
 
 
@@ -800,8 +811,7 @@ def _resample_bounds(
         group[i] = (keys[k] // n_weights) * grid.size + classes[k]
     order = np.argsort(group * n_boot + np.arange(n_boot))  # groups contiguous
     sums = np.empty((CHUNK, n_resamples))
-    below = np.empty(n_resamples)
-    above = np.empty(n_resamples)
+    buffers = np.empty((4, n_resamples))
     i = 0
     while i < n_boot:
         first = boot[order[i]]
@@ -815,7 +825,7 @@ def _resample_bounds(
         _resample_sums(boot_sums, order[i : i + e], picks, start, m_blocks, sums)
         for q in range(e):
             a, b_, c_, d = order_statistics(
-                sums[q], lower_index, upper_index, z_low, z_high, below, above
+                sums[q], lower_index, upper_index, z_low, z_high, buffers
             )
             t_low = lerp(a, b_, lower_weight, a) * scales[c]
             t_high = lerp(c_, d, upper_weight, d) * scales[c]
