@@ -54,10 +54,14 @@ def test_a_state_written_by_the_numpy_implementation_resumes() -> None:
     _assert_matches(scenario.drive(est, seed=1, steps=60), "resumed")
 
 
-def test_the_numpy_path_and_the_kernels_agree_at_the_paper_setting() -> None:
+@pytest.mark.parametrize("plan_refresh", [7, 1])
+def test_the_numpy_path_and_the_kernels_agree_at_the_paper_setting(plan_refresh: int) -> None:
     # B = 1000, w = 100, all grid lengths, several runs: kernels against the numpy path
-    # of the same build (``_query = None``), call by call.
-    compiled, numpy_path = (SparseWeightEstimator(4, 40, rng=3, plan_refresh=7) for _ in "ab")
+    # of the same build (``_query = None``), call by call. With plan_refresh=1, grid
+    # lengths with few dirty rows take the numpy path in turn, the others the kernels.
+    compiled, numpy_path = (
+        SparseWeightEstimator(4, 40, rng=3, plan_refresh=plan_refresh) for _ in "ab"
+    )
     numpy_path._query = None
     rng = np.random.default_rng(1)
     level = rng.standard_normal((4, 40))

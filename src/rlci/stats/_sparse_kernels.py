@@ -642,7 +642,7 @@ def compute_bounds(
         key = keys[k]
         c = classes[k]
         row = slot_f[key]
-        if c == SHORT:
+        if c == SHORT:  # the unvisited interval: current value +- half_width
             value = current_f[key]
             finite = math.isfinite(half_width)
             low_f[key] = clamped(value - half_width, finite)
@@ -667,17 +667,8 @@ def compute_bounds(
             length = grid[c]
             _window_into(x, history, row, filled[row], length)
             mean = pairwise_sum(x, 0, length) / length
-            peak = 0.0
-            undefined = False  # a NaN difference (an overflowed mean): np.max gives NaN
-            constant = True
-            for t in range(length):
-                gap = abs(x[t] - mean)
-                if math.isnan(gap):
-                    undefined = True
-                elif gap > peak:
-                    peak = gap
-                constant = constant and x[t] == x[0]
-            if undefined or needs_rescale(peak):
+            extreme, constant = _extreme_or_constant(x, length, mean)
+            if extreme:
                 left[n_left] = k
                 n_left += 1
                 continue
@@ -698,6 +689,26 @@ def compute_bounds(
         lower_weight, upper_index, upper_weight, method, z_low, z_high,
     )  # fmt: skip
     return left[:n_left]
+
+
+@compiled
+def _extreme_or_constant(x: np.ndarray, length: int, mean: float) -> tuple[bool, bool]:
+    """Whether x[:length] centred needs a power-of-two rescaling, and whether it is constant.
+
+    Extreme: the peak |x - mean| outside (2^-100, 2^100) and not 0, or a NaN difference
+    (an overflowed mean; ``np.max`` propagates it), as the numpy fused path decides.
+    """
+    peak = 0.0
+    undefined = False
+    constant = True
+    for t in range(length):
+        gap = abs(x[t] - mean)
+        if math.isnan(gap):
+            undefined = True
+        elif gap > peak:
+            peak = gap
+        constant = constant and x[t] == x[0]
+    return undefined or needs_rescale(peak), constant
 
 
 @compiled
