@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from rlci.stats import SparseWeightEstimator
+from rlci.stats import _sparse_ideal_kernel as ideal_kernel
 
 
 def _estimator(path: str, **kwargs):
@@ -76,10 +77,13 @@ def test_compiled_path_serves_the_paper_setting_and_normal():
         {"method": "studentized"},
         {"partial": "exact"},
         {"block_length": "auto"},
-        {"n_resamples": None},
+        {"n_resamples": None, "block_length": "auto"},
         {"precision": "float32"},
     ):
         assert SparseWeightEstimator(1, 4, **kwargs)._query is None, kwargs
+    # the ideal bootstrap is compiled where the build has rlci.stats._ideal_kernels
+    ideal = SparseWeightEstimator(1, 4, n_resamples=None)._query
+    assert (ideal is not None) == ideal_kernel.AVAILABLE
 
 
 def _filled(n_runs, seed=2):

@@ -17,6 +17,7 @@ import pytest
 import sparse_scenario as scenario
 
 from rlci.stats import SparseWeightEstimator, level_shift_test
+from rlci.stats import _sparse_ideal_kernel as ideal_kernel
 from rlci.stats import _sparse_kernels as kernels
 from rlci.stats._change import forecast_statistic
 from rlci.stats._histories import Histories
@@ -82,6 +83,42 @@ def test_the_numpy_path_and_the_kernels_agree_at_the_paper_setting(plan_refresh:
             assert np.all(error <= WIDTH_TOLERANCE * width)
     assert finite.sum() > 40
     assert compiled.state()["plans"]["generators"] == numpy_path.state()["plans"]["generators"]
+
+
+@pytest.mark.skipif(not ideal_kernel.AVAILABLE, reason="no rlci.stats._ideal_kernels")
+@pytest.mark.parametrize(
+    "kwargs",
+    [{}, {"method": "percentile"}, {"partial": "exact"}, {"width_refresh": 3}, {"block_length": 3}],
+)
+def test_the_compiled_ideal_bootstrap_agrees_with_the_numpy_path(kwargs: dict[str, object]) -> None:
+    # the ideal kernel is bitwise bootstrap_interval's per window; the numpy path of the
+    # estimator sums zero-padded rows of mixed lengths: centres and bounds to round-off
+    compiled, numpy_path = (
+        SparseWeightEstimator(3, 30, window=60, n_resamples=None, rng=2, **kwargs) for _ in "ab"
+    )
+    assert compiled._query is not None and compiled._query.ideal
+    numpy_path._query = None
+    rng = np.random.default_rng(0)
+    level = rng.standard_normal((3, 30))
+    for step in range(120):
+        runs, weights = rng.integers(0, 3, 40), rng.integers(0, 30, 40)
+        level[runs, weights] += 0.2 * rng.standard_normal(40)
+        values = level[runs, weights].copy()
+        values[weights == 1] *= 1e-35  # extreme: every bound of such a call in full
+        values[weights == 0] = 1.5
+        for est in (compiled, numpy_path):
+            est.record(runs, weights, values)
+        idx = rng.integers(0, 30, (3, 8))
+        if step % 3 == 0:  # upper only: low NaN in the cache, unless a window is extreme
+            a, b = compiled.upper(idx), numpy_path.upper(idx)
+            np.testing.assert_array_equal(np.isfinite(a), np.isfinite(b))
+            continue
+        x, y = compiled.interval(idx), numpy_path.interval(idx)
+        width = y.high - y.low
+        finite = np.isfinite(width)
+        for u, v in ((x.low, y.low), (x.high, y.high), (x.center, y.center)):
+            np.testing.assert_array_equal(u[~finite], v[~finite])
+            assert np.all(np.abs(u[finite] - v[finite]) <= 1e-13 * width[finite] + 1e-300)
 
 
 # --------------------------------------------------------------------------- histories

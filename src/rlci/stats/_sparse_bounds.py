@@ -9,7 +9,8 @@ on their history's mean keeping their width. The estimator's public API, its sta
 its recording and query logic stay in :mod:`rlci.stats._sparse_weights`.
 
 Two implementations: :meth:`CachedBounds._compute_keys` runs the compiled kernels of
-:mod:`rlci.stats._sparse_kernels` (the paper's setting and "normal"; see
+:mod:`rlci.stats._sparse_kernels` (the paper's setting and "normal"; the ideal bootstrap
+with :mod:`rlci.stats._sparse_ideal_kernel` where the build has it; see
 :class:`QueryKernel`), :meth:`CachedBounds._compute` the numpy path (every setting).
 """
 
@@ -24,7 +25,9 @@ import numpy as np
 import numpy.typing as npt
 
 from rlci._typing import BoolArray, FloatArray, IntArray
+from rlci.stats import _sparse_ideal_kernel as ideal_kernel
 from rlci.stats import _sparse_kernels as kernels
+from rlci.stats._block_length import paper_block_length
 from rlci.stats._core import plus_offset, power_of_two_scale, times_scale, window_mean
 from rlci.stats._histories import Histories
 from rlci.stats._online import (
@@ -70,6 +73,29 @@ class QueryKernel:
     z: float
     z_low: float = 0.0
     z_high: float = 0.0
+    ideal: bool = False
+
+    @classmethod
+    def _ideal(cls, s: Settings, z: float) -> QueryKernel | None:
+        """The ideal bootstrap's constants (no plans), where this build compiles it.
+
+        Without :mod:`rlci.stats._ideal_kernels` (and for "auto" block lengths) the numpy
+        path serves. Under ``partial="exact"`` every length is its own grid length.
+        """
+        if not ideal_kernel.AVAILABLE or s.block_length == "auto":
+            return None
+        lengths = s.history_grid or tuple(range(s.min_history, s.window + 1))
+        grid = np.asarray(lengths, dtype=np.int64)
+        blocks = np.asarray(
+            [paper_block_length(n) if s.block_length is None else s.block_length for n in lengths],
+            dtype=np.int64,
+        )
+        method = kernels.BASIC if s.method == "basic" else kernels.PERCENTILE
+        none = np.zeros(1, dtype=np.int64)
+        return cls(
+            grid, blocks, np.ones(grid.size), np.zeros(1, np.int32), none, 2, 0, 0.0, 0, 0.0,
+            method, z, ideal=True,
+        )  # fmt: skip
 
     @classmethod
     def for_settings(
@@ -89,13 +115,9 @@ class QueryKernel:
                 grid, none, np.ones(1), np.zeros(1, np.int32), none, 2, 0, 0.0, 0, 0.0,
                 kernels.NORMAL_METHOD, z,
             )  # fmt: skip
-        # Ideal-bootstrap seam (n_resamples=None, the numpy path until then): once
-        # rlci.stats._ideal_kernels.ideal_window_interval exists, give it a method code and
-        # no picks here, and in kernels.compute_bounds compute a bootstrap window's (low,
-        # high, center) by ideal_window_interval(x[:length], block, alpha, method, need_low)
-        # where it is queued for _resample_bounds (marked there). dirty_keys and
-        # classify_dirty already apply the ideal's NaN-low rules (need_low is passed on).
-        if fused is None or dtype is not np.float64 or s.n_resamples is None:
+        if s.n_resamples is None:
+            return cls._ideal(s, z)
+        if fused is None or dtype is not np.float64:
             return None
         grid = fused.grid.astype(np.int64)
         blocks = fused.block_lengths.astype(np.int64)
@@ -152,8 +174,9 @@ class CachedBounds:
             s.min_history, q.grid, self._width_refresh, q.method == kernels.NORMAL_METHOD,
             need_low and s.n_resamples is None, s.n_runs,
         )  # fmt: skip
-        skip = np.zeros(q.grid.size, dtype=np.bool_)
-        if q.method != kernels.NORMAL_METHOD:
+        # the ideal bootstrap's windows are left to its own kernel (below): skip them all
+        skip = np.full(q.grid.size, q.ideal, dtype=np.bool_)
+        if q.method != kernels.NORMAL_METHOD and not q.ideal:
             for g in np.flatnonzero(sizes).tolist():  # ascending grid length
                 length = int(q.grid[g])
                 if s.plan_refresh == 1 and sizes[g] <= GATHER_MAX_ROWS * s.n_runs:
@@ -169,6 +192,12 @@ class CachedBounds:
             q.lower_index, q.lower_weight, q.upper_index, q.upper_weight, q.method,
             s.half_width, q.z, q.z_low, q.z_high,
         )  # fmt: skip
+        if q.ideal:
+            ideal_kernel.ideal_bounds(
+                keys, classes, pool.history, pool.filled, pool.slot, pool.since, self._fresh,
+                self._low, self._high, self._center, q.grid, q.block_lengths, s.alpha,
+                q.method, need_low,
+            )  # fmt: skip
         if left.size:  # windows that need a power-of-two rescaling; their plans are drawn
             grid_index = classes[left]
             for g in np.unique(grid_index).tolist():

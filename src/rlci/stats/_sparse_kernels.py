@@ -423,7 +423,7 @@ def picks_from_counts(counts_t: np.ndarray, out: np.ndarray) -> None:
 
 
 @compiled
-def _window_into(out: np.ndarray, history: np.ndarray, row: int, filled: int, length: int) -> None:
+def window_into(out: np.ndarray, history: np.ndarray, row: int, filled: int, length: int) -> None:
     """The last ``length`` values of ring ``row`` into out[:length], oldest first."""
     window = history.shape[1]
     start = (filled - length) % window
@@ -655,7 +655,7 @@ def compute_bounds(
             center_f[key] = bounds[2]
         elif c == RECENTRE:
             length = grid[grid_floor(grid, min(filled[row], window))]
-            _window_into(x, history, row, filled[row], length)
+            window_into(x, history, row, filled[row], length)
             mean = _window_mean(x, length, scratch)
             old = center_f[key]
             low_f[key] = _moved(low_f[key], old, mean)
@@ -665,9 +665,9 @@ def compute_bounds(
             continue
         else:
             length = grid[c]
-            _window_into(x, history, row, filled[row], length)
+            window_into(x, history, row, filled[row], length)
             mean = pairwise_sum(x, 0, length) / length
-            extreme, constant = _extreme_or_constant(x, length, mean)
+            extreme, constant = extreme_or_constant(x, length, mean)
             if extreme:
                 left[n_left] = k
                 n_left += 1
@@ -692,7 +692,7 @@ def compute_bounds(
 
 
 @compiled
-def _extreme_or_constant(x: np.ndarray, length: int, mean: float) -> tuple[bool, bool]:
+def extreme_or_constant(x: np.ndarray, length: int, mean: float) -> tuple[bool, bool]:
     """Whether x[:length] centred needs a power-of-two rescaling, and whether it is constant.
 
     Extreme: the peak |x - mean| outside (2^-100, 2^100) and not 0, or a NaN difference
@@ -928,7 +928,7 @@ def level_shift_alarms(
         n = min(filled[row], window)
         if n < min_length:
             continue
-        _window_into(x, history, row, filled[row], n)
+        window_into(x, history, row, filled[row], n)
         stats[k] = forecast_statistic(x, n, recent)
         alarm[k] = stats[k] < critical[n]
     return alarm, stats

@@ -115,9 +115,11 @@ class SparseWeightEstimator(CachedBounds):
     order statistics, and so the same plan draws and generator states; each resample sum
     is summed over its picks in ascending block order instead of by BLAS, so bootstrap
     bounds may differ from the numpy path in the last bits (about 1e-15 of the width).
-    Windows of extreme magnitude, plans used once for a few rows (``plan_refresh=1``), and
-    the other settings ("studentized", "auto", ``partial="exact"``, "float32", the ideal
-    bootstrap) take the numpy path.
+    The ideal bootstrap (below) is compiled too where the build has
+    :mod:`rlci.stats._ideal_kernels` (each window by its ``ideal_window_interval``; to
+    round-off of the numpy path). Windows of extreme magnitude, plans used once for a few
+    rows (``plan_refresh=1``), and the other settings ("studentized", "auto",
+    ``partial="exact"`` with resampling plans, "float32") take the numpy path.
 
     Ideal bootstrap (``n_resamples=None``): no plans, count matrices or plan cache; the
     dirty histories a query call needs, of every length and run, are bootstrapped in one
