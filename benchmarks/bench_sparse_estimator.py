@@ -1,6 +1,6 @@
 """One step of a bootstrap-UCB agent's sparse-weight estimator: ``record`` and ``upper``.
 
-    python benchmarks/bench_sparse_estimator.py [--steps 30]
+    python benchmarks/bench_sparse_estimator.py [--steps 30] [--ideal]
 
 R = 30 runs, 4 actions, 10 tiles: each step records the new values of the 10 tiles of one
 action per run (300 changed weights) and then asks ``upper`` for all 4 x 10 bounds of every
@@ -29,9 +29,10 @@ def main() -> None:
     """Fill every queried history, then time ``record`` and ``upper`` step by step."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--steps", type=int, default=30)
+    parser.add_argument("--ideal", action="store_true", help="the ideal bootstrap (B = inf)")
     args = parser.parse_args()
     rng = np.random.default_rng(0)
-    est = SparseWeightEstimator(R, A * FEATURES, rng=1)
+    est = SparseWeightEstimator(R, A * FEATURES, rng=1, n_resamples=None if args.ideal else 1000)
     tiles = rng.choice(FEATURES, size=(R, T))  # each run's state: the same tiles each step
     query = (np.arange(A)[None, :, None] * FEATURES + tiles[:, None, :]).astype(np.intp)
     level = rng.standard_normal((R, A, T))
