@@ -7,22 +7,135 @@ lengths, the bootstrap methods the general, fused or ideal bootstrap grouped by 
 length, and weights bootstrapped less than ``width_refresh`` changes ago are re-centred
 on their history's mean keeping their width. The estimator's public API, its state and
 its recording and query logic stay in :mod:`rlci.stats._sparse_weights`.
+
+Two implementations: :meth:`CachedBounds._compute_keys` runs the compiled kernels of
+:mod:`rlci.stats._sparse_kernels` (the paper's setting and "normal"; the ideal bootstrap
+with :mod:`rlci.stats._sparse_ideal_kernel` where the build has it; see
+:class:`QueryKernel`), :meth:`CachedBounds._compute` the numpy path (every setting).
 """
 
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable
+from dataclasses import dataclass
 from statistics import NormalDist
 
 import numpy as np
 import numpy.typing as npt
 
 from rlci._typing import BoolArray, FloatArray, IntArray
+from rlci.stats import _sparse_ideal_kernel as ideal_kernel
+from rlci.stats import _sparse_kernels as kernels
+from rlci.stats._block_length import paper_block_length
 from rlci.stats._core import plus_offset, power_of_two_scale, times_scale, window_mean
 from rlci.stats._histories import Histories
-from rlci.stats._online import PlanCache, Settings, windows_intervals
+from rlci.stats._online import (
+    PlanCache,
+    Settings,
+    stacked_windows_intervals,
+    windows_intervals,
+)
+from rlci.stats._quantile import quantile_rule
+from rlci.stats._resample import GATHER_MAX_ROWS
 from rlci.stats._sparse_fused import FusedBootstrap, fused_intervals
 from rlci.stats._sparse_ideal import ideal_history_intervals
+
+SPARE = 3.0
+"""Expected candidates of the selection per order statistic needed (normal-looking sums)."""
+
+WindowsPath = Callable[
+    [FloatArray, IntArray, Settings, PlanCache, IntArray],
+    tuple[FloatArray, FloatArray, FloatArray],
+]
+"""A numpy path from windows (K, n) of sorted runs to low, high, center."""
+
+
+@dataclass(frozen=True, eq=False)
+class QueryKernel:
+    """Constants of the compiled query path (:func:`rlci.stats._sparse_kernels.compute_bounds`).
+
+    It serves "normal" and, for "basic" and "percentile", the fused setting (the history
+    grid, a fixed block-length rule, B resamples, float64 products): the paper's.
+    """
+
+    grid: IntArray
+    block_lengths: IntArray
+    scales: FloatArray
+    picks: npt.NDArray[np.int32]
+    pick_offsets: IntArray
+    n_resamples: int
+    lower_index: int
+    lower_weight: float
+    upper_index: int
+    upper_weight: float
+    method: int
+    z: float
+    z_low: float = 0.0
+    z_high: float = 0.0
+    ideal: bool = False
+
+    @classmethod
+    def _ideal(cls, s: Settings, z: float) -> QueryKernel | None:
+        """The ideal bootstrap's constants (no plans), where this build compiles it.
+
+        Without :mod:`rlci.stats._ideal_kernels` (and for "auto" block lengths) the numpy
+        path serves. Under ``partial="exact"`` every length is its own grid length.
+        """
+        if not ideal_kernel.AVAILABLE or s.block_length == "auto":
+            return None
+        lengths = s.history_grid or tuple(range(s.min_history, s.window + 1))
+        grid = np.asarray(lengths, dtype=np.int64)
+        blocks = np.asarray(
+            [paper_block_length(n) if s.block_length is None else s.block_length for n in lengths],
+            dtype=np.int64,
+        )
+        method = kernels.BASIC if s.method == "basic" else kernels.PERCENTILE
+        none = np.zeros(1, dtype=np.int64)
+        return cls(
+            grid, blocks, np.ones(grid.size), np.zeros(1, np.int32), none, 2, 0, 0.0, 0, 0.0,
+            method, z, ideal=True,
+        )  # fmt: skip
+
+    @classmethod
+    def for_settings(
+        cls,
+        s: Settings,
+        fused: FusedBootstrap | None,
+        plans: PlanCache,
+        dtype: type[np.floating],
+    ) -> QueryKernel | None:
+        """The kernel's constants, or None where the numpy path serves (see the Notes of
+        :class:`~rlci.stats.SparseWeightEstimator`)."""
+        z = NormalDist().inv_cdf(1.0 - s.alpha / 2.0)
+        if s.method == "normal":
+            none = np.zeros(1, dtype=np.int64)
+            grid = np.array([s.min_history], dtype=np.int64)
+            return cls(
+                grid, none, np.ones(1), np.zeros(1, np.int32), none, 2, 0, 0.0, 0, 0.0,
+                kernels.NORMAL_METHOD, z,
+            )  # fmt: skip
+        if s.n_resamples is None:
+            return cls._ideal(s, z)
+        if fused is None or dtype is not np.float64:
+            return None
+        grid = fused.grid.astype(np.int64)
+        blocks = fused.block_lengths.astype(np.int64)
+        picks, offsets = plans.keep_picks(
+            [(int(n), int(b)) for n, b in zip(grid, blocks, strict=True)]
+        )
+        rule = quantile_rule(s.n_resamples, s.alpha)
+        method = kernels.BASIC if s.method == "basic" else kernels.PERCENTILE
+        # selection thresholds: normal quantiles with about three times the needed values
+        # beyond (fewer, and the selection does not start over on all B: see
+        # kernels.order_statistics)
+        b = s.n_resamples
+        z_low = -NormalDist().inv_cdf(min(0.5, SPARE * (rule.lower_index + 2) / b))
+        z_high = -NormalDist().inv_cdf(min(0.5, SPARE * (b - rule.upper_index) / b))
+        return cls(
+            grid, blocks, fused.scales, picks, offsets, b, rule.lower_index,
+            rule.lower_weight, rule.upper_index, rule.upper_weight, method, z, z_low, z_high,
+        )  # fmt: skip
 
 
 class CachedBounds:
@@ -42,6 +155,68 @@ class CachedBounds:
     _calls: npt.NDArray[np.int64]
     _plans: PlanCache
     _fused: FusedBootstrap | None
+    _query: QueryKernel | None
+
+    def _compute_keys(self, keys: IntArray, need_low: bool = True) -> None:
+        """Bounds of distinct sorted flat keys into the cache, by the compiled kernels.
+
+        One kernel pass classifies the keys and lists the (run, grid length) plans they
+        need; Python then draws the due plans in ascending grid length (each run's draws
+        in the order of the numpy path), or bootstraps a grid length of few rows with
+        single-use plans by the numpy path at its turn; the bounds kernel computes the
+        rest, and the rare windows it leaves (extreme magnitudes) take the numpy path
+        (:func:`~rlci.stats._online.stacked_windows_intervals`, whose plans are then drawn).
+        """
+        s, q, pool = self.settings, self._query, self._pool
+        assert q is not None
+        classes, need, sizes = kernels.classify_dirty(
+            keys, s.n_weights, pool.slot, pool.filled, pool.since, self._low, s.window,
+            s.min_history, q.grid, self._width_refresh, q.method == kernels.NORMAL_METHOD,
+            need_low and s.n_resamples is None, s.n_runs,
+        )  # fmt: skip
+        # the ideal bootstrap's windows are left to its own kernel (below): skip them all
+        skip = np.full(q.grid.size, q.ideal, dtype=np.bool_)
+        if q.method != kernels.NORMAL_METHOD and not q.ideal:
+            for g in np.flatnonzero(sizes).tolist():  # ascending grid length
+                length = int(q.grid[g])
+                if s.plan_refresh == 1 and sizes[g] <= GATHER_MAX_ROWS * s.n_runs:
+                    skip[g] = True  # single-use plans for a few rows: gathered, in numpy
+                    self._general(keys[classes == g], length, windows_intervals)
+                else:
+                    runs = np.flatnonzero(need[g])
+                    self._plans.stacked(runs, length, int(q.block_lengths[g]), self._calls)
+        left = kernels.compute_bounds(
+            keys, classes, skip, s.n_weights, pool.history, pool.filled, pool.slot,
+            pool.current, pool.since, self._fresh, self._low, self._high, self._center,
+            q.grid, q.block_lengths, q.scales, q.picks, q.pick_offsets, q.n_resamples,
+            q.lower_index, q.lower_weight, q.upper_index, q.upper_weight, q.method,
+            s.half_width, q.z, q.z_low, q.z_high,
+        )  # fmt: skip
+        if q.ideal:
+            ideal_kernel.ideal_bounds(
+                keys, classes, pool.history, pool.filled, pool.slot, pool.since, self._fresh,
+                self._low, self._high, self._center, q.grid, q.block_lengths, s.alpha,
+                q.method, need_low,
+            )  # fmt: skip
+        if left.size:  # windows that need a power-of-two rescaling; their plans are drawn
+            grid_index = classes[left]
+            for g in np.unique(grid_index).tolist():
+                self._general(
+                    keys[left[grid_index == g]], int(q.grid[g]), stacked_windows_intervals
+                )
+
+    def _general(self, keys: IntArray, length: int, path: WindowsPath) -> None:
+        """Bootstrap the last ``length`` values of the histories of ``keys`` by ``path``."""
+        s = self.settings
+        runs, weights = keys // s.n_weights, keys % s.n_weights
+        slots, filled = self._pool.filled_of(runs, weights)
+        windows = self._pool.windows(slots, filled, length)
+        low, high, center = path(windows, runs, s, self._plans, self._calls)
+        self._low[runs, weights] = low
+        self._high[runs, weights] = high
+        self._center[runs, weights] = center
+        self._pool.since[runs, weights] = 0
+        self._fresh[runs, weights] = True
 
     def _compute(self, runs: IntArray, weights: IntArray, need_low: bool = True) -> None:
         """Bounds of the given distinct (run, weight) pairs into the cache."""

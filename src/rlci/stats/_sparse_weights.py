@@ -13,8 +13,9 @@ import numpy as np
 import numpy.typing as npt
 
 from rlci._typing import BoolArray, FloatArray, IntArray
-from rlci._validation import check_choice, check_indices, check_int
-from rlci.stats._change import level_shift_test
+from rlci._validation import check_choice, check_indices, check_int, check_real
+from rlci.stats import _sparse_kernels as kernels
+from rlci.stats._change import MIN_REFERENCE, level_shift_test
 from rlci.stats._histories import Histories
 from rlci.stats._interval import Interval
 from rlci.stats._online import (
@@ -26,7 +27,7 @@ from rlci.stats._online import (
     run_generators,
     settings_iv,
 )
-from rlci.stats._sparse_bounds import CachedBounds
+from rlci.stats._sparse_bounds import CachedBounds, QueryKernel
 from rlci.stats._sparse_fused import FusedBootstrap, precision_iv
 
 
@@ -107,6 +108,19 @@ class SparseWeightEstimator(CachedBounds):
     go into one reused (K, B) buffer, then one selection and one scatter serve them all
     (the same numbers as the per-length path, bit for bit).
 
+    Compiled path: for "normal", and for "basic" and "percentile" on the grid with a
+    fixed block-length rule and float64 products (the paper's setting), recording, the
+    query path and ``level_shift`` run as numba kernels
+    (:mod:`rlci.stats._sparse_kernels`): the same windows, means, block sums, plans and
+    order statistics, and so the same plan draws and generator states; each resample sum
+    is summed over its picks in ascending block order instead of by BLAS, so bootstrap
+    bounds may differ from the numpy path in the last bits (about 1e-15 of the width).
+    The ideal bootstrap (below) is compiled too where the build has
+    :mod:`rlci.stats._ideal_kernels` (each window by its ``ideal_window_interval``; to
+    round-off of the numpy path). Windows of extreme magnitude, plans used once for a few
+    rows (``plan_refresh=1``), and the other settings ("studentized", "auto",
+    ``partial="exact"`` with resampling plans, "float32") take the numpy path.
+
     Ideal bootstrap (``n_resamples=None``): no plans, count matrices or plan cache; the
     dirty histories a query call needs, of every length and run, are bootstrapped in one
     vectorised pass over their block means (:func:`rlci.stats.bootstrap_interval` Notes),
@@ -121,12 +135,13 @@ class SparseWeightEstimator(CachedBounds):
     pool of float64 rows of length w that grows by doubling (8 w bytes per changed
     weight: 30 runs * 4 actions * ~1000 touched tiles at w = 100 is ~100 MB at worst,
     against 390 MB for a dense (R, n_weights, w) buffer with n_weights = 16384; the first
-    2**22 / w rows, 32 MB, are reserved lazily, so pages cost only once written), plus 49
+    2**22 / w rows, 32 MB, are reserved lazily, so pages cost only once written), plus 45
     bytes per (run, weight) for the current value, the cached bounds, a change counter,
-    the slot index and a scratch index of ``record`` (24 MB for R = 30, n_weights =
-    16384), plus the cached count matrices: R B (g - l + 1) float64 per grid length g in
-    use (23 MB for the full window at R = 30, B = 1000, w = 100; about 70 MB with every
-    grid length in use).
+    the slot index and a fresh flag (22 MB for R = 30, n_weights = 16384), plus the cached
+    count matrices: R B (g - l + 1) float64 per grid length g in use (23 MB for the full
+    window at R = 30, B = 1000, w = 100; about 70 MB with every grid length in use), and
+    on the compiled path each plan's picks, R B floor(g / l) int32 per grid length (10 MB
+    for all of them at R = 30, B = 1000, w = 100, reserved lazily).
     """
 
     def __init__(
@@ -176,6 +191,8 @@ class SparseWeightEstimator(CachedBounds):
         self._all_runs: IntArray = np.arange(s.n_runs, dtype=np.intp)
         self._plans = PlanCache(run_generators(rng, s.n_runs), s, dtype)
         self._fused = FusedBootstrap.for_settings(s, dtype)
+        self._query = QueryKernel.for_settings(s, self._fused, self._plans, dtype)
+        self._critical: dict[tuple[int, float], FloatArray] = {}
 
     # ----------------------------------------------------------------- state
 
@@ -254,8 +271,7 @@ class SparseWeightEstimator(CachedBounds):
 
     def _record_unchecked(self, runs: IntArray, weights: IntArray, vals: FloatArray) -> None:
         """:meth:`record` for valid intp indices and finite values."""
-        changed = self._pool.record(runs * self.settings.n_weights + weights, vals)
-        self._fresh.ravel()[changed] = False
+        self._pool.record(runs * self.settings.n_weights + weights, vals, self._fresh.reshape(-1))
 
     def forget(self, runs: npt.ArrayLike) -> None:
         """Empty every history of the given runs; the weights' current values are kept.
@@ -265,8 +281,7 @@ class SparseWeightEstimator(CachedBounds):
         detected change (:class:`rlci.agents.RestartOnChange`).
         """
         rows = check_indices(np.atleast_1d(np.asarray(runs)), "runs", size=self.settings.n_runs)
-        self._pool.forget(rows)
-        self._fresh[rows] = False
+        self._pool.forget(rows, self._fresh)
 
     def level_shift(
         self,
@@ -286,16 +301,38 @@ class SparseWeightEstimator(CachedBounds):
         runs = check_indices(run_idx, "run_idx", size=self.settings.n_runs)
         weights = check_indices(weight_idx, "weight_idx", size=self.settings.n_weights)
         min_length = check_int(min_length, "min_length", minimum=1)
-        slots, filled = self._pool.filled_of(runs, weights)
+        recent = check_int(recent, "recent", minimum=1)
+        alpha = check_real(alpha, "alpha", low=0.0, high=0.5, low_open=True, high_open=True)
+        if min_length >= recent + MIN_REFERENCE:
+            pool = self._pool
+            keys = runs * self.settings.n_weights + weights
+            alarm: BoolArray = kernels.level_shift_alarms(
+                pool.history, pool.slot, pool.filled, keys.ravel(), recent, min_length,
+                self._critical_values(recent, alpha),
+            )[0]  # fmt: skip
+            return alarm.reshape(keys.shape)
+        # too short a reference allowed: the numpy test (it raises for such windows)
+        slots, filled = self._pool.filled_of(runs.ravel(), weights.ravel())
         n = np.minimum(filled, self.settings.window)
-        alarm = np.zeros(runs.shape, dtype=np.bool_)
+        alarm = np.zeros(n.shape, dtype=np.bool_)
         tested = n >= min_length
         for length in np.unique(n[tested]):
             group = tested & (n == length)
             windows = self._pool.windows(slots[group], filled[group], int(length))
             test = level_shift_test(windows, recent=recent, alpha=alpha, alternative="less")
             alarm[group] = test.alarm
-        return alarm
+        return alarm.reshape(runs.shape)
+
+    def _critical_values(self, recent: int, alpha: float) -> FloatArray:
+        """Student's t critical values of the "less" test by window length n (w + 1,)."""
+        key = (recent, alpha)
+        if key not in self._critical:
+            from scipy.special import stdtrit  # the inverse Student t CDF, as _change
+
+            df = np.arange(self.settings.window + 1) - recent - 3
+            with np.errstate(invalid="ignore"):
+                self._critical[key] = np.where(df >= 2, stdtrit(np.maximum(df, 1), alpha), np.nan)
+        return self._critical[key]
 
     # ----------------------------------------------------------------- queries
 
@@ -353,6 +390,17 @@ class SparseWeightEstimator(CachedBounds):
             self._compute(keys // s.n_weights, keys % s.n_weights, need_low)
         return runs
 
+    def _refresh_compiled(self, flat_idx: IntArray, rows: IntArray, need_low: bool = True) -> None:
+        """:meth:`_refresh` by the compiled query path, ``flat_idx`` (len(rows), P) int64."""
+        # an upper-only (NaN low) cached bound is stale for ``interval``: the ideal
+        # bootstrap's, once the seam of :meth:`_compute_keys` serves it
+        nan_low = need_low and self.settings.n_resamples is None
+        keys = kernels.dirty_keys(
+            flat_idx, rows, self.settings.n_weights, self._fresh, self._low, nan_low, self._calls
+        )
+        if keys.size:
+            self._compute_keys(keys, need_low)
+
     def upper(self, weight_idx: npt.ArrayLike, *, runs: npt.ArrayLike | None = None) -> FloatArray:
         """Upper bounds ucb_i of the weights ``weight_idx`` (R, ...), of the same shape.
 
@@ -362,15 +410,43 @@ class SparseWeightEstimator(CachedBounds):
         still learning so that finished runs cost nothing.
         """
         idx, rows = self._query_iv(weight_idx, runs)
-        return self._high[self._refresh(idx, rows, need_low=False), idx]
+        return self._upper_unchecked(idx, rows)
+
+    def _upper_unchecked(self, idx: IntArray, rows: IntArray) -> FloatArray:
+        """:meth:`upper` for valid intp ``idx`` (len(rows), ...) and strictly increasing runs."""
+        if self._query is None:
+            return self._high[self._refresh(idx, rows, need_low=False), idx]
+        flat_idx = _as_rows(idx, rows.size)
+        self._refresh_compiled(flat_idx, rows, need_low=False)
+        high: FloatArray = kernels.gather(self._high, flat_idx, rows)
+        return high.reshape(idx.shape)
 
     def interval(self, weight_idx: npt.ArrayLike, *, runs: npt.ArrayLike | None = None) -> Interval:
         """Intervals of the weights ``weight_idx`` (R, ...), each field of the same shape.
 
         ``runs`` as in :meth:`upper`.
         """
-        idx, rows = self._query_iv(weight_idx, runs)
-        run_idx = self._refresh(idx, rows)
-        return Interval(
-            self._low[run_idx, idx], self._high[run_idx, idx], self._center[run_idx, idx]
+        return self._interval_unchecked(*self._query_iv(weight_idx, runs))
+
+    def _interval_unchecked(self, idx: IntArray, rows: IntArray) -> Interval:
+        """:meth:`interval` for valid intp ``idx`` (len(rows), ...) and strictly increasing
+        runs."""
+        if self._query is None:
+            run_idx = self._refresh(idx, rows)
+            return Interval(
+                self._low[run_idx, idx], self._high[run_idx, idx], self._center[run_idx, idx]
+            )
+        flat_idx = _as_rows(idx, rows.size)
+        self._refresh_compiled(flat_idx, rows)
+        low, high, center = (
+            kernels.gather(values, flat_idx, rows).reshape(idx.shape)
+            for values in (self._low, self._high, self._center)
         )
+        return Interval(low, high, center)
+
+
+def _as_rows(idx: IntArray, n_rows: int) -> IntArray:
+    """Query indices (n_rows, ...) as a C-contiguous int64 (n_rows, P) array."""
+    per_row = int(np.prod(idx.shape[1:], dtype=np.int64))
+    rows: IntArray = np.ascontiguousarray(idx.reshape(n_rows, per_row), dtype=np.int64)
+    return rows
