@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 import sparse_scenario as scenario
 
+from rlci._jit import pairwise_sum
 from rlci.stats import SparseWeightEstimator, level_shift_test
 from rlci.stats import _sparse_ideal_kernel as ideal_kernel
 from rlci.stats import _sparse_kernels as kernels
@@ -204,10 +205,10 @@ def test_sums_in_numpy_order_are_bitwise_numpys() -> None:
     for n in [*range(1, 140), 255, 256, 257, 1000, 1031]:
         x = rng.standard_normal(n) * 10.0 ** rng.uniform(-8, 8) + rng.standard_normal()
         y = rng.standard_normal(n)
-        assert kernels.pairwise_sum(x, 0, n) == x.sum()
+        assert pairwise_sum(x, 0, n) == x.sum()
         assert kernels.einsum_dot(x, 0, y, 0, n) == np.einsum("i,i->", x, y)
     z = rng.standard_normal(60)
-    assert kernels.pairwise_sum(z, 7, 40) == z[7:47].sum()
+    assert pairwise_sum(z, 7, 40) == z[7:47].sum()
     assert kernels.einsum_dot(z, 1, z, 3, 50) == np.einsum("...i,...i->...", z[1:51], z[3:53])
 
 

@@ -15,8 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from rlci._jit import compiled
-from rlci.stats._sparse_kernels import extreme_or_constant, pairwise_sum, window_into
+from rlci._jit import compiled, pairwise_sum
+from rlci.stats._sparse_kernels import extreme_or_constant, window_into
 
 try:  # by name: a build without the compiled ideal bootstrap still imports this module
     _IDEAL: Any = importlib.import_module("rlci.stats._ideal_kernels")

@@ -12,7 +12,7 @@ that is per-call overhead. These numba kernels do the same arithmetic in loops:
   the type-8 quantile rule of :mod:`rlci.stats._quantile`);
 - :func:`rlci.stats.level_shift_test`'s statistic for one window.
 
-Bit-for-bit rules. Means are numpy's pairwise sums (:func:`pairwise_sum`), sums of
+Bit-for-bit rules. Means are numpy's pairwise sums (:func:`rlci._jit.pairwise_sum`), sums of
 squares are numpy's einsum order (:func:`einsum_dot`), cumulative sums are sequential as
 in ``np.cumsum``: so windows, means, block sums, the normal interval and the level-shift
 statistic are those of the numpy code bit for bit. The resample sums are gathered from
@@ -29,7 +29,7 @@ import math
 
 import numpy as np
 
-from rlci._jit import compiled
+from rlci._jit import compiled, pairwise_sum
 
 NEVER = np.int32(np.iinfo(np.int32).max)
 """``since`` of a weight never bootstrapped (as in :mod:`rlci.stats._histories`)."""
@@ -51,74 +51,6 @@ BASIC, PERCENTILE, NORMAL_METHOD = 0, 1, 2
 
 
 # --------------------------------------------------------------------------- numpy's sums
-
-
-@compiled
-def _pairwise_leaf(a: np.ndarray, lo: int, n: int) -> float:
-    """numpy's pairwise sum of a[lo : lo + n] for n <= 128: 8 accumulators, then the tail."""
-    if n < 8:
-        res = 0.0
-        for i in range(n):
-            res += a[lo + i]
-        return res
-    r0, r1, r2, r3 = a[lo], a[lo + 1], a[lo + 2], a[lo + 3]
-    r4, r5, r6, r7 = a[lo + 4], a[lo + 5], a[lo + 6], a[lo + 7]
-    i = 8
-    stop = n - n % 8
-    while i < stop:
-        r0 += a[lo + i]
-        r1 += a[lo + i + 1]
-        r2 += a[lo + i + 2]
-        r3 += a[lo + i + 3]
-        r4 += a[lo + i + 4]
-        r5 += a[lo + i + 5]
-        r6 += a[lo + i + 6]
-        r7 += a[lo + i + 7]
-        i += 8
-    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-    while i < n:
-        res += a[lo + i]
-        i += 1
-    total: float = res
-    return total
-
-
-@compiled
-def pairwise_sum(a: np.ndarray, lo: int, n: int) -> float:
-    """Sum of a[lo : lo + n] in numpy's pairwise order (``np.add.reduce`` of float64).
-
-    numpy splits n > 128 into halves (the first a multiple of 8) recursively; the recursion
-    is an explicit stack here (numba's cache cannot hold a recursive function's callers).
-    """
-    if n <= 128:
-        return _pairwise_leaf(a, lo, n)
-    depth = 64
-    start = np.empty(depth, dtype=np.int64)
-    size = np.empty(depth, dtype=np.int64)
-    stage = np.empty(depth, dtype=np.int64)
-    partial = np.empty(depth)
-    start[0], size[0], stage[0] = lo, n, 0
-    top = 1
-    done = 0
-    while top > 0:
-        top -= 1
-        at, m = start[top], size[top]
-        if m <= 128:
-            partial[done] = _pairwise_leaf(a, at, m)
-            done += 1
-            continue
-        if stage[top] == 1:  # both halves summed: left + right
-            partial[done - 2] = partial[done - 2] + partial[done - 1]
-            done -= 1
-            continue
-        half = m // 2
-        half -= half % 8
-        stage[top] = 1
-        start[top + 1], size[top + 1], stage[top + 1] = at + half, m - half, 0
-        start[top + 2], size[top + 2], stage[top + 2] = at, half, 0
-        top += 3
-    total: float = partial[0]
-    return total
 
 
 @compiled
