@@ -30,15 +30,16 @@ MakeVec = Callable[..., gym.vector.VectorEnv]
 
 
 def spy_on_records(estimator: SparseWeightEstimator) -> list[tuple[np.ndarray, ...]]:
-    """Keep a copy of every ``record`` call's arguments."""
+    """Keep a copy of the arguments of every recording (``record`` and the agent's unchecked
+    entry point, which ``record`` calls too)."""
     calls: list[tuple[np.ndarray, ...]] = []
-    original = estimator.record
+    original = estimator._record_unchecked
 
     def record(run_idx: Any, weight_idx: Any, values: Any) -> None:
         calls.append((np.array(run_idx), np.array(weight_idx), np.array(values)))
         original(run_idx, weight_idx, values)
 
-    estimator.record = record  # type: ignore[method-assign]
+    estimator._record_unchecked = record  # type: ignore[method-assign]
     return calls
 
 

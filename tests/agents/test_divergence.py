@@ -60,17 +60,16 @@ def test_a_nan_bound_marks_its_run_diverged_and_freezes_it() -> None:
         env, num_tilings=4, tiles_per_dim=6, policy=NormalUCB(window=20), alpha=0.5, seed=1
     )
     estimator = agent.policy_estimator
-    upper, calls = estimator.upper, [0]
+    upper, calls = estimator._upper_unchecked, [0]  # the agent's entry point
 
-    def broken_for_run_1(idx: Any, *, runs: Any = None) -> Any:
-        out = upper(idx, runs=runs)
+    def broken_for_run_1(idx: Any, rows: Any) -> Any:
+        out = upper(idx, rows)
         calls[0] += 1
-        rows = np.arange(2) if runs is None else np.asarray(runs)
         if calls[0] > 30:
-            out[rows == 1] = np.nan
+            out[np.asarray(rows) == 1] = np.nan
         return out
 
-    estimator.upper = broken_for_run_1
+    estimator._upper_unchecked = broken_for_run_1
     frozen: list[np.ndarray] = []
     result = train(agent, env, 3, on_episode=lambda *_: frozen.append(agent.weights[1].copy()))
     assert result.diverged.tolist() == [False, True]

@@ -24,12 +24,23 @@ from rlci._typing import BoolArray, FloatArray, IntArray
 from rlci.agents._traces import decay, make_room, visit
 from rlci.agents.policies import select_action
 
-__all__ = ["choose", "learn_rows", "q_row", "q_rows"]
+__all__ = [
+    "RECORD_CHANGES",
+    "RECORD_NONE",
+    "RECORD_VISITS",
+    "choose",
+    "learn_rows",
+    "q_row",
+    "q_rows",
+]
 
 OK = 0
 """Status of :func:`learn_rows`: the step was taken."""
 GROW_TRACES = 1
 """Status of :func:`learn_rows`: nothing was learned; the trace lists must grow first."""
+
+RECORD_NONE, RECORD_VISITS, RECORD_CHANGES = 0, 1, 2
+"""Which changed weights :func:`learn_rows` lists for the interval estimators."""
 
 
 @compiled
@@ -142,6 +153,15 @@ def _all_finite(values: FloatArray) -> bool:
 
 
 @compiled
+def _listed_before(flat: IntArray, t: int) -> bool:
+    """Whether flat[t] occurs in flat[:t] (a hashed tile coder can repeat an index)."""
+    for earlier in range(t):  # noqa: SIM110 - a loop: no temporary array per tile
+        if flat[earlier] == flat[t]:
+            return True
+    return False
+
+
+@compiled
 def learn_rows(
     rows: IntArray,
     tiles_t: IntArray,
@@ -172,20 +192,22 @@ def learn_rows(
     (n,) by position in ``rows`` (``ucb``/``center``: the interval confidence-tuned lambda
     used, checked like the values acted on; empty for a fixed lambda). ``settings`` holds
     (gamma, alpha / T, trace cutoff, n_actions, d, accumulating, clear other traces,
-    distinct tiles). A run diverges (``newly`` and ``diverged``) when its TD error, a Q
+    distinct tiles, record mode). A run diverges (``newly`` and ``diverged``) when its TD error, a Q
     value, a moved weight or the interval's centre is not finite, or the bound is NaN or
     -inf; it is not recorded, but its traces decay.
 
     The weights that changed (a trace and a TD error that are not 0) of the runs that did
     not diverge go to ``record`` (m, 3): run, weight index within the run, and whether the
-    weight is one of (s_t, a_t) (the "visits" history of section 4.2), with their new values
-    in ``record_values``, run by run in list order (``record`` must hold n * capacity
-    rows; an empty one records nothing). Returns (status, m): :data:`OK`, or
-    :data:`GROW_TRACES` (nothing changed; grow the lists and call again).
+    weight is one of (s_t, a_t), with their new values in ``record_values``, run by run:
+    with :data:`RECORD_VISITS` only those of (s_t, a_t) (the "visits" history of section
+    4.2; ``record`` holds n T rows), with :data:`RECORD_CHANGES` every one, in list order
+    (n times the lists' capacity), with :data:`RECORD_NONE` none. Returns (status, m):
+    :data:`OK`, or :data:`GROW_TRACES` (nothing changed; grow the lists and call again).
     """
     gamma, step_size, cutoff = settings[0], settings[1], settings[2]
     n_actions, d = int(settings[3]), int(settings[4])
     accumulating, clear_other, unique = settings[5] != 0.0, settings[6] != 0.0, settings[7] != 0.0
+    record_mode = int(settings[8])
     n_weights = n_actions * d
     sink = z.shape[0] - 1
     n_tiles = tiles_t.shape[1]
@@ -221,14 +243,20 @@ def learn_rows(
         newly[r] = not ok
         if not ok:
             diverged[r] = True
-        elif delta != 0.0 and record.shape[0]:  # an empty ``record``: nothing is recorded
+        elif delta != 0.0 and record_mode == RECORD_VISITS:
+            for t in range(n_tiles):
+                slot = visited[t]
+                if z[slot] == 0.0 or _listed_before(visited, t):
+                    continue
+                record[m, 0], record[m, 1], record[m, 2] = r, slot - base, 1
+                record_values[m] = w[slot]
+                m += 1
+        elif delta != 0.0 and record_mode == RECORD_CHANGES:
             for j in range(used[r]):
                 slot = slots[r, j]
                 if slot == sink or z[slot] == 0.0:
                     continue
-                record[m, 0] = r
-                record[m, 1] = slot - base
-                record[m, 2] = 0
+                record[m, 0], record[m, 1], record[m, 2] = r, slot - base, 0
                 for t in range(n_tiles):
                     if visited[t] == slot:
                         record[m, 2] = 1

@@ -21,7 +21,13 @@ from typing import Any, Literal, Protocol
 import numpy as np
 
 from rlci._typing import BoolArray, FloatArray, IntArray
-from rlci.agents._kernels import OK, learn_rows, q_rows
+from rlci.agents._kernels import (
+    OK,
+    RECORD_NONE,
+    RECORD_VISITS,
+    learn_rows,
+    q_rows,
+)
 from rlci.agents._traces import SparseTraces
 from rlci.agents.policies import BootstrapUCB, UCBPolicy
 from rlci.agents.rules import accumulating_trace, decay_traces
@@ -109,12 +115,12 @@ class SparseValues:
         self.base: IntArray = np.arange(n_runs, dtype=np.intp) * self.n_weights
         self.action_offset: IntArray = np.arange(n_actions, dtype=np.intp) * d
 
-    def kernel_settings(self, gamma: float) -> FloatArray:
+    def kernel_settings(self, gamma: float, record_mode: int = RECORD_NONE) -> FloatArray:
         """The constants of :func:`rlci.agents._kernels.learn_rows`."""
         return np.array(
             [
                 gamma, self.step_size, self.traces.cutoff, self.n_actions, self.num_features,
-                self.kind == "accumulating", self.clear_other_traces, self.unique,
+                self.kind == "accumulating", self.clear_other_traces, self.unique, record_mode,
             ],
             dtype=np.float64,
         )  # fmt: skip
@@ -138,11 +144,13 @@ class SparseValues:
         interval: tuple[FloatArray, ...],
         gamma: float,
         diverged: BoolArray,
+        record_mode: int,
     ) -> SparseLearned:
         """One compiled Sarsa(lambda) step of ``rows`` (:func:`rlci.agents._kernels.learn_rows`).
 
         ``step`` is (tiles_t, a_t, r_{t+1}, tiles_{t+1}, a_{t+1}, terminated), one row per
-        run; ``diverged`` is updated in place.
+        run; ``diverged`` is updated in place; ``record_mode`` says which changed weights
+        are listed for the estimators.
         """
         tiles_t, a_t, r_tp1, tiles_tp1, a_tp1, terminated = step
         tiles_t = np.ascontiguousarray(tiles_t, dtype=np.intp)
@@ -154,13 +162,15 @@ class SparseValues:
         t = self.traces
         newly = np.zeros(self.n_runs, dtype=bool)
         while True:
-            capacity = rows.size * t.slots.shape[1]
-            record = np.empty((capacity, 3), dtype=np.intp)
-            record_values = np.empty(capacity)
+            per_run = 0 if record_mode == RECORD_NONE else t.slots.shape[1]
+            if record_mode == RECORD_VISITS:
+                per_run = tiles_t.shape[1]
+            record = np.empty((rows.size * per_run, 3), dtype=np.intp)
+            record_values = np.empty(rows.size * per_run)
             status, m = learn_rows(
                 rows, tiles_t, a_t, r_tp1, tiles_tp1, a_tp1, terminated, lam, ucb, center,
-                self.kernel_settings(gamma), self.flat_weights, t.values, t.listed, t.slots,
-                t.used, diverged, newly, record, record_values,
+                self.kernel_settings(gamma, record_mode), self.flat_weights, t.values, t.listed,
+                t.slots, t.used, diverged, newly, record, record_values,
             )  # fmt: skip
             if status == OK:
                 return SparseLearned(newly, record[:m], record_values[:m])
@@ -372,21 +382,26 @@ class PerWeightBounds:
             values.n_runs, values.n_weights, initial=values.initial_weight, rng=generators,
             **kwargs,
         )  # fmt: skip
+        self._all_rows: IntArray = np.arange(values.n_runs, dtype=np.intp)
 
     def upper_all(self, encoded: IntArray, rows: IntArray | None) -> FloatArray:
-        """All R x A x T per-weight bounds of a step in one estimator call."""
+        """All R x A x T per-weight bounds of a step in one estimator call (the agent's own
+        index arrays are valid: the estimator's unchecked entry point)."""
+        tiles = np.asarray(encoded, dtype=np.intp)
         if rows is None:
-            ucb: FloatArray = self.estimator.upper(self.values.all_actions(encoded)).sum(axis=-1)
+            idx = self.values.all_actions(tiles)
+            ucb: FloatArray = self.estimator._upper_unchecked(idx, self._all_rows).sum(axis=-1)
             return ucb
         ucb = np.zeros((self.values.n_runs, self.values.n_actions))
         if rows.size:
-            idx = self.values.all_actions(encoded[rows])
-            ucb[rows] = self.estimator.upper(idx, runs=rows).sum(axis=-1)
+            idx = self.values.all_actions(tiles[rows])
+            ucb[rows] = self.estimator._upper_unchecked(idx, rows).sum(axis=-1)
         return ucb
 
     def chosen(self, encoded: IntArray, actions: IntArray) -> tuple[FloatArray, FloatArray]:
         """Sums over the tiles of the per-weight upper bounds and centres."""
-        interval = self.estimator.interval(actions[:, None] * self.values.num_features + encoded)
+        idx = actions[:, None] * self.values.num_features + np.asarray(encoded, dtype=np.intp)
+        interval = self.estimator._interval_unchecked(idx, self._all_rows)
         ucb: FloatArray = interval.high.sum(axis=1)
         center: FloatArray = interval.center.sum(axis=1)
         return ucb, center
@@ -398,7 +413,7 @@ class PerWeightBounds:
             visited = record[:, 2] == 1
             record, values = record[visited], values[visited]
         if record.shape[0]:
-            self.estimator.record(record[:, 0], record[:, 1], values)
+            self.estimator._record_unchecked(record[:, 0], record[:, 1], values)
 
     def restart_on_change(self, rows: IntArray, visited: IntArray) -> IntArray:
         """:class:`rlci.agents.RestartOnChange`: the runs whose detector fired on a weight of

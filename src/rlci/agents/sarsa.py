@@ -58,7 +58,7 @@ from rlci._validation import (
     show,
 )
 from rlci.agents import persistence
-from rlci.agents._kernels import choose
+from rlci.agents._kernels import RECORD_CHANGES, RECORD_NONE, RECORD_VISITS, choose
 from rlci.agents._linear import (
     DenseValues,
     GlobalWindowBounds,
@@ -400,6 +400,11 @@ class SarsaLambda:
         self._policy_bounds, self._lambda_bounds = self._build_bounds(
             [s.bootstrap for s in streams]
         )
+        histories = {b.history for b in self._distinct_bounds() if isinstance(b, PerWeightBounds)}
+        self._record_mode = (
+            RECORD_NONE if not histories else RECORD_VISITS if histories == {"visits"}
+            else RECORD_CHANGES
+        )  # fmt: skip
 
     def _build_bounds(
         self, generators: list[np.random.Generator]
@@ -786,7 +791,9 @@ class SarsaLambda:
             lam, interval = self._lambda(rows, encoded_tp1, a_tp1)
             if isinstance(self._values, SparseValues):
                 step = (encoded_t, a_t, r_tp1, encoded_tp1, a_tp1, terminated)
-                learned = self._values.learn(rows, step, lam, interval, self.gamma, self.diverged)
+                learned = self._values.learn(
+                    rows, step, lam, interval, self.gamma, self.diverged, self._record_mode
+                )
                 newly = learned.newly
                 if learned.record.shape[0]:
                     visited = a_t[:, None] * self.num_features + encoded_t
