@@ -15,7 +15,17 @@ import numpy as np
 import pytest
 
 import rlci.envs  # noqa: F401 - registers the tasks
-from rlci.agents import EpsilonGreedy, Greedy, SarsaLambda, Softmax, Uniform, _compiled_train, train
+from rlci.agents import (
+    BootstrapUCB,
+    EpsilonGreedy,
+    Greedy,
+    NormalUCB,
+    SarsaLambda,
+    Softmax,
+    Uniform,
+    _compiled_train,
+    train,
+)
 from rlci.agents.train import TrainResult
 
 train_module = importlib.import_module("rlci.agents.train")  # the module, not the function
@@ -34,6 +44,14 @@ CASES: dict[str, tuple[str, dict[str, Any]]] = {
     "pole": ("rlci/PoleBalancing-v0", {"policy": Greedy(), "initial_value": 10.0}),
     # a step size this large overflows the weights: runs diverge mid-episode
     "diverging": ("rlci/PoleBalancing-v0", {"policy": Greedy(), "alpha": 1e300}),
+    # per-weight bounds without resampling plans: the ideal bootstrap, the normal interval
+    "ideal": ("rlci/FlashingGoal-v0", {"policy": BootstrapUCB(window=20, n_resamples=None)}),
+    "ideal_changes": (
+        "rlci/MovingGoal-v1",
+        {"policy": BootstrapUCB(window=20, n_resamples=None, history="changes")},
+    ),
+    "normal": ("rlci/FlashingGoal-v0", {"policy": NormalUCB(window=20, unvisited=1.0)}),
+    "normal_pole": ("rlci/PoleBalancing-v0", {"policy": NormalUCB(), "initial_value": 5.0}),
 }
 
 

@@ -1,8 +1,9 @@
 """:func:`rlci.agents.train` on one of rlci's own tasks, with the loop compiled.
 
 Where the env is an rlci task (:func:`rlci.envs._kernels.compiled_form`), the features a
-:class:`rlci.features.TileCoder` and the policy acts on Q with a fixed lambda, the whole loop
-runs in :func:`rlci.agents._loop.run_steps`: the records, trajectories, divergence and
+:class:`rlci.features.TileCoder`, lambda fixed and the policy acts on Q or on per-weight
+bounds that need no resampling plans (the ideal bootstrap, the normal interval), the whole
+loop runs in :func:`rlci.agents._loop.run_steps`: the records, trajectories, divergence and
 random streams are those of the Python loop, bit for bit (the env's and the policy's
 uniforms are drawn in the same blocks from the same Generators; the env's are settled
 back to where sequential draws leave them). Python only refills the random numbers, grows
@@ -20,13 +21,16 @@ import numpy.typing as npt
 from rlci._rng import UniformBlocks
 from rlci._typing import FloatArray, IntArray
 from rlci.agents import _loop
-from rlci.agents._linear import SparseValues
+from rlci.agents._kernels import RECORD_CHANGES, RECORD_NONE, RECORD_VISITS
+from rlci.agents._linear import PerWeightBounds, SparseValues
 from rlci.agents._results import Bookkeeping, EpisodeSummary, EpisodeTrajectory, observations_iv
 from rlci.agents.lambda_tuning import ConfidenceLambda
 from rlci.agents.sarsa import SarsaLambda
 from rlci.envs._core import TaskVectorEnv
 from rlci.envs._kernels import compiled_form
 from rlci.features import TileCoder
+from rlci.stats import SparseWeightEstimator
+from rlci.stats._sparse_kernels import NORMAL_METHOD
 
 _MAX_STEPS = 4096
 """Batch steps per compiled call: Python regains control (a KeyboardInterrupt) this often."""
@@ -36,11 +40,48 @@ _ENV_BLOCK = 1024
 
 def can_compile(agent: SarsaLambda, env: Any, tracking: bool) -> bool:
     """Whether this agent can train on this env in the compiled loop (module docstring)."""
-    if tracking or agent.policy.needs_bounds or isinstance(agent.lam, ConfidenceLambda):
+    if tracking or isinstance(agent.lam, ConfidenceLambda):
         return False
     if not isinstance(agent.features, TileCoder) or not isinstance(agent._values, SparseValues):
         return False
+    if agent.policy.needs_bounds and _planless_estimator(agent) is None:
+        return False
     return isinstance(env, TaskVectorEnv)
+
+
+def _planless_estimator(agent: SarsaLambda) -> SparseWeightEstimator | None:
+    """The policy's per-weight estimator if its bounds need no resampling plans (the ideal
+    bootstrap or the normal interval, on the compiled query path) and no restarts."""
+    bounds = agent._policy_bounds
+    if not isinstance(bounds, PerWeightBounds) or bounds.restart is not None:
+        return None
+    estimator = bounds.estimator
+    query = estimator._query
+    if query is None or not (query.ideal or query.method == NORMAL_METHOD):
+        return None
+    return estimator
+
+
+def bounds_args(estimator: SparseWeightEstimator | None) -> tuple[Any, ...]:
+    """The ``bounds`` tuple of :func:`rlci.agents._loop.run_steps`: the estimator's arrays
+    (histories, cached bounds, call counts) and query constants; placeholders of the same
+    types without an estimator (one compiled version of the loop serves both)."""
+    if estimator is None:
+        estimator = _PLACEHOLDER
+    s, q, pool = estimator.settings, estimator._query, estimator._pool
+    assert q is not None
+    return (
+        s.n_weights, estimator._fresh, estimator._low, estimator._high, estimator._center,
+        estimator._calls, pool.history, pool.filled, pool.slot, pool.current, pool.since,
+        np.array([pool._n_slots], dtype=np.int64), q.grid, q.block_lengths, q.scales, q.picks,
+        q.pick_offsets, q.n_resamples, q.lower_index, float(q.lower_weight), q.upper_index,
+        float(q.upper_weight), q.method, float(s.half_width), float(q.z), float(q.z_low),
+        float(q.z_high), float(s.alpha), bool(q.ideal), s.window, s.min_history,
+        estimator._width_refresh,
+    )  # fmt: skip
+
+
+_PLACEHOLDER = SparseWeightEstimator(1, 1, window=2, min_history=2, method="normal")
 
 
 class _Trajectories:
@@ -130,12 +171,19 @@ def train_compiled(
     uniforms = agent._uniforms
     position = np.array([uniforms.position], dtype=np.int64)
     coder = agent.features.kernel_args()
-    settings = values.kernel_settings(agent.gamma)
+    estimator = _planless_estimator(agent) if agent.policy.needs_bounds else None
+    record_mode = RECORD_NONE
+    if estimator is not None:
+        assert isinstance(agent._policy_bounds, PerWeightBounds)
+        visits = agent._policy_bounds.history == "visits"
+        record_mode = RECORD_VISITS if visits else RECORD_CHANGES
+    settings = values.kernel_settings(agent.gamma, record_mode)
     assert not isinstance(agent.lam, ConfidenceLambda)  # can_compile refused it
     lam = float(agent.lam)
     report = on_episode is not None
     while True:
         traces = values.traces
+        bounds = bounds_args(estimator)
         status = _loop.run_steps(
             (form.task_code, form.params, form.state, form.elapsed, form.autoreset,
              form.max_steps, blocks.buffer, blocks.position),
@@ -147,9 +195,13 @@ def train_compiled(
              book.diverged_episode, book.n_episodes, len(form.outcome_names)),
             trajectories.kernel_args(report),
             step,
+            bounds,
+            record_mode,
             _MAX_STEPS,
         )  # fmt: skip
         uniforms.position = int(position[0])
+        if estimator is not None:
+            estimator._pool._n_slots = int(bounds[11][0])
         if status == _loop.DONE:
             break
         if status == _loop.NEED_POLICY_UNIFORMS:
@@ -161,6 +213,10 @@ def train_compiled(
             traces.grow()
         elif status == _loop.GROW_TRAJECTORIES:
             trajectories.grow()
+        elif status == _loop.GROW_HISTORIES:
+            assert estimator is not None
+            pool = estimator._pool
+            pool._grow(pool._n_slots + agent.n_runs * traces.slots.shape[1])
         elif status == _loop.EVENTS:
             _report(agent, book, codes, names, step[4], trajectories, on_episode)
     blocks.settle()

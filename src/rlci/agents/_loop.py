@@ -3,7 +3,9 @@
 :func:`run_steps` is :func:`rlci.agents.train`'s loop body (see its module docstring for the
 semantics) with the env's dynamics (:func:`rlci.envs._kernels.vector_step`), the tile coder
 (:func:`rlci.features.tile_coding.encode_rows`) and the agent's compiled step
-(:mod:`rlci.agents._kernels`) inlined, for a policy that acts on Q with a fixed lambda. It
+(:mod:`rlci.agents._kernels`) inlined, for a policy that acts on Q, or on per-weight upper
+bounds that need no random numbers (the ideal bootstrap, the normal interval:
+:mod:`rlci.stats._sparse_kernels`), with a fixed lambda. It
 runs batch steps until every run has finished its episodes or it needs Python: more random
 numbers (the env's and the policy's are drawn in Python, in blocks, from the runs' own
 Generators), longer trace lists or trajectory buffers, or an episode end that Python must
@@ -15,12 +17,20 @@ from __future__ import annotations
 
 import numpy as np
 
-from rlci._jit import compiled
-from rlci._typing import FloatArray, IntArray
-from rlci.agents._kernels import OK, choose, learn_rows, q_rows
+from rlci._jit import compiled, pairwise_sum
+from rlci._typing import BoolArray, FloatArray, IntArray
+from rlci.agents._kernels import OK, RECORD_NONE, RECORD_VISITS, choose, learn_rows, q_rows
 from rlci.agents._traces import clear_rows, make_room
 from rlci.envs._kernels import vector_step
 from rlci.features.tile_coding import TileKernelArgs, encode_rows
+from rlci.stats._sparse_ideal_kernel import ideal_bounds
+from rlci.stats._sparse_kernels import (
+    NORMAL_METHOD,
+    classify_dirty,
+    compute_bounds,
+    dirty_keys,
+    record_values,
+)
 
 DONE = 0
 """Every run has finished its episodes."""
@@ -28,6 +38,8 @@ NEED_ENV_UNIFORMS = 1
 NEED_POLICY_UNIFORMS = 2
 GROW_TRACES = 3
 GROW_TRAJECTORIES = 4
+GROW_HISTORIES = 7
+"""The per-weight estimator's pool of histories must grow before the next batch step."""
 EVENTS = 5
 """A batch step closed episodes that Python reports (``closed``), then stopped."""
 STEP_LIMIT = 6
@@ -60,6 +72,79 @@ def _close(
 
 
 @compiled
+def _upper_sums(
+    bounds: tuple,  # type: ignore[type-arg]
+    checked: BoolArray,
+    tiles: IntArray,
+    n_actions: int,
+    d: int,
+    out: FloatArray,
+) -> None:
+    """ucb(s, a) (R, A) of the ``checked`` runs (0 elsewhere): the sum over the T tiles of
+    each weight's upper bound, recomputed where the weight changed, as the estimator's
+    ``upper`` (:class:`rlci.stats.SparseWeightEstimator`) computes it."""
+    (n_weights, fresh, low, high, center, calls, history, filled, slot, current, since,
+     _, grid, block_lengths, scales, picks, pick_offsets, n_resamples, lower_index,
+     lower_weight, upper_index, upper_weight, method, half_width, z, z_low, z_high, alpha,
+     ideal, window, min_history, width_refresh) = bounds  # fmt: skip
+    n_tiles = tiles.shape[1]
+    out[:] = 0.0
+    rows = np.flatnonzero(checked)
+    if rows.size == 0:
+        return
+    idx = np.empty((rows.size, n_actions * n_tiles), dtype=np.int64)
+    for q in range(rows.size):
+        for a in range(n_actions):
+            for t in range(n_tiles):
+                idx[q, a * n_tiles + t] = a * d + tiles[rows[q], t]
+    keys = dirty_keys(idx, rows, n_weights, fresh, low, False, calls)
+    if keys.size:
+        classes, _, _ = classify_dirty(
+            keys, n_weights, slot, filled, since, low, window, min_history, grid,
+            width_refresh, method == NORMAL_METHOD, False, out.shape[0],
+        )  # fmt: skip
+        skip = np.full(grid.size, ideal)
+        compute_bounds(
+            keys, classes, skip, n_weights, history, filled, slot, current, since, fresh,
+            low, high, center, grid, block_lengths, scales, picks, pick_offsets, n_resamples,
+            lower_index, lower_weight, upper_index, upper_weight, method, half_width, z, z_low,
+            z_high,
+        )  # fmt: skip
+        if ideal:
+            ideal_bounds(
+                keys, classes, history, filled, slot, since, fresh, low, high, center, grid,
+                block_lengths, alpha, method, False,
+            )  # fmt: skip
+    row_high = np.empty(n_actions * n_tiles)
+    for q in range(rows.size):
+        r = rows[q]
+        for p in range(idx.shape[1]):
+            row_high[p] = high[r, idx[q, p]]
+        for a in range(n_actions):
+            out[r, a] = pairwise_sum(row_high, a * n_tiles, n_tiles)
+
+
+@compiled
+def _record_bounds(
+    bounds: tuple,  # type: ignore[type-arg]
+    record: IntArray,
+    record_values_: FloatArray,
+    m: int,
+) -> None:
+    """Append the changed weights' new values to their histories (the estimator's
+    ``record``); the caller made room in the pool."""
+    (n_weights, fresh, _, _, _, _, history, filled, slot, current, since, n_slots) = bounds[:12]
+    keys = np.empty(m, dtype=np.int64)
+    for i in range(m):
+        keys[i] = record[i, 0] * n_weights + record[i, 1]
+    _, rows_used = record_values(
+        current.ravel(), slot.ravel(), since.ravel(), fresh.ravel(), history, filled,
+        n_slots[0], keys, record_values_[:m],
+    )  # fmt: skip
+    n_slots[0] = rows_used
+
+
+@compiled
 def run_steps(
     env: tuple,  # type: ignore[type-arg]
     coder: TileKernelArgs,
@@ -67,6 +152,8 @@ def run_steps(
     book: tuple,  # type: ignore[type-arg]
     record: tuple,  # type: ignore[type-arg]
     step: tuple,  # type: ignore[type-arg]
+    bounds: tuple,  # type: ignore[type-arg]
+    record_mode: int,
     max_steps: int,
 ) -> int:
     """Batch steps of :func:`rlci.agents.train` until a status of this module.
@@ -82,6 +169,9 @@ def run_steps(
     rewards (R, C), whether every closed episode is reported). ``step``: (observations
     (R, D), tiles (R, T), actions (R,), resetting (R,), closed (R,)): s_t, a_t, the runs
     reset by the next env step, and how each run's episode closed on the last batch step.
+    ``bounds``: the per-weight estimator's arrays and constants (``bounds_args`` of
+    :mod:`rlci.agents._compiled_train`), used when ``record_mode`` is not
+    :data:`rlci.agents._kernels.RECORD_NONE` (the policy acts on its upper bounds).
     """
     code, params, state, elapsed, autoreset, limit, env_u, env_pos = env
     (policy, policy_params, policy_u, policy_pos, k, lam, settings, w, z, listed, slots,
@@ -105,8 +195,11 @@ def run_steps(
     a_tp1 = np.empty(n_runs, dtype=np.intp)
     newly = np.zeros(n_runs, dtype=np.bool_)
     learned = np.zeros(n_runs, dtype=np.bool_)
-    no_record = np.empty((0, 3), dtype=np.intp)
-    no_values = np.empty(0)
+    on_bounds = record_mode != RECORD_NONE
+    per_run = n_tiles if record_mode == RECORD_VISITS else slots.shape[1]
+    record_rows = np.empty((n_runs * per_run if on_bounds else 0, 3), dtype=np.intp)
+    record_vals = np.empty(record_rows.shape[0])
+    history, n_slots = bounds[6], bounds[11]
     lam_rows = np.empty(n_runs)
     empty = np.empty(0)
     for _ in range(max_steps):
@@ -118,6 +211,8 @@ def run_steps(
         may_learn = np.flatnonzero(running & ~resetting & ~diverged)
         if not make_room(may_learn, n_tiles, slots, used, sink):
             return GROW_TRACES
+        if on_bounds and n_slots[0] + may_learn.size * per_run > history.shape[0]:
+            return GROW_HISTORIES
         for r in range(n_runs):
             if is_open[r] and length[r] + 1 > traj_actions.shape[1]:
                 return GROW_TRAJECTORIES
@@ -128,22 +223,27 @@ def run_steps(
             return NEED_ENV_UNIFORMS
         encode_rows(*coder, obs_tp1, tiles_tp1)
         # act in s_{t+1}: the finished runs act too (their uniforms keep lockstep)
-        q_rows(w, n_actions * d, d, tiles_tp1, q)
         u = policy_u[:, policy_pos[0] : policy_pos[0] + k]
         policy_pos[0] += k
         checked = running & ~diverged
-        choose(policy, policy_params, q, checked, False, u, diverged, a_tp1, newly)
+        if on_bounds:
+            _upper_sums(bounds, checked, tiles_tp1, n_actions, d, q)
+        else:
+            q_rows(w, n_actions * d, d, tiles_tp1, q)
+        choose(policy, policy_params, q, checked, on_bounds, u, diverged, a_tp1, newly)
         acted = newly.copy()
         # learn from (s_t, a_t, r_{t+1}, s_{t+1}, a_{t+1}) where the transition is real
         learn = running & ~resetting
         rows = np.flatnonzero(learn & ~diverged)
         lam_rows[: rows.size] = lam
         learned[:] = False
-        status, _ = learn_rows(
+        status, m = learn_rows(
             rows, tiles_t, a_t, reward, tiles_tp1, a_tp1, terminated, lam_rows[: rows.size],
-            empty, empty, settings, w, z, listed, slots, used, diverged, learned, no_record,
-            no_values,
+            empty, empty, settings, w, z, listed, slots, used, diverged, learned, record_rows,
+            record_vals,
         )  # fmt: skip
+        if m:
+            _record_bounds(bounds, record_rows, record_vals, m)
         newly_diverged = acted | learned
         closed[:] = CLOSED_NONE
         events = False
