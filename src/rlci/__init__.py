@@ -13,7 +13,7 @@ Continuous-State Domains". The layers, each importing only those below it:
 Importing :mod:`rlci` registers the environments with Gymnasium (lazily, by entry point).
 """
 
-__version__ = "0.2.0"
+__version__ = "0.3.0"
 
 from rlci.envs._registration import register_envs as _register_envs
 
