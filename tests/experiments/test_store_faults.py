@@ -177,6 +177,89 @@ def test_a_job_claimed_by_a_live_run_is_left_to_it_and_a_dead_runs_claim_is_take
         assert store.claim(key, other) == "claimed"
 
 
+def _plant_foreign_claims(out, experiment, *, age: float) -> tuple[int, subprocess.Popen[bytes]]:
+    """Claims on every job by a session of this host whose pid is an unrelated live
+    process (a reused pid) and whose heartbeat is ``age`` seconds old."""
+    foreign = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(300)"])
+    with ResultsStore.open(out) as store:
+        _, session = store.record_config(experiment, executor="serial", argv=())
+        for job in experiment.jobs():
+            assert store.claim(job.key, session) == "claimed"
+        store._db.execute(
+            "UPDATE sessions SET pid = ?, heartbeat = ? WHERE session_id = ?",
+            (foreign.pid, time.time() - age, session),
+        )
+    return session, foreign
+
+
+def _run_with_deadline(experiment, out, seconds: float) -> None:
+    """run_experiment in a thread; fail (instead of hanging the suite) past ``seconds``."""
+    errors: list[BaseException] = []
+
+    def target() -> None:
+        try:
+            run_experiment(experiment, out, quiet=True)
+        except BaseException as err:  # pragma: no cover - reported below
+            errors.append(err)
+
+    thread = threading.Thread(target=target, daemon=True)
+    thread.start()
+    thread.join(seconds)
+    assert not thread.is_alive(), f"run_experiment still waiting after {seconds} s"
+    assert not errors, errors
+
+
+def test_a_stale_claim_with_a_live_reused_pid_is_taken_over(tmp_path):
+    experiment = REFERENCE.variant(quick=True)
+    session, foreign = _plant_foreign_claims(tmp_path, experiment, age=7200.0)
+    try:
+        with ResultsStore.open(tmp_path) as store:
+            _, other = store.record_config(experiment, executor="serial", argv=())
+            assert store.claim(experiment.jobs()[0].key, other) == "claimed"
+            store.finish_session(other, n_done=0, n_failed=0)
+        _run_with_deadline(experiment, tmp_path, 120.0)
+    finally:
+        foreign.kill()
+        foreign.wait()
+    db = sqlite3.connect(tmp_path / "results.sqlite")
+    done = db.execute("SELECT COUNT(*) FROM jobs WHERE status = 'done'").fetchone()[0]
+    state = db.execute("SELECT state FROM sessions WHERE session_id = ?", (session,)).fetchone()
+    db.close()
+    assert done == len(experiment.jobs()) and state == ("interrupted",)
+
+
+def test_a_wait_for_another_run_says_for_whom_and_ends_at_its_lease(tmp_path, monkeypatch, capsys):
+    from rlci.experiments import _dispatch, store
+
+    monkeypatch.setattr(store, "CLAIM_LEASE_SECONDS", 3.0)
+    monkeypatch.setattr(_dispatch, "_WAIT_NOTICE_SECONDS", 0.0)
+    experiment = REFERENCE.variant(quick=True)
+    session, foreign = _plant_foreign_claims(tmp_path, experiment, age=0.0)
+    try:
+        _run_with_deadline(experiment, tmp_path, 60.0)
+    finally:
+        foreign.kill()
+        foreign.wait()
+    err = capsys.readouterr().err
+    assert f"claimed by session {session} (host " in err
+    assert f"pid {foreign.pid}, last heartbeat" in err and "taken over if it stays silent" in err
+
+
+def test_a_running_session_beats_while_its_job_runs(tmp_path):
+    from rlci.experiments.store import Heartbeat
+
+    experiment = REFERENCE.variant(quick=True)
+    with ResultsStore.open(tmp_path) as store:
+        _, session = store.record_config(experiment, executor="serial", argv=())
+        store._db.execute("UPDATE sessions SET heartbeat = 0 WHERE session_id = ?", (session,))
+        with Heartbeat(store.path, [session], seconds=0.05):
+            time.sleep(0.5)
+        beat = store._db.execute(
+            "SELECT heartbeat FROM sessions WHERE session_id = ?", (session,)
+        ).fetchone()[0]
+    assert time.time() - beat < 5.0
+
+
 def _dead_pid() -> int:
     """The pid of a process that has exited."""
     process = subprocess.Popen([sys.executable, "-c", "pass"])

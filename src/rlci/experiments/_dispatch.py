@@ -9,6 +9,7 @@ broken worker pool.
 
 from __future__ import annotations
 
+import sys
 import time
 import traceback
 from collections import deque
@@ -116,6 +117,9 @@ class Tally:
 _WAIT_SECONDS = 0.5
 """How often a run that has nothing left of its own checks on jobs another run claimed."""
 
+_WAIT_NOTICE_SECONDS = 60.0
+"""How often a waiting run says (on stderr) which sessions it waits for."""
+
 
 class Dispatch:
     """One call of ``run_experiments``: claims, submissions and results."""
@@ -130,6 +134,7 @@ class Dispatch:
         # failed instead of rebuilding the pool forever.
         self.suspects: deque[tuple[Job, Tally]] = deque()
         self.isolated: str | None = None
+        self.noticed = -float("inf")
 
     def execute(
         self, work: list[tuple[Job, Tally]], tallies: list[Tally], bar: Any, names: str
@@ -146,6 +151,7 @@ class Dispatch:
                     continue
                 queue.extend(self._released(elsewhere, bar))
                 if not queue and elsewhere:
+                    self._notice(elsewhere, bar)
                     time.sleep(_WAIT_SECONDS)
                 continue
             future = next(iter(self.executor.as_completed(list(in_flight))))
@@ -202,6 +208,26 @@ class Dispatch:
                 elsewhere.remove(item)
                 free.append(item)
         return free
+
+    def _notice(self, elsewhere: list[tuple[Job, Tally]], bar: Any) -> None:
+        """Say what the run waits for: which sessions, where, and until when at most.
+
+        The wait is bounded: a holder that stops beating is taken over when its
+        heartbeat is older than the lease (:data:`~rlci.experiments.store.CLAIM_LEASE_SECONDS`).
+        """
+        clock = time.monotonic()
+        if clock - self.noticed < _WAIT_NOTICE_SECONDS:
+            return
+        self.noticed = clock
+        now = time.time()
+        holders = self.store.holders([job.key for job, _ in elsewhere])
+        shown = "; ".join(holder.describe(now) for holder in holders) or "claims being released"
+        message = f"rlci: waiting for {len(elsewhere)} job(s) another run holds: {shown}"
+        write = getattr(bar, "write", None)
+        if write is not None:
+            write(message, file=sys.stderr)
+        else:
+            print(message, file=sys.stderr)
 
     def _recover(
         self,

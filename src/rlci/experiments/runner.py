@@ -27,7 +27,7 @@ from rlci.experiments._dispatch import (
 from rlci.experiments.executors import Executor, SerialExecutor
 from rlci.experiments.experiment import Experiment
 from rlci.experiments.jobs import Job
-from rlci.experiments.store import ResultsStore
+from rlci.experiments.store import Heartbeat, ResultsStore
 
 
 @dataclass(frozen=True)
@@ -101,8 +101,10 @@ def run_experiments(
     has workers at a time; each job is claimed in the store just before it is
     submitted, so two runs on the same folder split the jobs between them instead of
     both running all of them, and each result is written in one transaction as soon as
-    it arrives. Jobs another live run holds are waited for (and taken over if that run
-    dies). A worker pool that breaks (a worker killed) is rebuilt and its jobs rerun.
+    it arrives. Jobs another live run holds are waited for, saying on stderr which run
+    and until when (a run's heartbeat thread keeps its claims alive; a claim whose
+    heartbeat is older than the lease is taken over, whatever its pid says). A worker
+    pool that breaks (a worker killed) is rebuilt and its jobs rerun.
 
     Parameters
     ----------
@@ -138,7 +140,8 @@ def run_experiments(
                 run.finish(tally)
         interrupted = True
         try:
-            run.execute(work, tallies, bar, names)
+            with Heartbeat(store.path, [tally.session_id for tally in tallies]):
+                run.execute(work, tallies, bar, names)
             interrupted = False
         except BaseException:
             executor.abort()  # stop the workers now rather than after their jobs

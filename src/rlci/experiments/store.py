@@ -30,8 +30,10 @@ Tables (WAL journal, so a reader such as ``rlci report`` never blocks the runner
 ``claims``
     The jobs a live session is running: one row per job key, taken in a transaction
     just before the job is submitted and removed when it is stored, so two runs on one
-    folder split the jobs. A claim of a dead session (on this host: its process is gone;
-    on another host: no heartbeat for :data:`CLAIM_LEASE_SECONDS`) is taken over.
+    folder split the jobs. A claim of a dead session is taken over: one whose heartbeat
+    (refreshed every :data:`HEARTBEAT_SECONDS` by the running session, see
+    :class:`Heartbeat`) is older than :data:`CLAIM_LEASE_SECONDS`, whatever its pid
+    says (a pid is reused), or, on this host, whose process is gone.
 
 Each finished job (its ``jobs`` row, records and trajectories) is written in ONE
 transaction, so a run killed at any moment, SIGKILL included, loses only the jobs that
@@ -47,6 +49,7 @@ import os
 import platform
 import socket
 import sqlite3
+import threading
 import time
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
@@ -76,6 +79,8 @@ __all__ = [
     "DONE_STATUSES",
     "Claim",
     "DamagedStore",
+    "Heartbeat",
+    "Holder",
     "JobRecord",
     "NotAStore",
     "ResultsStore",
@@ -87,8 +92,12 @@ Claim: TypeAlias = Literal["claimed", "done", "taken"]
 """What :meth:`ResultsStore.claim` found: the job is now ours, already stored, or
 being run by another live session."""
 
-CLAIM_LEASE_SECONDS = 3600.0
-"""How long a claim by a session on another host holds without a sign of life."""
+CLAIM_LEASE_SECONDS = 600.0
+"""How long a claim holds without a heartbeat, on any host and whatever its pid says."""
+
+HEARTBEAT_SECONDS = 30.0
+"""How often a running session refreshes its heartbeat (:class:`Heartbeat`): twenty
+beats per lease, so a busy machine or a long transaction never lets a live claim lapse."""
 
 _BUSY_SECONDS = 30.0
 """How long a connection waits for another writer's transaction to end."""
@@ -280,6 +289,24 @@ class ResultsStore(StoreReader):
             db.execute("UPDATE sessions SET heartbeat = ? WHERE session_id = ?", (now, session_id))
         return "claimed"
 
+    def holders(self, keys: Sequence[str]) -> list[Holder]:
+        """The live sessions holding claims on any of ``keys``, with their job counts."""
+        now = time.time()
+        wanted = set(keys)
+        counts: dict[int, int] = {}
+        info: dict[int, tuple[str, int | None, float | None, float | None]] = {}
+        for key, session_id, host, pid, finished_at, heartbeat in self._db.execute(
+            "SELECT c.key, s.session_id, s.host, s.pid, s.finished_at, s.heartbeat "
+            "FROM claims c JOIN sessions s USING (session_id)"
+        ):
+            if key in wanted and _alive(host, pid, finished_at, heartbeat, now):
+                counts[session_id] = counts.get(session_id, 0) + 1
+                info[session_id] = (host, pid, heartbeat, finished_at)
+        return [
+            Holder(sid, info[sid][0], info[sid][1], info[sid][2], counts[sid])
+            for sid in sorted(counts)
+        ]
+
     # ------------------------------------------------------------------ jobs
 
     def write_job(self, record: JobRecord, *, session_id: int | None = None) -> None:
@@ -340,6 +367,71 @@ class ResultsStore(StoreReader):
             )
 
 
+@dataclass(frozen=True)
+class Holder:
+    """A live session holding claims another run waits for (what the wait names)."""
+
+    session_id: int
+    host: str
+    pid: int | None
+    heartbeat: float | None
+    n_jobs: int
+
+    def describe(self, now: float) -> str:
+        """``session S (host H, pid P, heartbeat T s ago; taken over in U s)``."""
+        beat = self.heartbeat if self.heartbeat is not None else now
+        age = max(0.0, now - beat)
+        left = max(0.0, CLAIM_LEASE_SECONDS - age)
+        return (
+            f"{self.n_jobs} job(s) claimed by session {self.session_id} (host {self.host}, "
+            f"pid {self.pid}, last heartbeat {age:.0f} s ago; taken over if it stays silent "
+            f"for {left:.0f} s more)"
+        )
+
+
+class Heartbeat:
+    """A thread that refreshes the heartbeat of ``session_ids`` every ``seconds``.
+
+    It keeps a session's claims alive while its jobs run, however long one takes: the
+    runner's own thread is busy in the job (serial executor) or waiting for a worker.
+    It writes through its own connection; a beat that cannot get the database (another
+    writer holds it longer than the busy timeout) is skipped, the next one retries.
+    """
+
+    def __init__(
+        self, path: Path, session_ids: Sequence[int], seconds: float = HEARTBEAT_SECONDS
+    ) -> None:
+        self._path = path
+        self._ids = tuple(session_ids)
+        self._seconds = seconds
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="rlci-heartbeat", daemon=True)
+
+    def __enter__(self) -> Heartbeat:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join(timeout=_BUSY_SECONDS + self._seconds)
+
+    def _run(self) -> None:
+        """Beat until stopped."""
+        db = sqlite3.connect(self._path, isolation_level=None, timeout=_BUSY_SECONDS)
+        try:
+            while not self._stop.wait(self._seconds):
+                try:
+                    db.executemany(
+                        "UPDATE sessions SET heartbeat = ? "
+                        "WHERE session_id = ? AND finished_at IS NULL",
+                        [(time.time(), sid) for sid in self._ids],
+                    )
+                except sqlite3.Error:
+                    continue
+        finally:
+            db.close()
+
+
 def _configure(db: sqlite3.Connection) -> None:
     """Autocommit (explicit transactions), WAL, foreign keys on."""
     db.execute("PRAGMA journal_mode=WAL")
@@ -353,23 +445,27 @@ def _alive(
 ) -> bool:
     """Whether a session may still be running.
 
-    On this host the process is asked (signal 0). A session on another host counts as
-    alive until it closes or its heartbeat (refreshed whenever it claims or stores a
-    job) is older than :data:`CLAIM_LEASE_SECONDS`.
+    A session is dead once closed, or once its heartbeat (refreshed every
+    :data:`HEARTBEAT_SECONDS` while it runs) is older than :data:`CLAIM_LEASE_SECONDS`,
+    whatever its pid says: a pid is reused by unrelated processes, so a live process
+    with that pid proves nothing. On this host a session whose process is gone (signal
+    0) is dead at once, without waiting for the lease.
     """
     if finished_at is not None:
         return False
-    if host == socket.gethostname():
-        if pid is None:  # a session of an rlci without pids cannot be asked
-            return False
-        try:
-            os.kill(pid, 0)
-        except ProcessLookupError:
-            return False
-        except PermissionError:  # someone else's live process
-            return True
+    if heartbeat is None or not now - heartbeat < CLAIM_LEASE_SECONDS:
+        return False
+    if host != socket.gethostname():
         return True
-    return heartbeat is not None and now - heartbeat < CLAIM_LEASE_SECONDS
+    if pid is None:  # a session of an rlci without pids cannot be asked
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's live process
+        return True
+    return True
 
 
 def _close_dead_sessions(db: sqlite3.Connection, now: float) -> None:
