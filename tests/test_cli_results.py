@@ -100,3 +100,27 @@ def test_compare_bad_input_is_one_line_and_exit_2(store, capsys, args, message):
 def test_no_database_is_one_line_and_exit_2(tmp_path, capsys, command):
     assert main([command[0], "--out", str(tmp_path / "none"), *command[1:]]) == 2
     assert "no results database at" in _error_line(capsys)
+
+
+@pytest.mark.parametrize("suffix", ["", "-wal", "-shm", "-journal"])
+def test_export_never_writes_over_the_store_or_its_log(store, capsys, suffix):
+    pytest.importorskip("pandas")
+    database = store / "results.sqlite"
+    before = database.read_bytes()
+    target = store / f"results.sqlite{suffix}"
+    existed = target.exists()
+    assert main(["export", "--out", str(store), "--file", str(target)]) == 2
+    assert "refusing to write" in _error_line(capsys)
+    assert database.read_bytes() == before and target.exists() == existed
+
+
+def test_export_refuses_another_sqlite_database(store, tmp_path, capsys):
+    import sqlite3
+
+    pytest.importorskip("pandas")
+    other = tmp_path / "mine.db"
+    sqlite3.connect(other).execute("CREATE TABLE t (x)").connection.commit()
+    before = other.read_bytes()
+    assert main(["export", "--out", str(store), "--file", str(other)]) == 2
+    assert "is an SQLite database" in _error_line(capsys)
+    assert other.read_bytes() == before

@@ -1,38 +1,45 @@
-"""Files the report writes: complete or absent, never half-written, never through a link.
+"""Files the report, figures and exports write: :mod:`rlci._files`, guarding the store.
 
-Each file is written to a temporary file in the same folder and renamed over the target
-(``os.replace``, atomic on POSIX and Windows). A full disk or a crash therefore leaves
-the previous file, not a 0-byte one; and the rename replaces whatever entry has the
-target's name, so a symbolic link planted there is replaced instead of followed.
+Every writer here protects the results store it read (``results.sqlite`` and its
+``-wal``, ``-shm`` and ``-journal`` files): an output path that names one of them is
+refused (:class:`~rlci._files.UnsafeOutput`) before anything is written.
 """
 
 from __future__ import annotations
 
-import os
-import tempfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import IO
 
+from rlci._files import UnsafeOutput, remove_stale_temporaries
+from rlci._files import write_atomically as _write_atomically
+from rlci.experiments._schema import DB_NAME
 
-def write_atomically(path: Path, write: Callable[[IO[bytes]], object]) -> None:
-    """Call ``write(handle)`` on a temporary file, then rename it to ``path``."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle = tempfile.NamedTemporaryFile(  # noqa: SIM115 - closed before the rename
-        dir=path.parent, prefix=f".{path.name}.", suffix=".tmp", delete=False
+__all__ = [
+    "UnsafeOutput",
+    "remove_stale_temporaries",
+    "store_files",
+    "write_atomically",
+    "write_text_atomically",
+]
+
+
+def store_files(database: Path) -> tuple[Path, ...]:
+    """A store's database and the files SQLite keeps beside it."""
+    return tuple(
+        database.with_name(database.name + suffix) for suffix in ("", "-wal", "-shm", "-journal")
     )
-    try:
-        with handle:
-            write(handle)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.chmod(handle.name, 0o644)
-        os.replace(handle.name, path)
-    except BaseException:
-        Path(handle.name).unlink(missing_ok=True)
-        raise
 
 
-def write_text_atomically(path: Path, text: str) -> None:
-    """``path.write_text(text)`` (UTF-8), but atomic and without following a link."""
-    write_atomically(path, lambda handle: handle.write(text.encode("utf-8")))
+def write_atomically(
+    path: Path, write: Callable[[IO[bytes]], object], *, store: Path | None = None
+) -> Path:
+    """:func:`rlci._files.write_atomically`, never over ``store`` (default: the one in
+    ``path``'s folder) or its companion files."""
+    database = store if store is not None else path.parent / DB_NAME
+    return _write_atomically(path, write, protect=store_files(database))
+
+
+def write_text_atomically(path: Path, text: str, *, store: Path | None = None) -> Path:
+    """:func:`write_atomically` of UTF-8 text."""
+    return write_atomically(path, lambda handle: handle.write(text.encode("utf-8")), store=store)

@@ -8,16 +8,17 @@ is called; parquet files need pyarrow as well. Both functions raise
 from __future__ import annotations
 
 import os
-import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal, TypeAlias
+from typing import IO, TYPE_CHECKING, Any, Literal, TypeAlias
 
 import numpy as np
 
+from rlci._files import check_output
 from rlci._validation import check_choice
-from rlci.experiments.store import ResultsStore
+from rlci.experiments._files import store_files, write_atomically
+from rlci.experiments.store import ResultsStore, db_path
 from rlci.experiments.types import SettingData
 
 if TYPE_CHECKING:
@@ -218,23 +219,26 @@ def export_results(
     pathlib.Path
         The file written. It is written to a temporary file beside it first and then
         renamed, so an interrupted export never leaves a half-written file.
+
+    Raises
+    ------
+    UnsafeOutput
+        ``path`` is the results store or one of its ``-wal``/``-shm``/``-journal``
+        files, or another SQLite database (nothing is written).
     """
     kind = check_choice(format, "format", EXPORT_FORMATS)
     _pandas()
     if kind == "parquet":
         _check_pyarrow()
-    frame = load_results(out_dir)
     target = Path(out_dir) / f"results.{kind}" if path is None else Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(prefix=f".{target.name}.", dir=target.parent)
-    os.close(handle)
-    try:
+    database = db_path(out_dir)
+    check_output(target, store_files(database))  # before reading: fail fast, write nothing
+    frame = load_results(out_dir)
+
+    def write(handle: IO[bytes]) -> None:
         if kind == "csv":
-            frame.to_csv(temporary, index=False)
+            frame.to_csv(handle, index=False)
         else:
-            _parquet_ready(frame).to_parquet(temporary, index=False, engine="pyarrow")
-        os.replace(temporary, target)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
-    return target
+            _parquet_ready(frame).to_parquet(handle, index=False, engine="pyarrow")
+
+    return write_atomically(target, write, store=database)
