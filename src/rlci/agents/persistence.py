@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from rlci._files import write_atomically
 from rlci.agents.lambda_tuning import ConfidenceLambda
 from rlci.agents.policies import (
     BootstrapUCB,
@@ -123,8 +124,10 @@ def _join(tree: Any, arrays: Any) -> Any:
 def write(path: str | Path, settings: dict[str, Any], state: dict[str, Any]) -> Path:
     """Write ``settings`` and ``state`` (nested dicts, arrays anywhere) to ``path``.
 
-    The file is written next to its destination and renamed into place, so an
-    interrupted save never leaves a truncated file behind.
+    The file is written by :func:`rlci._files.write_atomically`: to a fresh temporary
+    file (``mkstemp``) beside its destination, renamed into place, so an interrupted
+    save never leaves a truncated file, a link planted at the destination is replaced
+    rather than followed, and concurrent saves never share a temporary file.
     """
     target = Path(path)
     if target.suffix != ".npz":
@@ -137,12 +140,11 @@ def write(path: str | Path, settings: dict[str, Any], state: dict[str, Any]) -> 
         "state": _split(state, "state", arrays),
     }
     text = json.dumps(header, allow_nan=True).encode()
-    temporary = target.with_name(f".{target.name}.partial")
-    with open(temporary, "wb") as handle:
-        arrays["header"] = np.frombuffer(text, dtype=np.uint8)
-        np.savez_compressed(handle, **arrays)  # type: ignore[arg-type]
-    temporary.replace(target)
-    return target
+    arrays["header"] = np.frombuffer(text, dtype=np.uint8)
+    return write_atomically(
+        target,
+        lambda handle: np.savez_compressed(handle, **arrays),  # type: ignore[arg-type]
+    )
 
 
 def read(path: str | Path) -> tuple[dict[str, Any], dict[str, Any]]:
