@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import sqlite3
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -55,6 +57,100 @@ def _checked_config(text: str, config_id: str, experiment: str, path: Path) -> d
     except (KeyError, TypeError, ValueError, AttributeError) as err:
         raise damaged(f"a setting is malformed: {type(err).__name__}: {err}") from None
     return config
+
+
+@dataclass(frozen=True)
+class StoredJob:
+    """A ``jobs`` row that :func:`_checked_job` accepted, its JSON fields parsed."""
+
+    job_id: int
+    key: str
+    setting: Setting
+    runs: tuple[int, ...]
+    diverged: tuple[int, ...]
+    status: str
+    seconds: float
+    rlci_version: str
+
+
+def _job_key(setting: Setting, runs: list[int], episodes: int, seed: int) -> str:
+    """The key :attr:`rlci.experiments.jobs.Job.key` gives these contents."""
+    content = {"setting": setting.to_json(), "runs": runs, "episodes": episodes, "seed": seed}
+    digest = hashlib.sha256(json.dumps(content, sort_keys=True).encode()).hexdigest()
+    return f"{setting.id}/runs={runs[0]}-{runs[-1]}@{digest[:12]}"
+
+
+def _is_int(value: Any) -> bool:
+    """An integer that is not a bool."""
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _int_list(text: Any, name: str) -> list[int]:
+    """A JSON list of non-negative integers, or ValueError naming ``name``."""
+    try:
+        value = json.loads(text) if isinstance(text, str) else None
+    except ValueError:
+        value = None
+    if not isinstance(value, list) or not all(_is_int(v) and v >= 0 for v in value):
+        raise ValueError(f"{name} is not a JSON list of run indices: {str(text)[:40]!r}")
+    return value
+
+
+def _job_reason(row: Mapping[str, Any], experiment: str) -> str | None:
+    """Why a ``jobs`` row cannot be trusted, or None (the checks of :func:`_checked_job`)."""
+    runs = _int_list(row["runs"], "runs")
+    if not runs or runs != sorted(set(runs)):
+        return f"runs must be increasing run indices; got {row['runs']!r}"
+    diverged = _int_list(row["diverged"], "diverged")
+    if not set(diverged) <= set(runs):
+        return f"diverged runs {diverged} are not among its runs {runs}"
+    for name in ("seed", "episodes"):
+        if not _is_int(row[name]):
+            return f"{name} is not an integer: {row[name]!r}"
+    if row["status"] not in ("done", "diverged", "failed"):
+        return f"unknown status {row['status']!r}"
+    seconds = row["seconds"]
+    if not isinstance(seconds, (int, float)) or not math.isfinite(seconds) or seconds < 0:
+        return f"seconds is not a duration: {seconds!r}"
+    try:
+        setting = Setting.from_json(json.loads(row["setting"]))
+    except (KeyError, TypeError, ValueError, AttributeError) as err:
+        return f"its setting is malformed: {type(err).__name__}: {err}"
+    if setting.experiment != experiment or row["experiment"] != experiment:
+        return f"it belongs to experiment {setting.experiment!r}, not {experiment!r}"
+    if setting.id != row["setting_id"]:
+        return f"its setting_id {row['setting_id']!r} is not its setting's {setting.id!r}"
+    if _job_key(setting, runs, row["episodes"], row["seed"]) != row["key"]:
+        return "its key does not match its setting, runs, episodes and seed"
+    return None
+
+
+def _checked_job(row: Mapping[str, Any], experiment: str, path: Path) -> StoredJob:
+    """A ``jobs`` row with every JSON field parsed and its key recomputed from them.
+
+    One loader for every reader: a row edited by hand (bad JSON, a setting_id moved to
+    another setting, diverged runs that are not its runs) is one DamagedStore line, not
+    a KeyError later nor a job counted under a setting its key does not name.
+    """
+    try:
+        reason = _job_reason(row, experiment)
+    except ValueError as err:
+        reason = str(err)
+    if reason is not None:
+        raise DamagedStore(
+            f"{str(path)!r}: job {str(row.get('key'))[:80]!r} is not valid ({reason}); "
+            "was the store edited by hand?"
+        )
+    return StoredJob(
+        int(row["job_id"]),
+        str(row["key"]),
+        Setting.from_json(json.loads(row["setting"])),
+        tuple(json.loads(row["runs"])),
+        tuple(json.loads(row["diverged"])),
+        str(row["status"]),
+        float(row["seconds"]),
+        str(row["rlci_version"]),
+    )
 
 
 class StoreReader:
@@ -129,23 +225,49 @@ class StoreReader:
         return [dict(zip(names, row, strict=True)) for row in cursor]
 
     def job_records(self, job_id: int) -> dict[str, np.ndarray]:
-        """One job's records table as columns."""
+        """One job's records table as columns (DamagedStore if they are not one table)."""
         columns: dict[str, list[Any]] = {}
-        for name, value in self._db.execute(
-            "SELECT name, value FROM records WHERE job_id = ? ORDER BY name, row", (job_id,)
+        rows: dict[str, list[int]] = {}
+        for name, row, value in self._db.execute(
+            "SELECT name, row, value FROM records WHERE job_id = ? ORDER BY name, row", (job_id,)
         ):
             columns.setdefault(name, []).append(value)
+            rows.setdefault(name, []).append(row)
+        lengths = {len(values) for values in columns.values()}
+        for name, indices in rows.items():
+            if indices != list(range(len(indices))) or len(lengths) > 1:
+                raise self._damaged(job_id, f"its records column {name!r} is not a full column")
+            if any(isinstance(v, bytes) for v in columns[name]):
+                raise self._damaged(job_id, f"its records column {name!r} holds bytes")
         return {name: _column_array(values) for name, values in columns.items()}
 
-    def job_trajectories(self, job_id: int) -> tuple[Trajectory, ...]:
-        """One job's stored trajectories."""
-        return tuple(
-            Trajectory(run, episode, np.asarray(json.loads(positions), dtype=np.float64), outcome)
-            for run, episode, outcome, positions in self._db.execute(
-                "SELECT run, episode, outcome, positions FROM trajectories WHERE job_id = ?"
-                " ORDER BY rowid",
-                (job_id,),
-            )
+    def job_trajectories(self, job_id: int, runs: tuple[int, ...] = ()) -> tuple[Trajectory, ...]:
+        """One job's stored trajectories (DamagedStore for positions that are not numbers,
+        or a run outside ``runs`` when given)."""
+        out = []
+        for run, episode, outcome, positions in self._db.execute(
+            "SELECT run, episode, outcome, positions FROM trajectories WHERE job_id = ?"
+            " ORDER BY rowid",
+            (job_id,),
+        ):
+            try:
+                points = np.asarray(json.loads(positions), dtype=np.float64)
+            except (ValueError, TypeError) as err:
+                raise self._damaged(job_id, f"a trajectory's positions: {err}") from None
+            if points.ndim != 2 or not np.isfinite(points).all():
+                raise self._damaged(job_id, "a trajectory's positions are not finite points")
+            if not _is_int(run) or not _is_int(episode) or (runs and run not in runs):
+                raise self._damaged(job_id, f"a trajectory of run {run!r} is not of its runs")
+            out.append(Trajectory(run, episode, points, str(outcome)))
+        return tuple(out)
+
+    def _damaged(self, job_id: int, reason: str) -> DamagedStore:
+        """DamagedStore naming the job ``job_id`` and ``reason``."""
+        key = self._db.execute("SELECT key FROM jobs WHERE job_id = ?", (job_id,)).fetchone()
+        shown = key[0] if key else job_id
+        return DamagedStore(
+            f"{str(self.path)!r}: job {str(shown)[:80]!r} is not valid ({reason}); "
+            "was the store edited by hand?"
         )
 
     def load(self, experiment: str) -> ExperimentData | None:
@@ -156,29 +278,29 @@ class StoreReader:
         config_id, config = latest
         order = list(config["jobs"])
         wanted = set(order)
-        rows = {row["key"]: row for row in self.job_rows(experiment) if row["key"] in wanted}
-        by_setting: dict[str, list[dict[str, Any]]] = {}
+        rows = {
+            row["key"]: _checked_job(row, experiment, self.path)
+            for row in self.job_rows(experiment)
+            if row["key"] in wanted
+        }
+        by_setting: dict[str, list[StoredJob]] = {}
         for key in order:
-            if key in rows and rows[key]["status"] in DONE_STATUSES:
-                by_setting.setdefault(rows[key]["setting_id"], []).append(rows[key])
+            if key in rows and rows[key].status in DONE_STATUSES:
+                by_setting.setdefault(rows[key].setting.id, []).append(rows[key])
         settings = []
         for setting_json in config["settings"]:
             jobs = by_setting.get(setting_json["id"], [])
             if jobs:
                 settings.append(self._setting_data(Setting.from_json(setting_json), jobs))
-        failed_or_diverged = tuple(
-            rows[k]["key"] for k in order if k in rows and rows[k]["status"] != "done"
-        )
+        failed_or_diverged = tuple(k for k in order if k in rows and rows[k].status != "done")
         missing = tuple(k for k in order if k not in rows)
         compute = sum(
-            float(rows[k]["seconds"])
-            for k in order
-            if k in rows and rows[k]["status"] in DONE_STATUSES
+            rows[k].seconds for k in order if k in rows and rows[k].status in DONE_STATUSES
         )
         versions: dict[str, set[str]] = {}
         for jobs in by_setting.values():
-            for row in jobs:
-                versions.setdefault(row["setting_id"], set()).add(str(row["rlci_version"]))
+            for job in jobs:
+                versions.setdefault(job.setting.id, set()).add(job.rlci_version)
         mixed = {sid: tuple(sorted(v)) for sid, v in versions.items() if len(v) > 1}
         return ExperimentData(
             experiment,
@@ -191,20 +313,43 @@ class StoreReader:
             mixed,
         )
 
-    def _setting_data(self, setting: Setting, jobs: list[dict[str, Any]]) -> SettingData:
-        """Concatenate the records of a setting's jobs (in run order)."""
-        jobs = sorted(jobs, key=lambda row: json.loads(row["runs"])[0])
-        parts = [self.job_records(row["job_id"]) for row in jobs]
-        names = list(parts[0]) if parts else []
-        records = {name: np.concatenate([part[name] for part in parts]) for name in names}
-        diverged = tuple(int(r) for row in jobs for r in json.loads(row["diverged"]))
+    def _setting_data(self, setting: Setting, jobs: list[StoredJob]) -> SettingData:
+        """Concatenate the records of a setting's jobs (in run order).
+
+        The columns are the union over the jobs (a job written by another rlci version
+        may lack one or have one more): a column a job lacks is missing there (NaN, or
+        None for text), never a KeyError and never a column dropped.
+        """
+        jobs = sorted(jobs, key=lambda job: job.runs[0])
+        parts = [self.job_records(job.job_id) for job in jobs]
+        names = list(dict.fromkeys(name for part in parts for name in part))
+        records = {name: _union_column(parts, name) for name in names}
+        diverged = tuple(r for job in jobs for r in job.diverged)
         trajectories = tuple(
-            t for row in jobs for t in self.job_trajectories(row["job_id"]) if t.run not in diverged
+            t
+            for job in jobs
+            for t in self.job_trajectories(job.job_id, job.runs)
+            if t.run not in diverged
         )
         # n_runs counts the runs the analysis keeps: diverged runs are excluded.
-        n_runs = sum(len(json.loads(row["runs"])) for row in jobs) - len(set(diverged))
-        seconds = sum(float(row["seconds"]) for row in jobs)
+        n_runs = sum(len(job.runs) for job in jobs) - len(set(diverged))
+        seconds = sum(job.seconds for job in jobs)
         return SettingData(setting, records, trajectories, n_runs, diverged, seconds)
+
+
+def _union_column(parts: list[dict[str, np.ndarray]], name: str) -> np.ndarray:
+    """Column ``name`` of every part, a part without it filled with missing values."""
+    if all(name in part for part in parts):
+        return np.concatenate([part[name] for part in parts])
+    text = any(name in part and part[name].dtype.kind in "USO" for part in parts)
+    pieces = []
+    for part in parts:
+        if name in part:
+            pieces.append(part[name].astype(object) if text else part[name])
+            continue
+        n_rows = len(next(iter(part.values()))) if part else 0
+        pieces.append(np.full(n_rows, None, dtype=object) if text else np.full(n_rows, math.nan))
+    return np.concatenate(pieces) if pieces else np.empty(0)
 
 
 def _column_array(values: list[Any]) -> np.ndarray:

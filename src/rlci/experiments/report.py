@@ -28,7 +28,7 @@ from rlci.experiments._estimates import BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED
 from rlci.experiments._files import write_text_atomically
 from rlci.experiments.experiment import Experiment
 from rlci.experiments.registry import EXPERIMENTS
-from rlci.experiments.store import ResultsStore, db_path
+from rlci.experiments.store import DamagedStore, ResultsStore, db_path
 from rlci.experiments.types import ExperimentData, Section
 
 REPORT_NAME = "report.md"
@@ -59,6 +59,8 @@ def _format_seconds(seconds: float) -> str:
 def _config_line(data: ExperimentData) -> str:
     """Runs, episodes, seed and variant of the analysed configuration."""
     config = data.config
+    if not {"settings", "runs", "episodes", "seed", "jobs"} <= set(config):
+        return "configuration not read"
     variant = "quick" if config.get("quick") else "full"
     return (
         f"{variant} variant: {len(config['settings'])} settings x {config['runs']} runs x "
@@ -189,15 +191,19 @@ def write_report(out_dir: str | os.PathLike[str]) -> Report:
         wall_seconds = store.wall_seconds()
         names = [n for n in EXPERIMENTS if n in recorded]
         for name in names:
-            data = store.load(name)
-            if data is None:
-                continue
-            if not data.settings:
-                analysed.append((_empty_section(EXPERIMENTS[name], data), data))
-                continue
+            data: ExperimentData | None = ExperimentData(name, {}, (), 0.0)
             try:
+                data = store.load(name)
+                if data is None:
+                    continue
+                if not data.settings:
+                    analysed.append((_empty_section(EXPERIMENTS[name], data), data))
+                    continue
                 analysed.append((EXPERIMENTS[name].analyse(data, out), data))
-            except Exception as err:  # one broken analysis must not hide the others
+            except DamagedStore:  # the store itself is not trusted: no report from it
+                raise
+            except Exception as err:  # one broken section must not hide the others
+                assert data is not None
                 errors.append(f"{name}: analysis failed: {type(err).__name__}: {err}")
                 analysed.append(
                     (_failed_section(EXPERIMENTS[name], errors[-1], traceback.format_exc()), data)
