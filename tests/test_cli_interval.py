@@ -155,3 +155,18 @@ def test_a_byte_order_mark_is_not_part_of_the_first_column_name(tmp_path, capsys
     status, out, _ = _run(["interval", str(path), "--json", "--method", "normal"], capsys)
     assert status == 0
     assert [row["name"] for row in json.loads(out)] == ["walk", "noise"]
+
+
+@pytest.mark.parametrize("alpha", ["5e-324", "1e-320", "1e-300"])
+def test_a_tiny_alpha_is_named_or_answered_never_an_internal_error(csv_file, capsys, alpha):
+    path, _ = csv_file
+    status, _, err = _run(["interval", str(path), "--alpha", alpha], capsys)
+    assert status == 2 and err.count("\n") == 1 and "too small to resample" in err
+    for method in ("normal", "hac"):
+        status, out, err = _run(
+            ["interval", str(path), "--alpha", alpha, "--method", method, "--json"], capsys
+        )
+        assert status == 0 and err == ""
+        assert all(np.isfinite([r["low"], r["high"]]).all() for r in json.loads(out))
+    status, _, err = _run(["interval", str(path), "--alpha", alpha, "--resamples", "ideal"], capsys)
+    assert status == 2 and "for the ideal bootstrap" in err

@@ -45,11 +45,10 @@ def test_values_near_the_float_maximum(method):
         assert 1e308 <= float(ci.low) <= float(ci.high) <= 1.7e308
 
 
-def test_studentized_near_the_float_maximum_is_never_nan():
-    # Ties make many resamples degenerate (sigma* = 0): infinite ends are documented.
-    ci = bootstrap_interval(NEAR_MAX, method="studentized", block_length=1, rng=0)
-    _assert_sound(ci, finite=False)
-    assert float(ci.center) == pytest.approx(1.175e308, rel=1e-15)
+def test_studentized_near_the_float_maximum_is_never_nan_nor_infinite():
+    # Ties make many resamples degenerate (sigma* = 0): an infinite end is refused by name.
+    with pytest.raises(ValueError, match="studentized bootstrap has no finite bound"):
+        bootstrap_interval(NEAR_MAX, method="studentized", block_length=1, rng=0)
 
 
 def test_normal_near_the_float_maximum():
@@ -77,8 +76,12 @@ def test_endpoints_beyond_the_float_range_are_clamped():
     method=st.sampled_from(BOOTSTRAP_METHODS),
 )
 def test_any_finite_input_gives_no_nan(values, method):
-    ci = bootstrap_interval(values, method=method, n_resamples=99, rng=2)
-    _assert_sound(ci, finite=method != "studentized")
+    try:
+        ci = bootstrap_interval(values, method=method, n_resamples=99, rng=2)
+    except ValueError as err:  # a degenerate studentized window, refused by name
+        assert method == "studentized" and "no finite bound" in str(err)
+    else:
+        _assert_sound(ci)
     _assert_sound(normal_interval(values))
 
 

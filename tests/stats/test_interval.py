@@ -191,13 +191,15 @@ def test_results_and_plans_compare_by_identity_without_raising():
     assert plan == plan and plan != draw_plan(40, 3, 30, rng=np.random.default_rng(0))
 
 
-def test_studentized_degenerate_resamples_give_infinite_endpoints_not_nan():
+def test_studentized_degenerate_resamples_are_refused_never_infinite_nor_nan():
     # Two block values only: many resamples pick one block M times and have sigma* = 0.
     q = np.array([0.0, 0.0, 1.0, 1.0])
-    for method in BOOTSTRAP_METHODS:
+    for method in ("basic", "percentile"):
         ci = bootstrap_interval(q, block_length=2, n_resamples=50, method=method, rng=0)
-        assert not np.isnan(ci.low) and not np.isnan(ci.high)
+        assert np.isfinite([ci.low, ci.high]).all()
         assert ci.low <= ci.center <= ci.high
+    with pytest.raises(ValueError, match=r"samples: the studentized bootstrap has no finite"):
+        bootstrap_interval(q, block_length=2, n_resamples=50, method="studentized", rng=0)
 
 
 # --------------------------------------------------------------------------- validation

@@ -28,6 +28,7 @@ from rlci.stats import (
     min_resamples,
     probability_of_improvement,
 )
+from rlci.stats._args import resampling_alpha_iv
 
 Reduction: TypeAlias = Literal["mean", "sum", "last"]
 
@@ -263,7 +264,9 @@ def compare_settings(
     reduce_ = check_choice(reduce, "reduce", REDUCTIONS)
     lower = check_bool(lower_is_better, "lower_is_better")
     alpha = check_probability(alpha, "alpha", open_ends=True)
-    n_resamples = check_int(n_resamples, "n_resamples", minimum=min_resamples(alpha))
+    n_resamples = check_int(
+        n_resamples, "n_resamples", minimum=min_resamples(resampling_alpha_iv(alpha))
+    )
     seed = check_int(seed, "seed", minimum=0)
     with ResultsStore.open_existing(out_dir) as store:
         datasets = [d for d in (store.load(name) for name in store.experiments()) if d]

@@ -35,6 +35,7 @@ import numpy.typing as npt
 
 from rlci._typing import FloatArray, RNGLike
 from rlci._validation import check_choice, check_real
+from rlci.stats._core import power_of_two_scale, times_scale
 from rlci.stats._stratified import (
     PROFILE_KINDS,
     PROFILES,
@@ -386,9 +387,18 @@ def _aggregate(
     """
     array = scores_iv(scores, "scores")
     peak = float(np.abs(array).max())
-    scale = float(np.ldexp(1.0, np.frexp(peak)[1])) if peak > _SAFE_MAGNITUDE else 1.0
+    # The one magnitude helper of rlci.stats: 2^e with e <= 1023, so the scale is finite
+    # even for finfo.max, and products back are clamped to the float range.
+    scale = float(power_of_two_scale(np.asarray(peak))) if peak > _SAFE_MAGNITUDE else 1.0
     scaled = array / scale if scale != 1.0 else array
     estimate, low, high = one_sample_interval(scaled, statistic_for(scale), settings)
+    if scale == 1.0:
+        return AggregateInterval(metric, estimate, low, high, settings.alpha, settings.method)
     return AggregateInterval(
-        metric, estimate * scale, low * scale, high * scale, settings.alpha, settings.method
+        metric,
+        times_scale(np.asarray(estimate), np.asarray(scale)),
+        times_scale(np.asarray(low), np.asarray(scale)),
+        times_scale(np.asarray(high), np.asarray(scale)),
+        settings.alpha,
+        settings.method,
     )

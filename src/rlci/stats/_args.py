@@ -23,10 +23,34 @@ def alpha_iv(alpha: object) -> float:
         raise ValueError(f"alpha must be in (0, 1); got {show(alpha)}") from None
 
 
+MAX_RESAMPLES = 2**63 - 1
+"""More resamples than a signed 64-bit count are never feasible."""
+
+RESAMPLING_ALPHA_MIN = 1e-18
+"""An alpha whose min_resamples is below :data:`MAX_RESAMPLES` (1.3e18 at 1e-18)."""
+
+IDEAL_ALPHA_MIN = 1e-12
+"""The smallest alpha of the ideal bootstrap: its saddlepoint inverts 1 - alpha/2, which
+rounds to 1 in floats below about 1e-16 (the range is fixed_b's, 1e-12)."""
+
+
+def resampling_alpha_iv(alpha: float) -> float:
+    """``alpha`` if some feasible B has its alpha/2 quantile; else a ValueError naming the
+    smallest alpha that has one (min_resamples is about 4 / (3 alpha))."""
+    needed = min_resamples(alpha)
+    if needed > MAX_RESAMPLES:
+        raise ValueError(
+            f"alpha={alpha!r} is too small to resample: its alpha/2 quantile needs at least "
+            f"about 10^{len(str(needed)) - 1} resamples; alpha must be at least "
+            f"{RESAMPLING_ALPHA_MIN!r} for a bootstrap (normal and hac intervals take any alpha)"
+        )
+    return alpha
+
+
 def n_resamples_iv(n_resamples: object, alpha: float) -> int:
     """B as an int large enough for the alpha/2 and 1 - alpha/2 quantiles to exist."""
     value = check_int(n_resamples, "n_resamples")
-    needed = min_resamples(alpha)
+    needed = min_resamples(resampling_alpha_iv(alpha))
     if value < needed:
         raise ValueError(
             f"n_resamples must be at least {needed} for alpha={alpha!r} (so that the "
@@ -41,6 +65,12 @@ def resamples_or_ideal_iv(n_resamples: object, alpha: float, method: str) -> int
     if n_resamples is None:
         if method == "studentized":
             raise ValueError(IDEAL_HAS_NO_STUDENTIZED)
+        if not IDEAL_ALPHA_MIN <= alpha <= 1.0 - IDEAL_ALPHA_MIN:
+            raise ValueError(
+                f"alpha must be in [{IDEAL_ALPHA_MIN!r}, 1 - {IDEAL_ALPHA_MIN!r}] for the ideal "
+                f"bootstrap (n_resamples=None; its saddlepoint inverts 1 - alpha/2); "
+                f"got {show(alpha)}"
+            )
         return None
     return n_resamples_iv(n_resamples, alpha)
 

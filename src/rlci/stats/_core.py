@@ -34,14 +34,13 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
-from statistics import NormalDist
 from typing import Protocol, TypeAlias
 
 import numpy as np
 import numpy.typing as npt
 
 from rlci._typing import BoolArray, FloatArray
-from rlci.stats._quantile import QuantileRule, select_quantiles
+from rlci.stats._quantile import QuantileRule, normal_critical_value, select_quantiles
 
 SAFE_MAGNITUDE = 2.0**100
 """Centred windows with values in (2^-100, 2^100) are resampled unscaled (no overflow)."""
@@ -381,7 +380,7 @@ def normal_endpoints(rows: FloatArray, alpha: float) -> tuple[FloatArray, FloatA
     scale = power_of_two_scale(np.abs(rows).max(axis=-1, initial=0.0))
     scaled = rows / scale[..., None]
     mean = scaled.mean(axis=-1)
-    half = NormalDist().inv_cdf(1.0 - alpha / 2.0) * scaled.std(axis=-1, ddof=1) / math.sqrt(n)
+    half = normal_critical_value(alpha) * scaled.std(axis=-1, ddof=1) / math.sqrt(n)
     constant = (rows == rows[..., :1]).all(axis=-1)
     half = np.where(constant, 0.0, half)
     center = np.where(constant, rows[..., 0], mean * scale)

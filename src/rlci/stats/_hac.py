@@ -27,12 +27,12 @@ from typing import Literal, TypeAlias
 
 import numpy as np
 import numpy.typing as npt
-from scipy import stats as _sps
 
 from rlci._typing import FloatArray, IntArray
 from rlci._validation import check_samples
 from rlci.stats._args import alpha_iv
 from rlci.stats._interval import Interval
+from rlci.stats._quantile import normal_critical_value
 
 BandwidthRule: TypeAlias = Literal["andrews", "newey-west"]
 
@@ -269,5 +269,5 @@ def hac_interval(
     center, centred, exponent = _centre(x)
     gammas = _autocovariances(centred)
     omega = _bartlett_omega(gammas, _bandwidths(centred, gammas, rule))
-    half = float(_sps.norm.ppf(1.0 - level / 2.0)) * np.sqrt(omega / n)
+    half = normal_critical_value(level, route="scipy") * np.sqrt(omega / n)
     return _rescaled_half(half, exponent, center)

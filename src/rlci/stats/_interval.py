@@ -221,7 +221,9 @@ def bootstrap_interval(
     Raises
     ------
     ValueError
-        Non-finite samples, n < 2, alpha outside (0, 1) or NaN, a block length that is not an
+        A studentized bound that is infinite (a degenerate window: more than alpha/2 of
+        its resamples have zero spread), non-finite samples, n < 2, alpha outside (0, 1)
+        or NaN, a block length that is not an
         integer in [1, n // 2], too few resamples, an unknown method, a plan that does not fit;
         ``n_resamples=None`` with method "studentized" or with a plan.
     TypeError
@@ -294,8 +296,23 @@ def bootstrap_interval(
         else:
             length = args.block_length if args.plan is None else args.plan.block_length
             low, high, center = _rows_interval(rows, int(length), args, args.plan)
+    if args.method == "studentized":
+        _studentized_finite(low, high)
     out = shape[:-1]
     return Interval(low.reshape(out), high.reshape(out), center.reshape(out))
+
+
+def _studentized_finite(low: FloatArray, high: FloatArray) -> None:
+    """ValueError naming the windows whose studentized bound is infinite (finite input)."""
+    bad = ~(np.isfinite(low) & np.isfinite(high))
+    if bad.any():
+        where = np.flatnonzero(bad.ravel())
+        raise ValueError(
+            f"samples: the studentized bootstrap has no finite bound for window(s) "
+            f"{where[:5].tolist()} of {bad.size}: at least alpha/2 of the resamples repeat "
+            "one block value, so their spread is 0 and t* is infinite; use method='basic' "
+            "or 'percentile', or a shorter block_length"
+        )
 
 
 # --------------------------------------------------------------------------- normal

@@ -26,6 +26,9 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
+from fractions import Fraction
+from statistics import NormalDist
+from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -50,12 +53,53 @@ def quantile_position(n_resamples: int, probability: float) -> float:
 
 @functools.lru_cache(maxsize=64)
 def min_resamples(alpha: float) -> int:
-    """The smallest B for which the alpha/2 and 1 - alpha/2 quantiles exist (j >= 1)."""
+    """The smallest B for which the alpha/2 and 1 - alpha/2 quantiles exist (j >= 1).
+
+    That is the smallest B with ``B beta + (beta + 1)/3 >= 1``, beta = alpha/2. For an
+    alpha so small that B passes 2^52 (alpha below about 3e-16), where floats no longer
+    count by one, it is computed exactly in rational arithmetic (a Python int, huge).
+    """
     beta = alpha / 2.0
-    n_resamples = max(1, math.ceil((2.0 - beta) / (3.0 * beta)) - 1)
+    ratio = (2.0 - beta) / (3.0 * beta) if beta > 0.0 else math.inf
+    if not ratio < 2.0**52:  # B + 1 would round to B: the float loop below could not end
+        exact = Fraction(alpha) / 2
+        n_resamples = max(1, math.ceil((2 - exact) / (3 * exact)) - 1)
+        while n_resamples * exact + (exact + 1) / 3 < 1:
+            n_resamples += 1
+        return n_resamples
+    n_resamples = max(1, math.ceil(ratio) - 1)
     while quantile_position(n_resamples, beta) < 1.0:
         n_resamples += 1
     return n_resamples
+
+
+_TAIL_ALPHA = 1e-6
+"""Below this alpha, 1 - alpha/2 loses digits in a float: z comes from log(alpha/2)."""
+
+
+def normal_critical_value(
+    alpha: float, *, route: Literal["statistics", "scipy"] = "statistics"
+) -> float:
+    """z_{1-alpha/2}, the standard normal's upper alpha/2 quantile, for any alpha in (0, 1).
+
+    Finite for every alpha down to the smallest positive float (z is about 38.5 at
+    alpha = 5e-324): below :data:`_TAIL_ALPHA` it is ``-ndtri_exp(log(alpha) - log 2)``,
+    the lower-tail quantile of log(alpha/2), since 1 - alpha/2 rounds towards 1 and
+    alpha/2 itself can underflow. Above, ``route`` names the computation of
+    ``Phi^-1(1 - alpha/2)`` each caller has always used (``statistics.NormalDist`` or
+    ``scipy.stats.norm.ppf``; they differ in the last bit), so results stay bit for bit.
+    """
+    if not 0.0 < alpha < 1.0:
+        raise ValueError(f"alpha must be in (0, 1); got {alpha!r}")
+    if alpha < _TAIL_ALPHA:
+        from scipy.special import ndtri_exp
+
+        return float(-ndtri_exp(math.log(alpha) - math.log(2.0)))
+    if route == "scipy":
+        from scipy.stats import norm
+
+        return float(norm.ppf(1.0 - alpha / 2.0))
+    return NormalDist().inv_cdf(1.0 - alpha / 2.0)
 
 
 def _index_and_weight(position: float, n_resamples: int) -> tuple[int, float]:

@@ -26,6 +26,7 @@ from rlci._validation import (
     check_samples,
     show,
 )
+from rlci.stats._args import resampling_alpha_iv
 from rlci.stats._quantile import min_resamples
 
 AGGREGATE_METHODS: tuple[str, ...] = ("percentile", "basic")
@@ -171,7 +172,7 @@ def bootstrap_settings_iv(
     alpha_ = check_probability(alpha, "alpha", open_ends=True)
     return BootstrapSettings(
         alpha_,
-        check_int(n_resamples, "n_resamples", minimum=min_resamples(alpha_)),
+        check_int(n_resamples, "n_resamples", minimum=min_resamples(resampling_alpha_iv(alpha_))),
         check_choice(method, "method", AGGREGATE_METHODS),
         check_bool(task_bootstrap, "task_bootstrap"),
         as_generator(rng),
