@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import re
 import sys
 
@@ -124,3 +125,30 @@ def test_export_refuses_another_sqlite_database(store, tmp_path, capsys):
     assert main(["export", "--out", str(store), "--file", str(other)]) == 2
     assert "is an SQLite database" in _error_line(capsys)
     assert other.read_bytes() == before
+
+
+def _strict(text: str):
+    def refuse(token: str):
+        raise AssertionError(f"non-standard JSON token {token}")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_json_output_is_strict_with_null_for_non_finite_numbers(store, capsys, monkeypatch):
+    from rlci.experiments import compare
+
+    class Fake:
+        def to_json(self):
+            return {"low": -math.inf, "high": math.inf, "mean": math.nan, "n": 3, "x": [1.5]}
+
+    monkeypatch.setattr(compare, "compare_settings", lambda *args, **kwargs: Fake())
+    assert main(["compare", A, B, "--out", str(store), "--json"]) == 0
+    assert _strict(capsys.readouterr().out) == {
+        "low": None,
+        "high": None,
+        "mean": None,
+        "n": 3,
+        "x": [1.5],
+    }
+    assert main(["report", "--out", str(store)]) == 0
+    _strict((store / "summary.json").read_text())

@@ -7,12 +7,12 @@ Part of the command-line layer (:mod:`rlci.cli` adds it to its parser and maps
 from __future__ import annotations
 
 import argparse
-import json
 import os
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from rlci import _json as strict_json
 from rlci._cli_parsing import UsageError, block_length_arg, read_series, resamples_arg
 from rlci._typing import FloatArray
 
@@ -116,7 +116,7 @@ def _cmd_interval(args: argparse.Namespace) -> int:
             }
         )
     if args.json:
-        print(json.dumps(results, indent=2))
+        print(strict_json.dumps(results, indent=2))
         return 0
     width = max(len(r["name"]) for r in results)
     print(f"{'name':<{width}}  {'n':>6}  {'mean':>12}  {'low':>12}  {'high':>12}")
@@ -170,5 +170,9 @@ def add_interval(commands: argparse._SubParsersAction[Any]) -> None:
         ),
     )
     parser.add_argument("--seed", type=int, default=None, help="seed of the resampling plan")
-    parser.add_argument("--json", action="store_true", help="print a JSON list of objects")
+    parser.add_argument(
+        "--json",
+        action="store_true",
+        help="print a JSON list of objects (strict JSON: a non-finite number is null)",
+    )
     parser.set_defaults(handler=_cmd_interval)

@@ -9,9 +9,9 @@ of one experiment across runs.
 from __future__ import annotations
 
 import argparse
-import json
 from typing import Any
 
+from rlci import _json as strict_json
 from rlci._cli_parsing import UsageError, add_out, bad_input, positive_int, seed_arg
 
 
@@ -73,7 +73,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     except FileNotFoundError as err:
         raise UsageError(str(err)) from None
     if args.json:
-        print(json.dumps(comparison.to_json(), indent=2))
+        print(strict_json.dumps(comparison.to_json(), indent=2))
     else:
         print(format_comparison(comparison))
     return 0
@@ -122,5 +122,9 @@ def add_compare(commands: argparse._SubParsersAction[Any]) -> None:
     parser.add_argument(
         "--seed", type=seed_arg, default=0, metavar="S", help="bootstrap seed (default: 0)"
     )
-    parser.add_argument("--json", action="store_true", help="print a JSON object")
+    parser.add_argument(
+        "--json",
+        action="store_true",
+        help="print a JSON object (strict JSON: a non-finite number is null)",
+    )
     parser.set_defaults(handler=_cmd_compare)

@@ -16,7 +16,6 @@ overlap other experiments' in ``rlci reproduce``), ``<experiment>.compute_second
 from __future__ import annotations
 
 import datetime as _dt
-import json
 import os
 import traceback
 from dataclasses import dataclass
@@ -24,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from rlci import __version__
+from rlci import _json as strict_json
 from rlci.experiments._estimates import BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED
 from rlci.experiments._files import write_text_atomically
 from rlci.experiments.experiment import Experiment
@@ -239,7 +239,9 @@ def write_report(out_dir: str | os.PathLike[str]) -> Report:
     report_path = out / REPORT_NAME
     write_text_atomically(report_path, "\n".join(text))
     summary_path = out / SUMMARY_NAME
-    write_text_atomically(summary_path, json.dumps(summary, indent=2, sort_keys=False) + "\n")
+    write_text_atomically(
+        summary_path, strict_json.dumps(summary, indent=2, sort_keys=False) + "\n"
+    )
     figures = tuple(name for section, _ in analysed for name in section.figures)
     seconds = {section.experiment: data.elapsed_seconds for section, data in analysed}
     return Report(
