@@ -120,3 +120,29 @@ def test_one_broken_section_leaves_the_rest_of_the_report(store, monkeypatch):
     assert result.errors and "KeyError" in result.errors[0]
     text = (store / "report.md").read_text()
     assert "analysis failed" in text and "# rlci reproduction report" in text
+
+
+def test_a_store_on_read_only_media_is_read_immutable(store, tmp_path_factory, monkeypatch, capsys):
+    from rlci.experiments import store as store_module
+
+    assert not (store / "results.sqlite-wal").exists()  # checkpointed when the run closed
+    monkeypatch.setattr(store_module, "_read_only", lambda path: True)
+    before = sorted(p.name for p in store.iterdir())
+    with ResultsStore.open_existing(store) as reader:
+        assert reader.load("reference") is not None
+        assert reader._db.execute("PRAGMA journal_mode").fetchone()[0] != "wal"
+    assert main(["compare", SETTING, "reference/walk/barrier=5", "--out", str(store)]) == 0
+    pytest.importorskip("pandas")
+    elsewhere = tmp_path_factory.mktemp("export") / "all.csv"
+    assert main(["export", "--out", str(store), "--file", str(elsewhere)]) == 0
+    assert sorted(p.name for p in store.iterdir()) == before  # no -shm, no -wal made
+
+
+def test_a_read_only_store_with_a_pending_log_is_refused_by_name(store, monkeypatch, capsys):
+    from rlci.experiments import store as store_module
+
+    (store / "results.sqlite-wal").write_bytes(b"\x37\x7f\x06\x82" + bytes(28))
+    monkeypatch.setattr(store_module, "_read_only", lambda path: True)
+    assert main(["compare", SETTING, "reference/walk/barrier=5", "--out", str(store)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "is read-only and its write-ahead log" in err

@@ -161,19 +161,27 @@ class ResultsStore(StoreReader):
 
     @classmethod
     def open_existing(cls, out_dir: str | os.PathLike[str]) -> ResultsStore:
-        """Open an existing store to read it (FileNotFoundError naming the path otherwise)."""
+        """Open an existing store to read it (FileNotFoundError naming the path otherwise).
+
+        A store in a folder this process cannot write (a read-only mount, an archive) is
+        opened immutable: SQLite then needs no ``-shm`` file and takes no lock. Its
+        ``-wal`` must then be empty (a store is checkpointed when its last run closes);
+        a store with un-checkpointed transactions there is refused by name.
+        """
         path = db_path(out_dir)
         if not path.is_file():
             raise FileNotFoundError(
                 f"no results database at {str(path)!r}; run an experiment "
                 "first (rlci run EXPERIMENT --out DIR)"
             )
-        db = sqlite3.connect(path, isolation_level=None, timeout=_BUSY_SECONDS)
+        read_only = _read_only(path)
+        db = _connect_immutable(path) if read_only else _connect(path)
         try:
             if schema_version(db, path) is None:
                 raise NotAStore(f"{str(path)!r} is an empty database, not an rlci results store")
             check_integrity(db, path)
-            _configure(db)
+            if not read_only:
+                _configure(db)
         except BaseException:
             db.close()
             raise
@@ -430,6 +438,28 @@ class Heartbeat:
                     continue
         finally:
             db.close()
+
+
+def _read_only(path: Path) -> bool:
+    """Whether the store's folder or file cannot be written by this process."""
+    return not (os.access(path.parent, os.W_OK) and os.access(path, os.W_OK))
+
+
+def _connect(path: Path) -> sqlite3.Connection:
+    """A read-write connection in autocommit mode."""
+    return sqlite3.connect(path, isolation_level=None, timeout=_BUSY_SECONDS)
+
+
+def _connect_immutable(path: Path) -> sqlite3.Connection:
+    """A connection to a store on read-only media (``immutable=1``: no -shm, no locks)."""
+    wal = path.with_name(path.name + "-wal")
+    if wal.exists() and wal.stat().st_size > 0:
+        raise DamagedStore(
+            f"{str(path)!r} is read-only and its write-ahead log {wal.name} still holds "
+            "transactions; copy the folder to writable storage and read it there"
+        )
+    uri = f"{path.resolve().as_uri()}?immutable=1"
+    return sqlite3.connect(uri, uri=True, isolation_level=None)
 
 
 def _configure(db: sqlite3.Connection) -> None:
