@@ -232,3 +232,48 @@ def test_the_overview_gives_compute_time_per_experiment_and_the_wall_time_once(t
     assert "total wall time of the recorded sessions" in report
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["wall_seconds"] >= 0.0
+
+
+@pytest.mark.parametrize("name", ["exploration", "lambda", "tracking", "classic"])
+@pytest.mark.parametrize("value", ["ideal", "1000"])
+def test_n_resamples_takes_an_integer_or_ideal_in_every_experiment(name, value):
+    from rlci._cli_parsing import parse_overrides
+
+    base = commands.variant(name, quick=True)
+    experiment = commands.variant(
+        name, quick=True, overrides=parse_overrides(base, [("n_resamples", value)])
+    )
+    values = {s.param("n_resamples") for s in experiment.settings if s.has("n_resamples")}
+    wanted = "ideal" if value == "ideal" else int(value)
+    assert wanted in values
+    ideal_groups = {s.group for s in base.settings if s.group.endswith("_ideal")}
+    for setting in experiment.settings:
+        if setting.group in ideal_groups:  # a group of its own: stays the ideal bootstrap
+            assert setting.param("n_resamples") == "ideal"
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["reference", "--set", "episodes=9223372036854775807"], "at most 10,000,000"),
+        (["reference", "--runs", "1000000000000"], "at most 1,000,000 are accepted"),
+        (["exploration", "--set", "interval_alpha=1e-300"], "too small to resample"),
+        (["exploration", "--set", "n_resamples=10"], "n_resamples must be at least 27"),
+        (["exploration", "--set", "n_resamples=lots"], "expected an integer or 'ideal'"),
+        (["reference", "--set", "episodes=\u0663"], "expected an integer; got"),
+        (["reference", "--set", "episodes=1_000"], "expected an integer; got"),
+    ],
+)
+def test_set_values_are_checked_before_any_job_runs(tmp_path, capsys, args, message):
+    assert main(["run", *args, "--quick", "--quiet", "--out", str(tmp_path)]) == 2
+    assert message in _error_line(capsys)
+    assert not (tmp_path / "results.sqlite").exists()
+
+
+@pytest.mark.parametrize("cell", ["1_000", "\u0661\u0662", "\uff11"])
+def test_csv_numbers_are_ascii_digits_only(tmp_path, capsys, cell):
+    path = tmp_path / "x.csv"
+    path.write_text("x\n1.5\n" + cell + "\n2.5\n")
+    assert main(["interval", str(path)]) == 2
+    assert "non-numeric cell" in _error_line(capsys)
+

@@ -13,7 +13,14 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from rlci import _json as strict_json
-from rlci._cli_parsing import UsageError, block_length_arg, read_series, resamples_arg
+from rlci._cli_parsing import (
+    UsageError,
+    block_length_arg,
+    read_series,
+    real_arg,
+    resamples_arg,
+    seed_arg,
+)
 from rlci._typing import FloatArray
 
 if TYPE_CHECKING:
@@ -141,7 +148,7 @@ def add_interval(commands: argparse._SubParsersAction[Any]) -> None:
         ),
     )
     parser.add_argument("file", metavar="FILE.csv", help="CSV file, one series per column")
-    parser.add_argument("--alpha", type=float, default=0.05, help="1 - confidence level")
+    parser.add_argument("--alpha", type=real_arg, default=0.05, help="1 - confidence level")
     parser.add_argument(
         "--block-length",
         type=block_length_arg,
@@ -169,7 +176,7 @@ def add_interval(commands: argparse._SubParsersAction[Any]) -> None:
             "method rlci recommends for coverage, see the README)"
         ),
     )
-    parser.add_argument("--seed", type=int, default=None, help="seed of the resampling plan")
+    parser.add_argument("--seed", type=seed_arg, default=None, help="seed of the resampling plan")
     parser.add_argument(
         "--json",
         action="store_true",

@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import csv
 import math
+import re
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -28,6 +29,41 @@ if TYPE_CHECKING:
 
 class UsageError(Exception):
     """Bad input from the command line; its message is printed as one line."""
+
+
+_ASCII_INT = re.compile(r"[+-]?[0-9]+")
+_ASCII_REAL = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+_NON_FINITE = re.compile(r"[+-]?(?:inf|infinity|nan)", re.IGNORECASE)
+
+
+def ascii_int(text: str) -> int:
+    """``text`` as an integer written in ASCII digits only (ValueError otherwise).
+
+    Python's ``int`` also reads ``1_000`` and digits of other scripts (``٣``); a number
+    typed into rlci is plain ASCII, so what is stored is what was meant.
+    """
+    stripped = text.strip()
+    if not _ASCII_INT.fullmatch(stripped):
+        raise ValueError(f"not an integer in ASCII digits: {text!r}")
+    return int(stripped)
+
+
+def ascii_real(text: str) -> float:
+    """``text`` as a float in ASCII digits (or inf/nan, for the caller to refuse)."""
+    stripped = text.strip()
+    if not (_ASCII_REAL.fullmatch(stripped) or _NON_FINITE.fullmatch(stripped)):
+        raise ValueError(f"not a number in ASCII digits: {text!r}")
+    return float(stripped)
+
+
+def real_arg(text: str) -> float:
+    """An argparse type: a number in ASCII digits (its range is checked by the library)."""
+    try:
+        return ascii_real(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"invalid float value: {text!r} (a number in ASCII digits)"
+        ) from None
 
 
 def read_series(path: Path) -> tuple[list[str], list[FloatArray]]:
@@ -59,7 +95,7 @@ def read_series(path: Path) -> tuple[list[str], list[FloatArray]]:
             if ended[j]:
                 raise UsageError(f"{path}:{line_no}: column {name!r} has a gap before {cell!r}")
             try:
-                value = float(cell)
+                value = ascii_real(cell)
             except ValueError:
                 raise UsageError(
                     f"{path}:{line_no}: column {name!r} has a non-numeric cell {cell!r}"
@@ -77,7 +113,7 @@ def block_length_arg(text: str) -> int | str:
     if text == "auto":
         return text
     try:
-        value = int(text)
+        value = ascii_int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(
             f"must be a positive integer or 'auto'; got {text!r}"
@@ -90,7 +126,7 @@ def resamples_arg(text: str) -> int | None:
     if text == "ideal":
         return None
     try:
-        return int(text)
+        return ascii_int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"must be an integer or 'ideal'; got {text!r}") from None
 
@@ -117,7 +153,7 @@ def int_at_least(minimum: int, what: str, maximum: int = INT64_MAX) -> Callable[
     def parse(text: str) -> int:
         """``text`` as an integer in range."""
         try:
-            value = int(text)
+            value = ascii_int(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"must be {what}; got {text!r}") from None
         if value < minimum:
@@ -143,8 +179,16 @@ def set_value(key: str, text: str, like: Scalar) -> Scalar:
     """``--set key=text`` parsed to the type of the parameter's current value ``like``.
 
     A parameter whose value is None (no type to follow) takes an integer, a number or
-    text, in that order of preference, and ``none``/``null`` for None.
+    text, in that order of preference, and ``none``/``null`` for None. ``n_resamples``
+    takes an integer or ``ideal`` in every experiment. Numbers are ASCII digits only.
     """
+    if key == "n_resamples":  # every experiment takes an int B or "ideal"
+        if text.strip() == "ideal":
+            return "ideal"
+        try:
+            return ascii_int(text)
+        except ValueError:
+            raise UsageError(f"--set {key}: expected an integer or 'ideal'; got {text!r}") from None
     try:
         if isinstance(like, bool):
             lowered = text.strip().lower()
@@ -152,9 +196,9 @@ def set_value(key: str, text: str, like: Scalar) -> Scalar:
                 raise ValueError
             return lowered in ("true", "1", "yes")
         if isinstance(like, int):
-            return int(text)
+            return ascii_int(text)
         if isinstance(like, float):
-            value = float(text)
+            value = ascii_real(text)
             if not math.isfinite(value):
                 raise ValueError
             return value
@@ -172,11 +216,11 @@ def untyped_value(text: str) -> Scalar:
     if text.strip().lower() in ("none", "null"):
         return None
     try:
-        return int(text)
+        return ascii_int(text)
     except ValueError:
         pass
     try:
-        value = float(text)
+        value = ascii_real(text)
     except ValueError:
         return text
     return value if math.isfinite(value) else text

@@ -291,7 +291,31 @@ def check_agent_setting(setting: Setting) -> None:
 
         if params["env"] not in gym.registry:
             raise ValueError(f"env must be a registered environment id; got {params['env']!r}")
+    _check_interval(params)
     _check_sizes(params)
+
+
+def _check_interval(params: Params) -> None:
+    """Refuse an interval level the bootstrap cannot resample at (what the job would hit).
+
+    With B resamples the alpha/2 quantile exists only for B >= min_resamples(alpha); the
+    ideal bootstrap takes alpha in [1e-12, 1 - 1e-12]. The checks are the library's own
+    (:mod:`rlci.stats._args`), made before any job runs rather than inside one.
+    """
+    from rlci.agents import BootstrapUCB
+    from rlci.stats._args import n_resamples_iv, resamples_or_ideal_iv
+
+    policy = str(params.get("policy", "")).removesuffix("_restart")
+    if policy != "bootstrap_ucb" and params.get("lambda_rule") != "bootstrap":
+        return
+    alpha = params.get("interval_alpha", _default(BootstrapUCB, "alpha"))
+    resamples = params.get("n_resamples", _default(BootstrapUCB, "n_resamples"))
+    if not isinstance(alpha, float):
+        return  # the policy's own validator has named it
+    if resamples == "ideal" or resamples is None:
+        resamples_or_ideal_iv(None, alpha, "basic")
+    elif isinstance(resamples, int):
+        n_resamples_iv(resamples, alpha)
 
 
 MAX_TILES_PER_DIM = 2**16

@@ -32,7 +32,7 @@ from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from rlci._validation import check_bool, check_int, check_real, show
+from rlci._validation import check_bool, check_int, check_real, is_int, show
 from rlci.experiments._schema import INT64_MAX
 from rlci.experiments.jobs import Job, JobFunction
 from rlci.experiments.setting import Scalar, Setting
@@ -40,6 +40,13 @@ from rlci.experiments.types import Analysis
 
 SCALE_FIELDS = ("episodes", "runs_per_job")
 """Scale fields that an override may change (runs and seed have their own arguments)."""
+
+MAX_JOB_ROWS = 10**7
+"""Most records rows (runs x episodes) of one job: a job keeps them in memory as columns,
+then writes them to the store in one transaction (about 0.4 GB at five columns)."""
+
+MAX_JOBS = 10**6
+"""Most jobs of one experiment (settings x batches of runs): each is a row of the store."""
 
 
 @dataclass(frozen=True)
@@ -63,6 +70,13 @@ class Scale:
     def __post_init__(self) -> None:
         for name in ("runs", "episodes", "runs_per_job"):
             check_int(getattr(self, name), name, minimum=1, maximum=INT64_MAX)
+        rows = min(self.runs, self.runs_per_job) * self.episodes
+        if rows > MAX_JOB_ROWS:
+            raise ValueError(
+                f"episodes x runs per job must be at most {MAX_JOB_ROWS:,} (a job holds one "
+                f"records row per run and episode, in memory and then in the store); got "
+                f"{self.episodes} x {min(self.runs, self.runs_per_job)}"
+            )
 
 
 def _no_check(setting: Setting) -> None:
@@ -74,6 +88,29 @@ def _unit_cost(setting: Setting) -> float:
     return 1.0
 
 
+def resamples_value(value: object) -> Scalar:
+    """``n_resamples`` of any experiment: a positive int, or ``"ideal"`` (the ideal bootstrap)."""
+    if value == "ideal":
+        return "ideal"
+    if isinstance(value, str) or not is_int(value):
+        raise TypeError(
+            f"n_resamples must be an integer or 'ideal'; got {type(value).__name__} {show(value)}"
+        )
+    return check_int(value, "n_resamples", minimum=1, maximum=INT64_MAX)
+
+
+def _with_resamples(settings: list[Setting], value: Scalar) -> list[Setting]:
+    """``settings`` with ``n_resamples=value``; ideal ones kept if resampled ones exist."""
+    values = {s.param("n_resamples") for s in settings if s.has("n_resamples")}
+    keep_ideal = "ideal" in values and len(values) > 1
+    return [
+        s.replace(n_resamples=value)
+        if s.has("n_resamples") and not (keep_ideal and s.param("n_resamples") == "ideal")
+        else s
+        for s in settings
+    ]
+
+
 def conform(key: str, value: object, like: Scalar) -> Scalar:
     """``value`` as a new value of the parameter ``key`` whose current value is ``like``.
 
@@ -82,6 +119,8 @@ def conform(key: str, value: object, like: Scalar) -> Scalar:
     text for text; a parameter whose value is None takes any scalar (checked when the
     setting is rebuilt).
     """
+    if key == "n_resamples":  # an int B or "ideal" (B -> infinity), whatever it is now
+        return resamples_value(value)
     if isinstance(like, bool):
         return check_bool(value, key)
     if isinstance(like, int):
@@ -161,6 +200,14 @@ class Experiment:
         check_int(self.seed, "seed", minimum=0, maximum=INT64_MAX)
         if not self.settings:
             raise ValueError(f"experiment {self.name!r} needs at least one setting")
+        for scale in (self.full, self.quick_scale):
+            n_jobs = len(self.settings) * -(-scale.runs // scale.runs_per_job)
+            if n_jobs > MAX_JOBS:
+                raise ValueError(
+                    f"experiment {self.name!r} would have {n_jobs:,} jobs ({len(self.settings)} "
+                    f"settings x {scale.runs} runs in batches of {scale.runs_per_job}); at most "
+                    f"{MAX_JOBS:,} are accepted: lower --runs or raise runs_per_job"
+                )
         ids = [s.id for s in self.settings]
         if len(set(ids)) != len(ids):
             raise ValueError(f"experiment {self.name!r} has duplicate setting ids: {ids!r}")
@@ -238,7 +285,10 @@ class Experiment:
         out of range, TypeError for a value of the wrong type, and ValueError for a key
         that defines the settings' groups (a parameter that is no setting's sweep key yet
         differs between settings, such as ``policy`` or ``lambda_rule``): overriding it
-        would run one thing under the ids of another.
+        would run one thing under the ids of another. ``n_resamples`` (an int or
+        ``"ideal"`` in every experiment) replaces B in every setting that has it, except
+        that where ideal-bootstrap settings stand beside resampled ones (a group of its
+        own) the ideal ones keep ``"ideal"``: an override never gives them a finite B.
         """
         scale = dataclasses.asdict(self.scale)
         if runs is not None:
@@ -255,6 +305,9 @@ class Experiment:
             value = conform(key, given, known[key])
             if key in SCALE_FIELDS:
                 scale[key] = value
+                continue
+            if key == "n_resamples":
+                settings = _with_resamples(settings, value)
                 continue
             if self._defines_groups(key):
                 raise ValueError(
