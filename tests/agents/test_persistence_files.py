@@ -39,3 +39,58 @@ def test_concurrent_saves_of_one_path_never_mix(tmp_path):
     settings, state = persistence.read(tmp_path / "agent.npz")
     assert np.all(state["w"] == settings["i"])
     assert sorted(p.name for p in tmp_path.iterdir()) == ["agent.npz"]
+
+
+def _tampered(tmp_path, name: str, arrays: dict) -> str:
+    path = tmp_path / name
+    np.savez(path, **arrays)
+    return str(path)
+
+
+def _header(settings: dict, state: dict) -> np.ndarray:
+    import json
+
+    text = json.dumps(
+        {"format": "rlci.SarsaLambda", "version": 1, "settings": settings, "state": state}
+    )
+    return np.frombuffer(text.encode(), dtype=np.uint8)
+
+
+def test_a_tampered_agent_file_is_one_named_value_error(tmp_path):
+    import pytest
+
+    garbage = tmp_path / "garbage.npz"
+    garbage.write_bytes(b"PK\x03\x04 not a zip at all")
+    cases = [
+        str(garbage),
+        _tampered(tmp_path, "noheader.npz", {"w": np.zeros(3)}),
+        _tampered(tmp_path, "badutf8.npz", {"header": np.frombuffer(b"\xff\xfe", np.uint8)}),
+        _tampered(tmp_path, "list.npz", {"header": np.frombuffer(b"[1, 2]", np.uint8)}),
+        _tampered(
+            tmp_path, "missing.npz", {"header": _header({"n_runs": 2}, {"w": {"array": "nope"}})}
+        ),
+        _tampered(
+            tmp_path,
+            "diverged.npz",
+            {
+                "header": _header({"n_runs": 2}, {"diverged": {"array": "d"}}),
+                "d": np.zeros(1, dtype=bool),
+            },
+        ),
+        _tampered(
+            tmp_path,
+            "filled.npz",
+            {
+                "header": _header(
+                    {"n_runs": 2}, {"h": {"history": {"array": "h"}, "filled": {"array": "f"}}}
+                ),
+                "h": np.zeros((2, 30)),
+                "f": np.array([10**9, 0]),
+            },
+        ),
+    ]
+    for path in cases:
+        with pytest.raises(persistence.NotAnAgent, match=r"is not a saved rlci agent \("):
+            persistence.read(path)
+    with pytest.raises(FileNotFoundError):
+        persistence.read(tmp_path / "absent.npz")

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import zipfile
 from pathlib import Path
 from typing import Any
 
@@ -147,20 +148,112 @@ def write(path: str | Path, settings: dict[str, Any], state: dict[str, Any]) -> 
     )
 
 
+_PER_RUN: dict[str, str] = {
+    "diverged": "b",
+    "lam_t": "f",
+    "restarts": "iu",
+    "ucb_bar": "f",
+    "center_bar": "f",
+}
+"""Top-level state arrays with one entry per run, and their dtype kinds."""
+
+
+class NotAnAgent(ValueError):
+    """A file that is not a saved rlci agent, or one whose fields are not an agent's."""
+
+
+def _not_an_agent(path: str | Path, reason: str) -> NotAnAgent:
+    """``ValueError: 'PATH' is not a saved rlci agent (REASON)``."""
+    return NotAnAgent(f"{str(path)!r} is not a saved rlci agent ({reason})")
+
+
+def _check_arrays(tree: Any, arrays: dict[str, Any], path: str | Path) -> None:
+    """Every ``{"array": key}`` reference names an array of the file."""
+    if isinstance(tree, dict):
+        if set(tree) == {"array"}:
+            if not isinstance(tree["array"], str) or tree["array"] not in arrays:
+                raise _not_an_agent(path, f"a reference to a missing array {tree['array']!r}")
+            return
+        for value in tree.values():
+            _check_arrays(value, arrays, path)
+    elif isinstance(tree, list):
+        for value in tree:
+            _check_arrays(value, arrays, path)
+
+
+def _check_fields(settings: Any, state: Any, path: str | Path) -> None:
+    """Field by field: the per-run arrays' shapes and dtypes, history fill counts."""
+    if not isinstance(settings, dict) or not isinstance(state, dict):
+        raise _not_an_agent(path, "settings and state must be objects")
+    if "n_runs" not in settings:
+        return
+    n_runs = settings["n_runs"]
+    if not isinstance(n_runs, int) or isinstance(n_runs, bool) or n_runs < 1:
+        raise _not_an_agent(path, f"n_runs must be a positive integer; got {n_runs!r}")
+    for name, kinds in _PER_RUN.items():
+        value = state.get(name)
+        if value is None:
+            continue
+        if not isinstance(value, np.ndarray) or value.shape != (n_runs,):
+            shape = getattr(value, "shape", type(value).__name__)
+            raise _not_an_agent(path, f"{name} must have shape ({n_runs},); got {shape}")
+        if value.dtype.kind not in kinds:
+            raise _not_an_agent(path, f"{name} has dtype {value.dtype}")
+    _check_histories(state, path)
+
+
+def _check_histories(tree: Any, path: str | Path) -> None:
+    """A history's ``filled`` counts lie in [0, its window] (else training would change)."""
+    if isinstance(tree, dict):
+        filled, history = tree.get("filled"), tree.get("history")
+        if isinstance(filled, np.ndarray) and isinstance(history, np.ndarray):
+            width = history.shape[-1] if history.ndim else 0
+            if filled.dtype.kind not in "iu" or (
+                filled.size and (filled.min() < 0 or filled.max() > width)
+            ):
+                raise _not_an_agent(path, f"a history's filled counts leave [0, {width}]")
+        for value in tree.values():
+            _check_histories(value, path)
+    elif isinstance(tree, list):
+        for value in tree:
+            _check_histories(value, path)
+
+
 def read(path: str | Path) -> tuple[dict[str, Any], dict[str, Any]]:
-    """The ``settings`` and ``state`` of a file :func:`write` wrote."""
-    with np.load(path, allow_pickle=False) as data:
-        if "header" not in data.files:
-            raise ValueError(f"{str(path)!r} is not a saved rlci agent (no header)")
-        header = json.loads(data["header"].tobytes().decode())
-        if header.get("format") != FORMAT:
-            raise ValueError(
-                f"{str(path)!r} is not a saved rlci agent; got {header.get('format')!r}"
-            )
-        if header.get("version") != VERSION:
-            raise ValueError(
-                f"{str(path)!r} has format version {header.get('version')!r}; this rlci reads "
-                f"version {VERSION}"
-            )
-        arrays = {key: data[key] for key in data.files if key != "header"}
-    return header["settings"], _join(header["state"], arrays)
+    """The ``settings`` and ``state`` of a file :func:`write` wrote.
+
+    A file that is not one (not a zip of arrays, no header, a header that is not JSON,
+    a missing array, a per-run array of the wrong shape, a history fuller than its
+    window) raises :class:`NotAnAgent`, one ValueError ``'PATH' is not a saved rlci
+    agent (why)``;
+    a missing file is FileNotFoundError.
+    """
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            if not hasattr(data, "files"):
+                raise _not_an_agent(path, "a single array, not an archive of arrays")
+            if "header" not in data.files:
+                raise _not_an_agent(path, "no header")
+            header = json.loads(data["header"].tobytes().decode())
+            if not isinstance(header, dict):
+                raise _not_an_agent(path, "its header is not an object")
+            if header.get("format") != FORMAT:
+                raise _not_an_agent(path, f"format {header.get('format')!r}")
+            if header.get("version") != VERSION:
+                raise ValueError(
+                    f"{str(path)!r} has format version {header.get('version')!r}; this rlci "
+                    f"reads version {VERSION}"
+                )
+            arrays = {key: data[key] for key in data.files if key != "header"}
+    except FileNotFoundError:
+        raise
+    except (ValueError, OSError, KeyError, EOFError, zipfile.BadZipFile) as err:
+        if isinstance(err, NotAnAgent) or "format version" in str(err):
+            raise
+        raise _not_an_agent(path, f"{type(err).__name__}: {err}") from None
+    if "settings" not in header or "state" not in header:
+        raise _not_an_agent(path, "its header lacks settings or state")
+    _check_arrays(header["state"], arrays, path)
+    state = _join(header["state"], arrays)
+    _check_fields(header["settings"], state, path)
+    return header["settings"], state
