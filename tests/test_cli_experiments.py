@@ -277,3 +277,24 @@ def test_csv_numbers_are_ascii_digits_only(tmp_path, capsys, cell):
     assert main(["interval", str(path)]) == 2
     assert "non-numeric cell" in _error_line(capsys)
 
+
+def test_one_run_per_setting_is_inconclusive_not_a_verdict(tmp_path, capsys):
+    assert main(["run", *QUICK, "--runs", "1", "--out", str(tmp_path)]) == 0
+    assert main(["report", "--out", str(tmp_path)]) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["reference.verdict"] == "inconclusive"
+    assert "fewer than 2 finite runs" in (tmp_path / "report.md").read_text()
+
+
+def test_a_rerun_of_a_diverged_run_fails_as_the_first_and_the_advice_says_so(tmp_path, capsys):
+    args = ["run", *QUICK, "--set", "diverge_run=0", "--out", str(tmp_path)]
+    assert main(args) == 1
+    first = capsys.readouterr().err
+    assert main(args) == 1  # nothing reruns, and it still is not a finished experiment
+    again = capsys.readouterr()
+    assert "already done" in again.out and "diverged" in again.err
+    assert first.count("diverged") == again.err.count("diverged")
+    main(["report", "--out", str(tmp_path)])
+    text = (tmp_path / "report.md").read_text()
+    assert "Rerun the same `rlci run` command to resume" not in text
+    assert "a rerun skips these jobs" in text

@@ -88,6 +88,16 @@ def _lost(job: Job, err: BaseException) -> JobOutcome:
     return JobOutcome(job.key, None, text, time.time(), 0.0, "unknown")
 
 
+def stored_divergence(job: Job, runs: list[int]) -> JobFailure:
+    """The failure of a job an earlier run stored as diverged (not rerun: deterministic)."""
+    return JobFailure(
+        job.id,
+        "diverged",
+        f"runs {runs} diverged (non-finite weights; stored by an earlier run, and a rerun "
+        "computes the same: change the setting or the seed)",
+    )
+
+
 def _failure(job: Job, record: JobRecord) -> JobFailure:
     """A :class:`JobFailure` from a stored failed or diverged job."""
     if record.status == "diverged" and record.result is not None:
@@ -112,6 +122,9 @@ class Tally:
     failures: list[JobFailure] = field(default_factory=list)
     seconds: float = 0.0
     finished: bool = False
+    stored_failures: list[JobFailure] = field(default_factory=list)
+    """Jobs skipped because an earlier run stored them as diverged: deterministic, so a
+    rerun reports them again (and fails again) rather than calling the experiment done."""
 
 
 _WAIT_SECONDS = 0.5
@@ -189,7 +202,13 @@ class Dispatch:
             job, tally = queue.popleft()
             claim = self.store.claim(job.key, tally.session_id)
             if claim == "claimed":
-                in_flight[self.executor.submit(execute_job, job)] = (job, tally)
+                try:
+                    future = self.executor.submit(execute_job, job)
+                except Exception as err:  # the pool broke since the last result came back
+                    if not self._recover(err, job, tally, in_flight):
+                        raise
+                    return
+                in_flight[future] = (job, tally)
             elif claim == "taken":
                 elsewhere.append((job, tally))
             else:  # another run stored it since this one started

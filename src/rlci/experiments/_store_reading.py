@@ -311,6 +311,7 @@ class StoreReader:
             missing,
             compute,
             mixed,
+            tuple(k for k in order if k in rows and rows[k].status == "diverged"),
         )
 
     def _setting_data(self, setting: Setting, jobs: list[StoredJob]) -> SettingData:

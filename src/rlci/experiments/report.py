@@ -15,6 +15,7 @@ overlap other experiments' in ``rlci reproduce``), ``<experiment>.compute_second
 
 from __future__ import annotations
 
+import dataclasses
 import datetime as _dt
 import os
 import traceback
@@ -69,6 +70,29 @@ def _config_line(data: ExperimentData) -> str:
     )
 
 
+def _advice(data: ExperimentData) -> list[str]:
+    """What a rerun of the same ``rlci run`` does: retry failed and missing jobs; never
+    rerun diverged ones (deterministic), so it does not promise that."""
+    failed = len(data.failed_jobs) - len(data.diverged_jobs)
+    missing = len(data.missing_jobs)
+    lines = []
+    if failed or missing:
+        lines += [
+            f"> Warning: {failed} job(s) failed and {missing} are missing; the numbers use "
+            "the finished jobs only. Rerun the same `rlci run` command to resume: it "
+            "retries the failed jobs and runs the missing ones.",
+            "",
+        ]
+    if data.diverged_jobs:
+        lines += [
+            f"> Warning: {len(data.diverged_jobs)} job(s) diverged. Divergence is "
+            "deterministic: a rerun skips these jobs and reports them again; change the "
+            "setting (e.g. a smaller step size) or the seed for other runs.",
+            "",
+        ]
+    return lines
+
+
 def _section_markdown(section: Section, data: ExperimentData) -> str:
     """One experiment's part of report.md."""
     experiment = EXPERIMENTS[section.experiment]
@@ -88,13 +112,7 @@ def _section_markdown(section: Section, data: ExperimentData) -> str:
         "reproduce`).*",
         "",
     ]
-    if data.failed_jobs or data.missing_jobs:
-        lines += [
-            f"> Warning: {len(data.failed_jobs)} job(s) failed or diverged and "
-            f"{len(data.missing_jobs)} are missing; the numbers use the finished jobs "
-            "only. Rerun the same `rlci run` command to resume.",
-            "",
-        ]
+    lines += _advice(data)
     if data.diverged_runs:
         lines += [
             f"> Warning: diverged runs excluded ({data.diverged_runs} of "
@@ -199,7 +217,9 @@ def write_report(out_dir: str | os.PathLike[str]) -> Report:
                 if not data.settings:
                     analysed.append((_empty_section(EXPERIMENTS[name], data), data))
                     continue
-                analysed.append((EXPERIMENTS[name].analyse(data, out), data))
+                analysed.append(
+                    (_only_from_numbers(EXPERIMENTS[name].analyse(data, out), data), data)
+                )
             except DamagedStore:  # the store itself is not trusted: no report from it
                 raise
             except Exception as err:  # one broken section must not hide the others
@@ -246,6 +266,31 @@ def write_report(out_dir: str | os.PathLike[str]) -> Report:
     seconds = {section.experiment: data.elapsed_seconds for section, data in analysed}
     return Report(
         report_path, summary_path, tuple(s for s, _ in analysed), figures, seconds, tuple(errors)
+    )
+
+
+MIN_RUNS_FOR_VERDICT = 2
+"""A verdict compares numbers across runs: every setting needs two finite runs or more."""
+
+
+def _only_from_numbers(section: Section, data: ExperimentData) -> Section:
+    """``section`` with its verdict made "inconclusive" if too few runs stand behind it.
+
+    A setting with fewer than :data:`MIN_RUNS_FOR_VERDICT` finite (not diverged) runs
+    has no spread, so no interval and no verdict: ``[nan, nan]`` is not "not reproduced".
+    The rule printed says why.
+    """
+    thin = [s.setting.id for s in data.settings if s.n_runs < MIN_RUNS_FOR_VERDICT]
+    if not thin or section.verdict == "inconclusive":
+        return section
+    shown = ", ".join(f"`{name}`" for name in thin[:3]) + (" ..." if len(thin) > 3 else "")
+    return dataclasses.replace(
+        section,
+        verdict="inconclusive",
+        verdict_rule=(
+            f"no verdict: fewer than {MIN_RUNS_FOR_VERDICT} finite runs behind {shown} "
+            f"(the rule would have been: {section.verdict_rule})"
+        ),
     )
 
 

@@ -23,6 +23,7 @@ from rlci.experiments._dispatch import (
     Dispatch,
     JobFailure,
     Tally,
+    stored_divergence,
 )
 from rlci.experiments.executors import Executor, SerialExecutor
 from rlci.experiments.experiment import Experiment
@@ -32,7 +33,12 @@ from rlci.experiments.store import Heartbeat, ResultsStore
 
 @dataclass(frozen=True)
 class RunOutcome:
-    """The result of :func:`run_experiment`."""
+    """The result of :func:`run_experiment`.
+
+    ``failures`` names the jobs that failed or diverged in this call and the jobs an
+    earlier call stored as diverged (skipped: diverged jobs are deterministic), so a
+    rerun of a diverged experiment is not ``ok`` either and exits as the first run did.
+    """
 
     experiment: str
     config_id: str
@@ -158,7 +164,7 @@ def run_experiments(
             t.n_jobs,
             t.n_skipped,
             t.n_done,
-            tuple(t.failures),
+            (*t.stored_failures, *t.failures),
             t.seconds,
         )
         for t in tallies
@@ -182,6 +188,10 @@ def _plan(
         tally = Tally(
             experiment, config_id, session_id, len(jobs), len(jobs) - len(pending), len(pending)
         )
+        diverged = store.diverged_jobs([job.key for job in jobs])
+        tally.stored_failures = [
+            stored_divergence(job, diverged[job.key]) for job in jobs if job.key in diverged
+        ]
         tallies.append(tally)
         work += [(job, tally) for job in pending]
     work.sort(key=lambda item: -item[1].experiment.job_weight(item[0]))

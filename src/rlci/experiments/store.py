@@ -274,6 +274,21 @@ class ResultsStore(StoreReader):
         }
         return done.intersection(keys)
 
+    def diverged_jobs(self, keys: Sequence[str]) -> dict[str, list[int]]:
+        """The keys among ``keys`` stored as diverged, with their diverged runs."""
+        wanted = set(keys)
+        out: dict[str, list[int]] = {}
+        for key, diverged in self._db.execute(
+            "SELECT key, diverged FROM jobs WHERE status = 'diverged'"
+        ):
+            if key in wanted:
+                try:
+                    runs = json.loads(diverged)
+                except ValueError:
+                    runs = []
+                out[key] = [int(r) for r in runs] if isinstance(runs, list) else []
+        return out
+
     def claim(self, key: str, session_id: int) -> Claim:
         """Claim the job ``key`` for ``session_id`` unless it is done or another live
         session holds it (one claim per job, so concurrent runs split the work)."""

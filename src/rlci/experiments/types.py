@@ -156,6 +156,8 @@ class ExperimentData:
     missing_jobs: tuple[str, ...] = ()
     compute_seconds: float = 0.0
     mixed_versions: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
+    diverged_jobs: tuple[str, ...] = ()
+    """The jobs of ``failed_jobs`` that diverged (deterministic: a rerun skips them)."""
 
     @property
     def diverged_runs(self) -> int:
