@@ -170,3 +170,31 @@ def test_a_tiny_alpha_is_named_or_answered_never_an_internal_error(csv_file, cap
         assert all(np.isfinite([r["low"], r["high"]]).all() for r in json.loads(out))
     status, _, err = _run(["interval", str(path), "--alpha", alpha, "--resamples", "ideal"], capsys)
     assert status == 2 and "for the ideal bootstrap" in err
+
+
+def test_the_memory_check_uses_the_block_length_auto_will_use(tmp_path, capsys, monkeypatch):
+    import os
+
+    from rlci.stats import auto_block_lengths, paper_block_length
+
+    x = np.random.default_rng(1).standard_normal(3000)
+    assert auto_block_lengths(x) < paper_block_length(3000) // 3  # many more blocks
+    path = tmp_path / "x.csv"
+    path.write_text("x\n" + "\n".join(map(repr, x.tolist())) + "\n")
+    pages = {"SC_PAGE_SIZE": 4096, "SC_PHYS_PAGES": 2 * 20 * 2**20 // 4096}  # 40 MiB
+    monkeypatch.setattr(os, "sysconf", lambda name: pages[name])
+    status, _, err = _run(["interval", str(path)], capsys)  # paper's length: ~5 MB, fits
+    assert status == 0, err
+    status, _, err = _run(["interval", str(path), "--block-length", "auto"], capsys)
+    assert status == 2 and err.count("\n") == 1 and "GiB for 3000 values" in err
+
+
+def test_running_out_of_memory_is_one_line(csv_file, capsys, monkeypatch):
+    from rlci import stats
+
+    def exhausted(*args, **kwargs):
+        raise MemoryError
+
+    monkeypatch.setattr(stats, "bootstrap_interval", exhausted)
+    status, _, err = _run(["interval", str(csv_file[0])], capsys)
+    assert status == 2 and err.count("\n") == 1 and "out of memory" in err

@@ -60,13 +60,18 @@ def _resampling_flags(args: argparse.Namespace) -> None:
 
 def _check_memory(samples: FloatArray, args: argparse.Namespace) -> None:
     """Refuse a bootstrap whose estimated memory exceeds half of this machine's."""
-    from rlci.stats import paper_block_length
+    from rlci.stats import auto_block_lengths, paper_block_length
 
     if args.resamples is None:  # the ideal bootstrap: quantiles without resampling
         return
     n = samples.size
-    length = args.block_length if isinstance(args.block_length, int) else None
-    blocks = -(-n // max(1, length or paper_block_length(n)))
+    if args.block_length == "auto":  # the length the bootstrap will use, not the paper's
+        length = int(auto_block_lengths(samples)) if n >= 2 else 1
+    elif isinstance(args.block_length, int):
+        length = args.block_length
+    else:
+        length = paper_block_length(n) if n >= 1 else 1
+    blocks = -(-n // max(1, length))
     estimate = _BYTES_PER_BLOCK * args.resamples * blocks
     available = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") // 2
     if estimate > available:
@@ -113,6 +118,11 @@ def _cmd_interval(args: argparse.Namespace) -> int:
             interval = _interval_of(samples, args)
         except (ValueError, TypeError) as err:
             raise UsageError(f"column {name!r}: {err}") from None
+        except MemoryError:
+            raise UsageError(
+                f"column {name!r}: out of memory for {samples.size} values; lower "
+                "--resamples or use --resamples ideal"
+            ) from None
         results.append(
             {
                 "name": name,
