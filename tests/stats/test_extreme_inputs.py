@@ -135,3 +135,17 @@ def test_fixed_b_is_finite_or_refused(x, alpha):
 )
 def test_aggregates_are_finite_or_refused(x, alpha, aggregate):
     _check(lambda: aggregate(x.reshape(-1, 1), alpha=alpha, n_resamples=100, rng=0))
+
+
+def test_bad_sizes_and_complex_weights_are_named():
+    with pytest.raises(ValueError, match=r"n must be a positive window length; got -1"):
+        stats.paper_block_length(-1)
+    with pytest.raises(TypeError, match=r"n must be an integer window length; got float"):
+        stats.paper_block_length(2.5)
+    with pytest.raises(ValueError, match=r"scores is empty .* got shape \(0, 5, 3\)"):
+        stats.aggregate_iqm(np.empty((0, 5, 3)), rng=1)
+    estimator = stats.GlobalWindowEstimator(n_runs=1, n_weights=2, window=10, rng=0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no ComplexWarning: refused before the conversion
+        with pytest.raises(TypeError, match=r"theta must be real weights; got complex128"):
+            estimator.push(np.array([[1 + 2j, 1.0]]))

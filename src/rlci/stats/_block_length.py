@@ -25,7 +25,14 @@ _ArrayT = TypeVar("_ArrayT", FloatArray, IntArray)
 
 
 def paper_block_length(n: int) -> int:
-    """The paper's rule (section 3.2.1, after Hall et al. 1995): round(n^(1/3)), at least 1."""
+    """The paper's rule (section 3.2.1, after Hall et al. 1995): round(n^(1/3)), at least 1.
+
+    ``n`` is a window length: a positive integer (ValueError or TypeError naming it).
+    """
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
+        raise TypeError(f"n must be an integer window length; got {type(n).__name__} {n!r}")
+    if n < 1:
+        raise ValueError(f"n must be a positive window length; got {n!r}")
     cube_root: float = float(n) ** (1.0 / 3.0)
     return max(1, round(cube_root))
 

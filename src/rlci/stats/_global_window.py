@@ -125,6 +125,8 @@ class GlobalWindowEstimator:
     def push(self, theta: npt.ArrayLike) -> None:
         """Append the weight vectors theta (R, d) of this step, overwriting the oldest."""
         s = self.settings
+        if np.iscomplexobj(theta):  # float64 conversion would drop the imaginary parts
+            raise TypeError(f"theta must be real weights; got {np.asarray(theta).dtype} values")
         array = np.asarray(theta, dtype=np.float64)
         if array.shape != (s.n_runs, s.n_weights):
             raise ValueError(

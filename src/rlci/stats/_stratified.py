@@ -162,6 +162,8 @@ def scores_iv(scores: npt.ArrayLike, name: str) -> FloatArray:
             f"{name} needs at least 2 runs (axis -2, or the only axis) for a bootstrap "
             f"interval; got shape {array.shape}"
         )
+    if array.size == 0:  # an empty batch axis
+        raise ValueError(f"{name} is empty (no batch to aggregate); got shape {array.shape}")
     return array
 
 
