@@ -186,9 +186,11 @@ def fixed_b_interval(
     -----
     Cost: one FFT per series (O(n log n)), vectorised over all leading axes; about
     4 microseconds per window of 100 in a batch. The critical values are computed once
-    per (n, b, alpha) and cached (milliseconds for white noise; for ``"ar1"`` about
-    a second for a new n up to 400 on an idle core, once per process;
-    longer windows share the n = 400 grid).
+    per (n, b, alpha) and cached (milliseconds for white noise; for ``"ar1"`` one to
+    five CPU seconds for a new (n, alpha), n up to 400, once per process; longer
+    windows share the n = 400 grid). The calibration is dense linear algebra: on a
+    loaded machine a multi-threaded BLAS can make that first call ten times slower in
+    wall time, so set ``OPENBLAS_NUM_THREADS=1`` (rlci's pool workers do) there.
 
     Examples
     --------
