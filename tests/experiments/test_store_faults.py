@@ -433,3 +433,41 @@ def test_a_figure_that_cannot_be_written_leaves_the_previous_png(tmp_path, monke
         _plotting.save(fig, tmp_path, "a.png")
     assert _digest(tmp_path / "a.png") == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.png"]
+
+
+def test_a_killed_run_whose_pid_is_reused_is_resumed_bit_identically(tmp_path, dump):
+    killed = tmp_path / "killed"
+    process = _rlci_run(killed)
+    database = killed / "results.sqlite"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        if database.exists():
+            db = sqlite3.connect(database)
+            try:
+                claims = db.execute("SELECT COUNT(*) FROM claims").fetchone()[0]
+                done = db.execute("SELECT COUNT(*) FROM jobs").fetchone()[0]
+            except sqlite3.OperationalError:
+                claims = done = 0
+            db.close()
+            if claims and done >= 1:
+                break
+        time.sleep(0.02)
+    process.send_signal(signal.SIGKILL)
+    process.wait(timeout=30)
+    foreign = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(300)"])
+    try:  # the killed session's pid now names an unrelated live process; its beat is old
+        db = sqlite3.connect(database)
+        db.execute("UPDATE sessions SET pid = ?, heartbeat = ?", (foreign.pid, time.time() - 7200))
+        assert db.execute("SELECT COUNT(*) FROM claims").fetchone()[0] >= 1
+        db.commit()
+        db.close()
+        resumed = _rlci_run(killed)
+        _, err = resumed.communicate(timeout=180)
+        assert resumed.returncode == 0, err
+    finally:
+        foreign.kill()
+        foreign.wait()
+    experiment = REFERENCE.variant(quick=True).with_overrides({"delay": 0.4}, runs=12)
+    alone = tmp_path / "alone"
+    run_experiment(experiment, alone, quiet=True)
+    assert dump(killed) == dump(alone)
