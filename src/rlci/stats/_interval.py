@@ -285,6 +285,31 @@ def bootstrap_interval(
     True
     """
     args = _bootstrap_interval_iv(samples, alpha, block_length, n_resamples, method, rng, plan)
+    interval = _bootstrap(args)
+    if args.method == "studentized":
+        _studentized_finite(interval.low, interval.high)
+    return interval
+
+
+def bootstrap_interval_unbounded(
+    samples: npt.ArrayLike,
+    *,
+    alpha: float = 0.05,
+    block_length: BlockLength = None,
+    n_resamples: int | None = 1000,
+    method: BootstrapMethod = "basic",
+    rng: RNGLike = None,
+    plan: ResamplingPlan | None = None,
+) -> Interval:
+    """:func:`bootstrap_interval`, but a degenerate studentized window keeps its infinite
+    bound instead of being refused: for studies that count such an interval as covering
+    (the coverage experiment), where one window must not stop the others."""
+    args = _bootstrap_interval_iv(samples, alpha, block_length, n_resamples, method, rng, plan)
+    return _bootstrap(args)
+
+
+def _bootstrap(args: _BootstrapArgs) -> Interval:
+    """The interval of validated arguments (see :func:`bootstrap_interval`)."""
     shape = args.samples.shape
     if args.plan is not None and args.plan.starts.ndim == 3:
         per_run = args.samples.reshape(shape[0], -1, shape[-1])
@@ -296,8 +321,6 @@ def bootstrap_interval(
         else:
             length = args.block_length if args.plan is None else args.plan.block_length
             low, high, center = _rows_interval(rows, int(length), args, args.plan)
-    if args.method == "studentized":
-        _studentized_finite(low, high)
     out = shape[:-1]
     return Interval(low.reshape(out), high.reshape(out), center.reshape(out))
 

@@ -45,6 +45,7 @@ from rlci.stats import (
     normal_interval,
     paper_block_length,
 )
+from rlci.stats._interval import bootstrap_interval_unbounded
 
 Endpoints = tuple[FloatArray, FloatArray]
 Method = Callable[[FloatArray, Sequence[np.random.SeedSequence], float, int], Endpoints]
@@ -107,7 +108,8 @@ def _mbb(method: str, rule: Callable[[FloatArray], IntArray], child: int) -> Met
         high = np.empty(samples.shape[0])
         for row, (window, seed) in enumerate(zip(samples, seeds, strict=True)):
             rng = np.random.default_rng(child_seed(seed, child))
-            interval = bootstrap_interval(
+            # An infinite studentized bound (a degenerate window) covers: counted, not refused.
+            interval = bootstrap_interval_unbounded(
                 window,
                 alpha=alpha,
                 block_length=int(lengths[row]),
