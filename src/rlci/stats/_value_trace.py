@@ -25,7 +25,12 @@ from rlci._validation import (
     is_int,
     show,
 )
-from rlci.stats._interval import BOOTSTRAP_METHODS, Interval, bootstrap_interval, normal_interval
+from rlci.stats._interval import (
+    BOOTSTRAP_METHODS,
+    Interval,
+    bootstrap_interval_unbounded,
+    normal_interval,
+)
 from rlci.stats._online import run_generators
 from rlci.stats._quantile import min_resamples
 
@@ -218,7 +223,9 @@ class ValueTrace:
         if self.method == "normal":
             ci = normal_interval(rows, alpha=self.alpha)
         else:
-            ci = bootstrap_interval(
+            # An online bound may be infinite (a degenerate studentized window): the
+            # estimator reports it, as the other online estimators do, rather than stop.
+            ci = bootstrap_interval_unbounded(
                 rows,
                 alpha=self.alpha,
                 block_length=self.block_length,
