@@ -152,3 +152,17 @@ def test_json_output_is_strict_with_null_for_non_finite_numbers(store, capsys, m
     }
     assert main(["report", "--out", str(store)]) == 0
     _strict((store / "summary.json").read_text())
+
+
+def test_exports_and_reports_get_one_mode(store, tmp_path, capsys):
+    import os
+
+    pytest.importorskip("pandas")
+    previous = os.umask(0o022)
+    try:
+        assert main(["export", "--out", str(store), "--file", str(tmp_path / "x.csv")]) == 0
+        assert main(["report", "--out", str(store)]) == 0
+    finally:
+        os.umask(previous)
+    modes = {p.stat().st_mode & 0o777 for p in (tmp_path / "x.csv", store / "report.md")}
+    assert modes == {0o644}
