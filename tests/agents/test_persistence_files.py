@@ -85,7 +85,7 @@ def test_a_tampered_agent_file_is_one_named_value_error(tmp_path):
                     {"n_runs": 2}, {"h": {"history": {"array": "h"}, "filled": {"array": "f"}}}
                 ),
                 "h": np.zeros((2, 30)),
-                "f": np.array([10**9, 0]),
+                "f": np.array([-5, 0]),
             },
         ),
     ]

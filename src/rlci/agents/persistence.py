@@ -203,15 +203,17 @@ def _check_fields(settings: Any, state: Any, path: str | Path) -> None:
 
 
 def _check_histories(tree: Any, path: str | Path) -> None:
-    """A history's ``filled`` counts lie in [0, its window] (else training would change)."""
+    """A history's ``filled`` counts are non-negative integers (counts, not values).
+
+    Their upper limit belongs to the estimator's own format (a count of values seen may
+    exceed the window), so it is left to the estimator that loads them.
+    """
     if isinstance(tree, dict):
-        filled, history = tree.get("filled"), tree.get("history")
-        if isinstance(filled, np.ndarray) and isinstance(history, np.ndarray):
-            width = history.shape[-1] if history.ndim else 0
-            if filled.dtype.kind not in "iu" or (
-                filled.size and (filled.min() < 0 or filled.max() > width)
-            ):
-                raise _not_an_agent(path, f"a history's filled counts leave [0, {width}]")
+        filled = tree.get("filled")
+        if isinstance(filled, np.ndarray) and (
+            filled.dtype.kind not in "iu" or (filled.size and filled.min() < 0)
+        ):
+            raise _not_an_agent(path, "a history's filled counts are not non-negative integers")
         for value in tree.values():
             _check_histories(value, path)
     elif isinstance(tree, list):
@@ -223,10 +225,9 @@ def read(path: str | Path) -> tuple[dict[str, Any], dict[str, Any]]:
     """The ``settings`` and ``state`` of a file :func:`write` wrote.
 
     A file that is not one (not a zip of arrays, no header, a header that is not JSON,
-    a missing array, a per-run array of the wrong shape, a history fuller than its
-    window) raises :class:`NotAnAgent`, one ValueError ``'PATH' is not a saved rlci
-    agent (why)``;
-    a missing file is FileNotFoundError.
+    a missing array, a per-run array of the wrong shape, negative history counts)
+    raises :class:`NotAnAgent`, one ValueError ``'PATH' is not a saved rlci agent
+    (why)``; a missing file is FileNotFoundError.
     """
     try:
         with np.load(path, allow_pickle=False) as data:
