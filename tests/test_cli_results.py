@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import re
 import sys
 
@@ -100,3 +101,68 @@ def test_compare_bad_input_is_one_line_and_exit_2(store, capsys, args, message):
 def test_no_database_is_one_line_and_exit_2(tmp_path, capsys, command):
     assert main([command[0], "--out", str(tmp_path / "none"), *command[1:]]) == 2
     assert "no results database at" in _error_line(capsys)
+
+
+@pytest.mark.parametrize("suffix", ["", "-wal", "-shm", "-journal"])
+def test_export_never_writes_over_the_store_or_its_log(store, capsys, suffix):
+    pytest.importorskip("pandas")
+    database = store / "results.sqlite"
+    before = database.read_bytes()
+    target = store / f"results.sqlite{suffix}"
+    existed = target.exists()
+    assert main(["export", "--out", str(store), "--file", str(target)]) == 2
+    assert "refusing to write" in _error_line(capsys)
+    assert database.read_bytes() == before and target.exists() == existed
+
+
+def test_export_refuses_another_sqlite_database(store, tmp_path, capsys):
+    import sqlite3
+
+    pytest.importorskip("pandas")
+    other = tmp_path / "mine.db"
+    sqlite3.connect(other).execute("CREATE TABLE t (x)").connection.commit()
+    before = other.read_bytes()
+    assert main(["export", "--out", str(store), "--file", str(other)]) == 2
+    assert "is an SQLite database" in _error_line(capsys)
+    assert other.read_bytes() == before
+
+
+def _strict(text: str):
+    def refuse(token: str):
+        raise AssertionError(f"non-standard JSON token {token}")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_json_output_is_strict_with_null_for_non_finite_numbers(store, capsys, monkeypatch):
+    from rlci.experiments import compare
+
+    class Fake:
+        def to_json(self):
+            return {"low": -math.inf, "high": math.inf, "mean": math.nan, "n": 3, "x": [1.5]}
+
+    monkeypatch.setattr(compare, "compare_settings", lambda *args, **kwargs: Fake())
+    assert main(["compare", A, B, "--out", str(store), "--json"]) == 0
+    assert _strict(capsys.readouterr().out) == {
+        "low": None,
+        "high": None,
+        "mean": None,
+        "n": 3,
+        "x": [1.5],
+    }
+    assert main(["report", "--out", str(store)]) == 0
+    _strict((store / "summary.json").read_text())
+
+
+def test_exports_and_reports_get_one_mode(store, tmp_path, capsys):
+    import os
+
+    pytest.importorskip("pandas")
+    previous = os.umask(0o022)
+    try:
+        assert main(["export", "--out", str(store), "--file", str(tmp_path / "x.csv")]) == 0
+        assert main(["report", "--out", str(store)]) == 0
+    finally:
+        os.umask(previous)
+    modes = {p.stat().st_mode & 0o777 for p in (tmp_path / "x.csv", store / "report.md")}
+    assert modes == {0o644}

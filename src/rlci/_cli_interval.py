@@ -7,13 +7,20 @@ Part of the command-line layer (:mod:`rlci.cli` adds it to its parser and maps
 from __future__ import annotations
 
 import argparse
-import json
 import os
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from rlci._cli_parsing import UsageError, block_length_arg, read_series, resamples_arg
+from rlci import _json as strict_json
+from rlci._cli_parsing import (
+    UsageError,
+    block_length_arg,
+    read_series,
+    real_arg,
+    resamples_arg,
+    seed_arg,
+)
 from rlci._typing import FloatArray
 
 if TYPE_CHECKING:
@@ -53,13 +60,18 @@ def _resampling_flags(args: argparse.Namespace) -> None:
 
 def _check_memory(samples: FloatArray, args: argparse.Namespace) -> None:
     """Refuse a bootstrap whose estimated memory exceeds half of this machine's."""
-    from rlci.stats import paper_block_length
+    from rlci.stats import auto_block_lengths, paper_block_length
 
     if args.resamples is None:  # the ideal bootstrap: quantiles without resampling
         return
     n = samples.size
-    length = args.block_length if isinstance(args.block_length, int) else None
-    blocks = -(-n // max(1, length or paper_block_length(n)))
+    if args.block_length == "auto":  # the length the bootstrap will use, not the paper's
+        length = int(auto_block_lengths(samples)) if n >= 2 else 1
+    elif isinstance(args.block_length, int):
+        length = args.block_length
+    else:
+        length = paper_block_length(n) if n >= 1 else 1
+    blocks = -(-n // max(1, length))
     estimate = _BYTES_PER_BLOCK * args.resamples * blocks
     available = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") // 2
     if estimate > available:
@@ -106,6 +118,11 @@ def _cmd_interval(args: argparse.Namespace) -> int:
             interval = _interval_of(samples, args)
         except (ValueError, TypeError) as err:
             raise UsageError(f"column {name!r}: {err}") from None
+        except MemoryError:
+            raise UsageError(
+                f"column {name!r}: out of memory for {samples.size} values; lower "
+                "--resamples or use --resamples ideal"
+            ) from None
         results.append(
             {
                 "name": name,
@@ -116,7 +133,7 @@ def _cmd_interval(args: argparse.Namespace) -> int:
             }
         )
     if args.json:
-        print(json.dumps(results, indent=2))
+        print(strict_json.dumps(results, indent=2))
         return 0
     width = max(len(r["name"]) for r in results)
     print(f"{'name':<{width}}  {'n':>6}  {'mean':>12}  {'low':>12}  {'high':>12}")
@@ -141,7 +158,7 @@ def add_interval(commands: argparse._SubParsersAction[Any]) -> None:
         ),
     )
     parser.add_argument("file", metavar="FILE.csv", help="CSV file, one series per column")
-    parser.add_argument("--alpha", type=float, default=0.05, help="1 - confidence level")
+    parser.add_argument("--alpha", type=real_arg, default=0.05, help="1 - confidence level")
     parser.add_argument(
         "--block-length",
         type=block_length_arg,
@@ -169,6 +186,10 @@ def add_interval(commands: argparse._SubParsersAction[Any]) -> None:
             "method rlci recommends for coverage, see the README)"
         ),
     )
-    parser.add_argument("--seed", type=int, default=None, help="seed of the resampling plan")
-    parser.add_argument("--json", action="store_true", help="print a JSON list of objects")
+    parser.add_argument("--seed", type=seed_arg, default=None, help="seed of the resampling plan")
+    parser.add_argument(
+        "--json",
+        action="store_true",
+        help="print a JSON list of objects (strict JSON: a non-finite number is null)",
+    )
     parser.set_defaults(handler=_cmd_interval)

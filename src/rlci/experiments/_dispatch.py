@@ -9,6 +9,7 @@ broken worker pool.
 
 from __future__ import annotations
 
+import sys
 import time
 import traceback
 from collections import deque
@@ -87,6 +88,16 @@ def _lost(job: Job, err: BaseException) -> JobOutcome:
     return JobOutcome(job.key, None, text, time.time(), 0.0, "unknown")
 
 
+def stored_divergence(job: Job, runs: list[int]) -> JobFailure:
+    """The failure of a job an earlier run stored as diverged (not rerun: deterministic)."""
+    return JobFailure(
+        job.id,
+        "diverged",
+        f"runs {runs} diverged (non-finite weights; stored by an earlier run, and a rerun "
+        "computes the same: change the setting or the seed)",
+    )
+
+
 def _failure(job: Job, record: JobRecord) -> JobFailure:
     """A :class:`JobFailure` from a stored failed or diverged job."""
     if record.status == "diverged" and record.result is not None:
@@ -111,10 +122,16 @@ class Tally:
     failures: list[JobFailure] = field(default_factory=list)
     seconds: float = 0.0
     finished: bool = False
+    stored_failures: list[JobFailure] = field(default_factory=list)
+    """Jobs skipped because an earlier run stored them as diverged: deterministic, so a
+    rerun reports them again (and fails again) rather than calling the experiment done."""
 
 
 _WAIT_SECONDS = 0.5
 """How often a run that has nothing left of its own checks on jobs another run claimed."""
+
+_WAIT_NOTICE_SECONDS = 60.0
+"""How often a waiting run says (on stderr) which sessions it waits for."""
 
 
 class Dispatch:
@@ -130,6 +147,7 @@ class Dispatch:
         # failed instead of rebuilding the pool forever.
         self.suspects: deque[tuple[Job, Tally]] = deque()
         self.isolated: str | None = None
+        self.noticed = -float("inf")
 
     def execute(
         self, work: list[tuple[Job, Tally]], tallies: list[Tally], bar: Any, names: str
@@ -146,6 +164,7 @@ class Dispatch:
                     continue
                 queue.extend(self._released(elsewhere, bar))
                 if not queue and elsewhere:
+                    self._notice(elsewhere, bar)
                     time.sleep(_WAIT_SECONDS)
                 continue
             future = next(iter(self.executor.as_completed(list(in_flight))))
@@ -183,7 +202,13 @@ class Dispatch:
             job, tally = queue.popleft()
             claim = self.store.claim(job.key, tally.session_id)
             if claim == "claimed":
-                in_flight[self.executor.submit(execute_job, job)] = (job, tally)
+                try:
+                    future = self.executor.submit(execute_job, job)
+                except Exception as err:  # the pool broke since the last result came back
+                    if not self._recover(err, job, tally, in_flight):
+                        raise
+                    return
+                in_flight[future] = (job, tally)
             elif claim == "taken":
                 elsewhere.append((job, tally))
             else:  # another run stored it since this one started
@@ -202,6 +227,26 @@ class Dispatch:
                 elsewhere.remove(item)
                 free.append(item)
         return free
+
+    def _notice(self, elsewhere: list[tuple[Job, Tally]], bar: Any) -> None:
+        """Say what the run waits for: which sessions, where, and until when at most.
+
+        The wait is bounded: a holder that stops beating is taken over when its
+        heartbeat is older than the lease (:data:`~rlci.experiments.store.CLAIM_LEASE_SECONDS`).
+        """
+        clock = time.monotonic()
+        if clock - self.noticed < _WAIT_NOTICE_SECONDS:
+            return
+        self.noticed = clock
+        now = time.time()
+        holders = self.store.holders([job.key for job, _ in elsewhere])
+        shown = "; ".join(holder.describe(now) for holder in holders) or "claims being released"
+        message = f"rlci: waiting for {len(elsewhere)} job(s) another run holds: {shown}"
+        write = getattr(bar, "write", None)
+        if write is not None:
+            write(message, file=sys.stderr)
+        else:
+            print(message, file=sys.stderr)
 
     def _recover(
         self,

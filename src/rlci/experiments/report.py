@@ -15,8 +15,8 @@ overlap other experiments' in ``rlci reproduce``), ``<experiment>.compute_second
 
 from __future__ import annotations
 
+import dataclasses
 import datetime as _dt
-import json
 import os
 import traceback
 from dataclasses import dataclass
@@ -24,11 +24,12 @@ from pathlib import Path
 from typing import Any
 
 from rlci import __version__
+from rlci import _json as strict_json
 from rlci.experiments._estimates import BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED
 from rlci.experiments._files import write_text_atomically
 from rlci.experiments.experiment import Experiment
 from rlci.experiments.registry import EXPERIMENTS
-from rlci.experiments.store import ResultsStore, db_path
+from rlci.experiments.store import DamagedStore, ResultsStore, db_path
 from rlci.experiments.types import ExperimentData, Section
 
 REPORT_NAME = "report.md"
@@ -59,12 +60,37 @@ def _format_seconds(seconds: float) -> str:
 def _config_line(data: ExperimentData) -> str:
     """Runs, episodes, seed and variant of the analysed configuration."""
     config = data.config
+    if not {"settings", "runs", "episodes", "seed", "jobs"} <= set(config):
+        return "configuration not read"
     variant = "quick" if config.get("quick") else "full"
     return (
         f"{variant} variant: {len(config['settings'])} settings x {config['runs']} runs x "
         f"{config['episodes']} episodes, seed {config['seed']}, "
         f"{len(config['jobs'])} jobs"
     )
+
+
+def _advice(data: ExperimentData) -> list[str]:
+    """What a rerun of the same ``rlci run`` does: retry failed and missing jobs; never
+    rerun diverged ones (deterministic), so it does not promise that."""
+    failed = len(data.failed_jobs) - len(data.diverged_jobs)
+    missing = len(data.missing_jobs)
+    lines = []
+    if failed or missing:
+        lines += [
+            f"> Warning: {failed} job(s) failed and {missing} are missing; the numbers use "
+            "the finished jobs only. Rerun the same `rlci run` command to resume: it "
+            "retries the failed jobs and runs the missing ones.",
+            "",
+        ]
+    if data.diverged_jobs:
+        lines += [
+            f"> Warning: {len(data.diverged_jobs)} job(s) diverged. Divergence is "
+            "deterministic: a rerun skips these jobs and reports them again; change the "
+            "setting (e.g. a smaller step size) or the seed for other runs.",
+            "",
+        ]
+    return lines
 
 
 def _section_markdown(section: Section, data: ExperimentData) -> str:
@@ -86,13 +112,7 @@ def _section_markdown(section: Section, data: ExperimentData) -> str:
         "reproduce`).*",
         "",
     ]
-    if data.failed_jobs or data.missing_jobs:
-        lines += [
-            f"> Warning: {len(data.failed_jobs)} job(s) failed or diverged and "
-            f"{len(data.missing_jobs)} are missing; the numbers use the finished jobs "
-            "only. Rerun the same `rlci run` command to resume.",
-            "",
-        ]
+    lines += _advice(data)
     if data.diverged_runs:
         lines += [
             f"> Warning: diverged runs excluded ({data.diverged_runs} of "
@@ -189,15 +209,21 @@ def write_report(out_dir: str | os.PathLike[str]) -> Report:
         wall_seconds = store.wall_seconds()
         names = [n for n in EXPERIMENTS if n in recorded]
         for name in names:
-            data = store.load(name)
-            if data is None:
-                continue
-            if not data.settings:
-                analysed.append((_empty_section(EXPERIMENTS[name], data), data))
-                continue
+            data: ExperimentData | None = ExperimentData(name, {}, (), 0.0)
             try:
-                analysed.append((EXPERIMENTS[name].analyse(data, out), data))
-            except Exception as err:  # one broken analysis must not hide the others
+                data = store.load(name)
+                if data is None:
+                    continue
+                if not data.settings:
+                    analysed.append((_empty_section(EXPERIMENTS[name], data), data))
+                    continue
+                analysed.append(
+                    (_only_from_numbers(EXPERIMENTS[name].analyse(data, out), data), data)
+                )
+            except DamagedStore:  # the store itself is not trusted: no report from it
+                raise
+            except Exception as err:  # one broken section must not hide the others
+                assert data is not None
                 errors.append(f"{name}: analysis failed: {type(err).__name__}: {err}")
                 analysed.append(
                     (_failed_section(EXPERIMENTS[name], errors[-1], traceback.format_exc()), data)
@@ -233,11 +259,38 @@ def write_report(out_dir: str | os.PathLike[str]) -> Report:
     report_path = out / REPORT_NAME
     write_text_atomically(report_path, "\n".join(text))
     summary_path = out / SUMMARY_NAME
-    write_text_atomically(summary_path, json.dumps(summary, indent=2, sort_keys=False) + "\n")
+    write_text_atomically(
+        summary_path, strict_json.dumps(summary, indent=2, sort_keys=False) + "\n"
+    )
     figures = tuple(name for section, _ in analysed for name in section.figures)
     seconds = {section.experiment: data.elapsed_seconds for section, data in analysed}
     return Report(
         report_path, summary_path, tuple(s for s, _ in analysed), figures, seconds, tuple(errors)
+    )
+
+
+MIN_RUNS_FOR_VERDICT = 2
+"""A verdict compares numbers across runs: every setting needs two finite runs or more."""
+
+
+def _only_from_numbers(section: Section, data: ExperimentData) -> Section:
+    """``section`` with its verdict made "inconclusive" if too few runs stand behind it.
+
+    A setting with fewer than :data:`MIN_RUNS_FOR_VERDICT` finite (not diverged) runs
+    has no spread, so no interval and no verdict: ``[nan, nan]`` is not "not reproduced".
+    The rule printed says why.
+    """
+    thin = [s.setting.id for s in data.settings if s.n_runs < MIN_RUNS_FOR_VERDICT]
+    if not thin or section.verdict == "inconclusive":
+        return section
+    shown = ", ".join(f"`{name}`" for name in thin[:3]) + (" ..." if len(thin) > 3 else "")
+    return dataclasses.replace(
+        section,
+        verdict="inconclusive",
+        verdict_rule=(
+            f"no verdict: fewer than {MIN_RUNS_FOR_VERDICT} finite runs behind {shown} "
+            f"(the rule would have been: {section.verdict_rule})"
+        ),
     )
 
 

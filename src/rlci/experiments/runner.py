@@ -23,16 +23,22 @@ from rlci.experiments._dispatch import (
     Dispatch,
     JobFailure,
     Tally,
+    stored_divergence,
 )
 from rlci.experiments.executors import Executor, SerialExecutor
 from rlci.experiments.experiment import Experiment
 from rlci.experiments.jobs import Job
-from rlci.experiments.store import ResultsStore
+from rlci.experiments.store import Heartbeat, ResultsStore
 
 
 @dataclass(frozen=True)
 class RunOutcome:
-    """The result of :func:`run_experiment`."""
+    """The result of :func:`run_experiment`.
+
+    ``failures`` names the jobs that failed or diverged in this call and the jobs an
+    earlier call stored as diverged (skipped: diverged jobs are deterministic), so a
+    rerun of a diverged experiment is not ``ok`` either and exits as the first run did.
+    """
 
     experiment: str
     config_id: str
@@ -101,8 +107,10 @@ def run_experiments(
     has workers at a time; each job is claimed in the store just before it is
     submitted, so two runs on the same folder split the jobs between them instead of
     both running all of them, and each result is written in one transaction as soon as
-    it arrives. Jobs another live run holds are waited for (and taken over if that run
-    dies). A worker pool that breaks (a worker killed) is rebuilt and its jobs rerun.
+    it arrives. Jobs another live run holds are waited for, saying on stderr which run
+    and until when (a run's heartbeat thread keeps its claims alive; a claim whose
+    heartbeat is older than the lease is taken over, whatever its pid says). A worker
+    pool that breaks (a worker killed) is rebuilt and its jobs rerun.
 
     Parameters
     ----------
@@ -138,7 +146,8 @@ def run_experiments(
                 run.finish(tally)
         interrupted = True
         try:
-            run.execute(work, tallies, bar, names)
+            with Heartbeat(store.path, [tally.session_id for tally in tallies]):
+                run.execute(work, tallies, bar, names)
             interrupted = False
         except BaseException:
             executor.abort()  # stop the workers now rather than after their jobs
@@ -155,7 +164,7 @@ def run_experiments(
             t.n_jobs,
             t.n_skipped,
             t.n_done,
-            tuple(t.failures),
+            (*t.stored_failures, *t.failures),
             t.seconds,
         )
         for t in tallies
@@ -179,6 +188,10 @@ def _plan(
         tally = Tally(
             experiment, config_id, session_id, len(jobs), len(jobs) - len(pending), len(pending)
         )
+        diverged = store.diverged_jobs([job.key for job in jobs])
+        tally.stored_failures = [
+            stored_divergence(job, diverged[job.key]) for job in jobs if job.key in diverged
+        ]
         tallies.append(tally)
         work += [(job, tally) for job in pending]
     work.sort(key=lambda item: -item[1].experiment.job_weight(item[0]))

@@ -221,7 +221,9 @@ def bootstrap_interval(
     Raises
     ------
     ValueError
-        Non-finite samples, n < 2, alpha outside (0, 1) or NaN, a block length that is not an
+        A studentized bound that is infinite (a degenerate window: more than alpha/2 of
+        its resamples have zero spread), non-finite samples, n < 2, alpha outside (0, 1)
+        or NaN, a block length that is not an
         integer in [1, n // 2], too few resamples, an unknown method, a plan that does not fit;
         ``n_resamples=None`` with method "studentized" or with a plan.
     TypeError
@@ -283,6 +285,31 @@ def bootstrap_interval(
     True
     """
     args = _bootstrap_interval_iv(samples, alpha, block_length, n_resamples, method, rng, plan)
+    interval = _bootstrap(args)
+    if args.method == "studentized":
+        _studentized_finite(interval.low, interval.high)
+    return interval
+
+
+def bootstrap_interval_unbounded(
+    samples: npt.ArrayLike,
+    *,
+    alpha: float = 0.05,
+    block_length: BlockLength = None,
+    n_resamples: int | None = 1000,
+    method: BootstrapMethod = "basic",
+    rng: RNGLike = None,
+    plan: ResamplingPlan | None = None,
+) -> Interval:
+    """:func:`bootstrap_interval`, but a degenerate studentized window keeps its infinite
+    bound instead of being refused: for studies that count such an interval as covering
+    (the coverage experiment), where one window must not stop the others."""
+    args = _bootstrap_interval_iv(samples, alpha, block_length, n_resamples, method, rng, plan)
+    return _bootstrap(args)
+
+
+def _bootstrap(args: _BootstrapArgs) -> Interval:
+    """The interval of validated arguments (see :func:`bootstrap_interval`)."""
     shape = args.samples.shape
     if args.plan is not None and args.plan.starts.ndim == 3:
         per_run = args.samples.reshape(shape[0], -1, shape[-1])
@@ -296,6 +323,19 @@ def bootstrap_interval(
             low, high, center = _rows_interval(rows, int(length), args, args.plan)
     out = shape[:-1]
     return Interval(low.reshape(out), high.reshape(out), center.reshape(out))
+
+
+def _studentized_finite(low: FloatArray, high: FloatArray) -> None:
+    """ValueError naming the windows whose studentized bound is infinite (finite input)."""
+    bad = ~(np.isfinite(low) & np.isfinite(high))
+    if bad.any():
+        where = np.flatnonzero(bad.ravel())
+        raise ValueError(
+            f"samples: the studentized bootstrap has no finite bound for window(s) "
+            f"{where[:5].tolist()} of {bad.size}: at least alpha/2 of the resamples repeat "
+            "one block value, so their spread is 0 and t* is infinite; use method='basic' "
+            "or 'percentile', or a shorter block_length"
+        )
 
 
 # --------------------------------------------------------------------------- normal

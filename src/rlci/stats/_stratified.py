@@ -26,6 +26,7 @@ from rlci._validation import (
     check_samples,
     show,
 )
+from rlci.stats._args import resampling_alpha_iv
 from rlci.stats._quantile import min_resamples
 
 AGGREGATE_METHODS: tuple[str, ...] = ("percentile", "basic")
@@ -161,6 +162,8 @@ def scores_iv(scores: npt.ArrayLike, name: str) -> FloatArray:
             f"{name} needs at least 2 runs (axis -2, or the only axis) for a bootstrap "
             f"interval; got shape {array.shape}"
         )
+    if array.size == 0:  # an empty batch axis
+        raise ValueError(f"{name} is empty (no batch to aggregate); got shape {array.shape}")
     return array
 
 
@@ -171,7 +174,7 @@ def bootstrap_settings_iv(
     alpha_ = check_probability(alpha, "alpha", open_ends=True)
     return BootstrapSettings(
         alpha_,
-        check_int(n_resamples, "n_resamples", minimum=min_resamples(alpha_)),
+        check_int(n_resamples, "n_resamples", minimum=min_resamples(resampling_alpha_iv(alpha_))),
         check_choice(method, "method", AGGREGATE_METHODS),
         check_bool(task_bootstrap, "task_bootstrap"),
         as_generator(rng),
