@@ -48,19 +48,22 @@ def agent_settings(policy: str, task: str) -> dict[str, Any]:
     else:
         base = {"num_tilings": 8, "tiles_per_dim": 6, "alpha": 0.5, "lam": 0.9}
     optimistic = 10.0 if task == "flashing" else 100.0
-    return base | {
-        "epsilon": {"policy": agents.EpsilonGreedy(0.1)},
-        "softmax": {"policy": agents.Softmax(1.0)},
-        "optimistic": {"policy": agents.Greedy(), "initial_value": optimistic},
-        "normal": {"policy": agents.NormalUCB(window=100)},
-        "bootstrap": {"policy": agents.BootstrapUCB(window=100, n_resamples=1000)},
-        "ideal": {"policy": agents.BootstrapUCB(window=100, n_resamples=None)},
-        "tuned": {
-            "policy": agents.Greedy(),
-            "initial_value": optimistic,
-            "lam": agents.ConfidenceLambda(agents.BootstrapUCB(window=100)),
-        },
-    }[policy]
+    return (
+        base
+        | {
+            "epsilon": {"policy": agents.EpsilonGreedy(0.1)},
+            "softmax": {"policy": agents.Softmax(1.0)},
+            "optimistic": {"policy": agents.Greedy(), "initial_value": optimistic},
+            "normal": {"policy": agents.NormalUCB(window=100)},
+            "bootstrap": {"policy": agents.BootstrapUCB(window=100, n_resamples=1000)},
+            "ideal": {"policy": agents.BootstrapUCB(window=100, n_resamples=None)},
+            "tuned": {
+                "policy": agents.Greedy(),
+                "initial_value": optimistic,
+                "lam": agents.ConfidenceLambda(agents.BootstrapUCB(window=100)),
+            },
+        }[policy]
+    )
 
 
 def measure(policy: str, task: str, runs: int, episodes: int) -> dict[str, float]:
