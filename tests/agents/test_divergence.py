@@ -71,7 +71,13 @@ def test_a_nan_bound_marks_its_run_diverged_and_freezes_it() -> None:
 
     estimator._upper_unchecked = broken_for_run_1
     frozen: list[np.ndarray] = []
-    result = train(agent, env, 3, on_episode=lambda *_: frozen.append(agent.weights[1].copy()))
+    # the wrapper hides the task, so train drives the agent from Python, through the patch
+    result = train(
+        agent,
+        gym.vector.VectorWrapper(env),
+        3,
+        on_episode=lambda *_: frozen.append(agent.weights[1].copy()),
+    )
     assert result.diverged.tolist() == [False, True]
     assert result.diverged_episode[1] == 0 and result.outcomes[1, 0] == "diverged"
     assert list(result.outcomes[0]) != ["diverged"] * 3
