@@ -34,8 +34,9 @@ from rlci.stats._sparse_kernels import NORMAL_METHOD
 
 _MAX_STEPS = 4096
 """Batch steps per compiled call: Python regains control (a KeyboardInterrupt) this often."""
-_ENV_BLOCK = 1024
-"""Uniforms per sub-env drawn at a time for the env's dynamics."""
+_ENV_BLOCK = 4096
+"""Uniforms per sub-env drawn at a time for the env's dynamics (rows are refilled together
+once any runs short, each with less than half a block left, so that refills are rare)."""
 
 
 def can_compile(agent: SarsaLambda, env: Any, tracking: bool) -> bool:
@@ -208,7 +209,7 @@ def train_compiled(
             uniforms.ensure(agent._k)
             position[0] = uniforms.position
         elif status == _loop.NEED_ENV_UNIFORMS:
-            blocks.refill(blocks.remaining < max(form.n_step_uniforms, form.n_reset_uniforms))
+            blocks.refill(blocks.remaining < _ENV_BLOCK // 2)
         elif status == _loop.GROW_TRACES:
             traces.grow()
         elif status == _loop.GROW_TRAJECTORIES:
