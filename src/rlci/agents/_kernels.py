@@ -21,7 +21,7 @@ import numpy as np
 
 from rlci._jit import compiled, pairwise_sum
 from rlci._typing import BoolArray, FloatArray, IntArray
-from rlci.agents._traces import decay, make_room, visit
+from rlci.agents._traces import decay_slot, make_room, visit
 from rlci.agents.policies import select_action
 
 __all__ = [
@@ -233,36 +233,40 @@ def learn_rows(
         visit(r, visited, accumulating, unique, z, listed, slots, used)
         scaled = step_size * delta
         ok = np.isfinite(delta) and _all_finite(q_t) and _all_finite(q_tp1)
+        first = m
+        factor = gamma * lam[i]
+        # one pass over the traced weights: the step, the changes for the estimators, then
+        # the decay (each weight's three are independent of the others')
         for j in range(used[r]):
             slot = slots[r, j]
-            if slot != sink:
-                w[slot] += scaled * z[slot]
-                ok = ok and np.isfinite(w[slot])
-        if ucb.shape[0]:
-            ok = ok and np.isfinite(center[i]) and not (np.isnan(ucb[i]) or ucb[i] == -np.inf)
-        newly[r] = not ok
-        if not ok:
-            diverged[r] = True
-        elif delta != 0.0 and record_mode == RECORD_VISITS:
-            for t in range(n_tiles):
-                slot = visited[t]
-                if z[slot] == 0.0 or _listed_before(visited, t):
-                    continue
-                record[m, 0], record[m, 1], record[m, 2] = r, slot - base, 1
-                record_values[m] = w[slot]
-                m += 1
-        elif delta != 0.0 and record_mode == RECORD_CHANGES:
-            for j in range(used[r]):
-                slot = slots[r, j]
-                if slot == sink or z[slot] == 0.0:
-                    continue
+            if slot == sink:
+                continue
+            z_j = z[slot]
+            w[slot] += scaled * z_j
+            ok = ok and np.isfinite(w[slot])
+            if record_mode == RECORD_CHANGES and delta != 0.0 and z_j != 0.0:
                 record[m, 0], record[m, 1], record[m, 2] = r, slot - base, 0
                 for t in range(n_tiles):
                     if visited[t] == slot:
                         record[m, 2] = 1
                 record_values[m] = w[slot]
                 m += 1
-        decay(r, gamma * lam[i], cutoff, z, listed, slots, used, sink)
+            decay_slot(r, j, slot, z_j * factor, cutoff, z, listed, slots, sink)
+        if ucb.shape[0]:
+            ok = ok and np.isfinite(center[i]) and not (np.isnan(ucb[i]) or ucb[i] == -np.inf)
+        newly[r] = not ok
+        if not ok:
+            diverged[r] = True
+            m = first  # a diverged run records nothing
+        elif delta != 0.0 and record_mode == RECORD_VISITS:
+            # the visited weights' traces were >= 1 before the decay: all of them changed
+            for t in range(n_tiles):
+                slot = visited[t]
+                if _listed_before(visited, t):
+                    continue
+                record[m, 0], record[m, 1], record[m, 2] = r, slot - base, 1
+                record_values[m] = w[slot]
+                m += 1
     w[sink] = 0.0
     z[sink] = 0.0
     return OK, m

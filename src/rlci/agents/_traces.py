@@ -129,29 +129,26 @@ def visit(
 
 
 @compiled
-def decay(
+def decay_slot(
     r: int,
-    factor: float,
+    j: int,
+    slot: int,
+    decayed: float,
     cutoff: float,
     values: FloatArray,
     listed: BoolArray,
     slots: IntArray,
-    used: IntArray,
     sink: int,
 ) -> None:
-    """z <- gamma lambda_t z for run ``r``, dropping the traces below ``cutoff``.
+    """Store the trace ``decayed`` = gamma lambda_t z of run ``r``'s list entry ``j``,
+    dropped (0, unlisted, the entry freed) below ``cutoff``.
 
     As :func:`rlci.agents.rules.decay_traces`; traces of binary features are >= 0, so the
     dropped ones are exactly those that became 0 (none are dropped when ``cutoff`` is 0).
     """
-    for j in range(used[r]):
-        slot = slots[r, j]
-        if slot == sink:
-            continue
-        z = values[slot] * factor
-        if cutoff > 0.0 and abs(z) < cutoff:
-            z = 0.0
-        values[slot] = z
-        if cutoff > 0.0 and z == 0.0:
-            listed[slot] = False
-            slots[r, j] = sink
+    if cutoff > 0.0 and abs(decayed) < cutoff:
+        decayed = 0.0
+    values[slot] = decayed
+    if cutoff > 0.0 and decayed == 0.0:
+        listed[slot] = False
+        slots[r, j] = sink
