@@ -10,14 +10,16 @@ prints batch steps per CPU second (a batch step advances every run once) and env
 per second (the steps that enter the runs' records) for this tree and for the baseline
 tree (rlci 0.2.0, commit 5fefe35, checked out beside the project with
 ``git worktree add ../rlci-0.2.0 5fefe35``), measured in the same run, one after the other,
-each in its own process, and their ratio. The compiled kernels are compiled (or loaded from
-numba's cache) by a one-episode warm-up before the timed call.
+each in its own process, and their ratio: the best of ``--repeats`` measurements of each
+tree, taken in turn (this machine's speed drifts by a third from minute to minute). The
+compiled kernels are compiled (or loaded from numba's cache) by a one-episode warm-up
+before the timed call.
 
 The machine is shared: the load average is printed beside the figures; compare ratios,
 which hold when the absolute figures do not.
 
-    python benchmarks/bench_agents.py [--runs 30] [--episodes 20] [--baseline ../rlci-0.2.0]
-        [--only epsilon ideal] [--tasks flashing pole]
+    python benchmarks/bench_agents.py [--runs 30] [--episodes 20] [--repeats 3]
+        [--baseline ../rlci-0.2.0] [--only epsilon ideal] [--tasks flashing pole]
 """
 
 from __future__ import annotations
@@ -121,6 +123,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=30, help="R, runs stepped together")
     parser.add_argument("--episodes", type=int, default=20, help="episodes per run")
+    parser.add_argument(
+        "--repeats", type=int, default=3, help="measurements per tree, interleaved; the best"
+    )
     parser.add_argument("--baseline", type=Path, default=ROOT.parent / "rlci-0.2.0")
     parser.add_argument("--only", nargs="+", choices=POLICIES, default=list(POLICIES))
     parser.add_argument("--tasks", nargs="+", choices=list(TASKS), default=list(TASKS))
@@ -140,8 +145,12 @@ def main() -> None:
     print(f"  {'':21s} {'0.2.0':>14s} {'now':>15s}  {'0.2.0':>11s} {'now':>12s}")
     for task in args.tasks:
         for policy in args.only:
-            before = run_tree(args.baseline, policy, task, args)
-            after = run_tree(ROOT, policy, task, args)
+            runs = [
+                (run_tree(args.baseline, policy, task, args), run_tree(ROOT, policy, task, args))
+                for _ in range(args.repeats)
+            ]
+            before = max((b for b, _ in runs), key=lambda m: m["batch_per_cpu_s"])
+            after = max((a for _, a in runs), key=lambda m: m["batch_per_cpu_s"])
             ratio = after["batch_per_cpu_s"] / before["batch_per_cpu_s"]
             print(
                 f"  {task:9s} {policy:11s} {before['batch_per_cpu_s']:>14,.0f} "
