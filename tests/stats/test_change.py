@@ -166,3 +166,19 @@ def test_false_alarm_rate_on_a_stationary_ar1_is_alpha(phi: float, alpha: float)
         for _ in range(4)
     )
     assert sps.binomtest(alarms, reps, alpha).pvalue > 0.001
+
+
+@pytest.mark.parametrize("factor", [1e-200, 1e-100, 1e100, 1e160, 2.0**-1000, 2.0**1000])
+def test_the_statistic_does_not_depend_on_the_scale(factor: float) -> None:
+    """Tiny or huge windows give the statistic and the alarm of the same window at scale 1
+    (their sums of squares would underflow or overflow without the rescaling)."""
+    rng = np.random.default_rng(11)
+    x = rng.standard_normal((6, 60))
+    x[1, -5:] -= 4.0
+    reference = level_shift_test(x, recent=5, alpha=1e-3)
+    scaled = level_shift_test(x * factor, recent=5, alpha=1e-3)
+    assert np.isfinite(scaled.statistic).all()
+    np.testing.assert_allclose(scaled.statistic, reference.statistic, rtol=1e-12)
+    np.testing.assert_array_equal(scaled.alarm, reference.alarm)
+    if np.log2(factor).is_integer():  # an exact power of two: the same bits
+        np.testing.assert_array_equal(scaled.statistic, reference.statistic)

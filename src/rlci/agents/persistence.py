@@ -28,16 +28,7 @@ import numpy as np
 
 from rlci._files import write_atomically
 from rlci.agents.lambda_tuning import ConfidenceLambda
-from rlci.agents.policies import (
-    BootstrapUCB,
-    EpsilonGreedy,
-    Greedy,
-    NormalUCB,
-    Policy,
-    RestartOnChange,
-    Softmax,
-    Uniform,
-)
+from rlci.agents.policies import POLICY_CLASSES, Policy, RestartOnChange
 
 __all__ = [
     "FORMAT",
@@ -53,9 +44,7 @@ __all__ = [
 FORMAT = "rlci.SarsaLambda"
 VERSION = 1
 
-_POLICIES: dict[str, type] = {
-    cls.__name__: cls for cls in (Greedy, EpsilonGreedy, Softmax, Uniform, NormalUCB, BootstrapUCB)
-}
+_POLICIES: dict[str, type] = {cls.__name__: cls for cls in POLICY_CLASSES}
 
 
 def policy_to_json(policy: Policy) -> dict[str, Any]:

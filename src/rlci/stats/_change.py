@@ -60,6 +60,7 @@ import numpy.typing as npt
 
 from rlci._typing import BoolArray, FloatArray
 from rlci._validation import check_choice, check_int, check_real, check_samples
+from rlci.stats._core import power_of_two_scale
 
 Alternative: TypeAlias = Literal["less", "greater", "two-sided"]
 
@@ -115,7 +116,13 @@ def _critical(df: int, alpha: float, alternative: Alternative) -> float:
 
 
 def forecast_statistic(x: FloatArray, recent: int) -> FloatArray:
-    """t of the module docstring for windows ``x`` (..., n), the last ``recent`` tested."""
+    """t of the module docstring for windows ``x`` (..., n), the last ``recent`` tested.
+
+    t does not depend on the windows' scale, so each is first divided by a power of two near
+    its largest magnitude: exact, the same t bit for bit, and no sum or square of tiny or
+    huge values underflows or overflows.
+    """
+    x = x / power_of_two_scale(np.abs(x).max(axis=-1))[..., None]
     k = x.shape[-1] - recent
     z, y = x[..., : k - 1], x[..., 1:k]  # the reference's (x_{t-1}, x_t) pairs
     z_bar, y_bar = z.mean(axis=-1), y.mean(axis=-1)

@@ -789,7 +789,12 @@ def _resample_bounds(
 
 @compiled
 def forecast_statistic(x: np.ndarray, n: int, recent: int) -> float:
-    """t of :func:`rlci.stats._change.forecast_statistic` for the window x[:n], bit for bit."""
+    """t of :func:`rlci.stats._change.forecast_statistic` for the window x[:n], bit for bit
+    (on the window divided by a power of two near its largest magnitude, as there)."""
+    peak = 0.0
+    for i in range(n):
+        peak = max(peak, abs(x[i]))
+    x = x[:n] / power_of_two_scale(peak)
     k = n - recent
     z_bar = pairwise_sum(x, 0, k - 1) / (k - 1)
     y_bar = pairwise_sum(x, 1, k - 1) / (k - 1)
