@@ -94,3 +94,21 @@ def test_a_tampered_agent_file_is_one_named_value_error(tmp_path):
             persistence.read(path)
     with pytest.raises(FileNotFoundError):
         persistence.read(tmp_path / "absent.npz")
+
+
+def test_an_array_changed_after_saving_is_refused_by_its_digest(tmp_path):
+    """A huge history count (or any other value) written into a saved file is detected."""
+    import pytest
+
+    state = {"histories": {"filled": np.array([3, 0]), "history": np.zeros((2, 4))}}
+    path = persistence.write(tmp_path / "agent", {"n_runs": 2}, state)
+    settings, loaded = persistence.read(path)
+    np.testing.assert_array_equal(loaded["histories"]["filled"], [3, 0])
+    with np.load(path) as data:
+        arrays = {key: data[key] for key in data.files}
+    key = next(k for k in arrays if k != "header" and arrays[k].dtype.kind == "i")
+    arrays[key] = np.array([10**15, 0])
+    tampered = tmp_path / "tampered.npz"
+    np.savez(tampered, **arrays)
+    with pytest.raises(persistence.NotAnAgent, match="do not match the digest"):
+        persistence.read(tampered)

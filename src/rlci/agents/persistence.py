@@ -19,6 +19,7 @@ Nothing is pickled: a file holds numbers and JSON only, so loading it runs no co
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import zipfile
 from pathlib import Path
@@ -111,6 +112,21 @@ def _join(tree: Any, arrays: Any) -> Any:
     return tree
 
 
+def _digest(arrays: dict[str, np.ndarray[Any, Any]]) -> str:
+    """SHA-256 of every array's name, dtype, shape and bytes, in name order.
+
+    Saved in the header, it makes any later change to an array detectable as a class
+    (a history count, a weight, a generator's buffer), where field-by-field checks can
+    only refuse values out of their range. Files written before it have none.
+    """
+    digest = hashlib.sha256()
+    for key in sorted(arrays):
+        array = np.ascontiguousarray(arrays[key])
+        digest.update(f"{key}\0{array.dtype.str}\0{array.shape}\0".encode())
+        digest.update(array.tobytes())
+    return digest.hexdigest()
+
+
 def write(path: str | Path, settings: dict[str, Any], state: dict[str, Any]) -> Path:
     """Write ``settings`` and ``state`` (nested dicts, arrays anywhere) to ``path``.
 
@@ -129,6 +145,7 @@ def write(path: str | Path, settings: dict[str, Any], state: dict[str, Any]) -> 
         "settings": settings,
         "state": _split(state, "state", arrays),
     }
+    header["digest"] = _digest(arrays)
     text = json.dumps(header, allow_nan=True).encode()
     arrays["header"] = np.frombuffer(text, dtype=np.uint8)
     return write_atomically(
@@ -235,6 +252,10 @@ def read(path: str | Path) -> tuple[dict[str, Any], dict[str, Any]]:
                     f"reads version {VERSION}"
                 )
             arrays = {key: data[key] for key in data.files if key != "header"}
+            if "digest" in header and header["digest"] != _digest(arrays):
+                raise _not_an_agent(
+                    path, "its arrays do not match the digest saved with them (changed since)"
+                )
     except FileNotFoundError:
         raise
     except (ValueError, OSError, KeyError, EOFError, zipfile.BadZipFile) as err:
