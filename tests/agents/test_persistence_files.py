@@ -102,7 +102,7 @@ def test_an_array_changed_after_saving_is_refused_by_its_digest(tmp_path):
 
     state = {"histories": {"filled": np.array([3, 0]), "history": np.zeros((2, 4))}}
     path = persistence.write(tmp_path / "agent", {"n_runs": 2}, state)
-    settings, loaded = persistence.read(path)
+    _, loaded = persistence.read(path)
     np.testing.assert_array_equal(loaded["histories"]["filled"], [3, 0])
     with np.load(path) as data:
         arrays = {key: data[key] for key in data.files}
