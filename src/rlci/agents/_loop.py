@@ -137,10 +137,12 @@ def _record_bounds(
     keys = np.empty(m, dtype=np.int64)
     for i in range(m):
         keys[i] = record[i, 0] * n_weights + record[i, 1]
-    _, rows_used = record_values(
+    changed, rows_used = record_values(
         current.ravel(), slot.ravel(), since.ravel(), fresh.ravel(), history, filled,
         n_slots[0], keys, record_values_[:m],
     )  # fmt: skip
+    if changed < 0:  # run_steps checks the pool's room before every batch step
+        raise RuntimeError("the history pool is full inside a batch step")
     n_slots[0] = rows_used
 
 
