@@ -9,12 +9,14 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from gymnasium import spaces
 
 from rlci._typing import FloatArray, IntArray
 from rlci.envs import _kernels
+from rlci.envs._core import BatchTask
 
 ACTION_NAMES: tuple[str, ...] = ("N", "S", "E", "W")
 """The four actions, in order: 0 = north (+y), 1 = south (-y), 2 = east (+x), 3 = west (-x)."""
@@ -186,3 +188,23 @@ def room_space(low: tuple[float, float], high: tuple[float, float]) -> spaces.Bo
     return spaces.Box(
         low=np.array(low, dtype=np.float64), high=np.array(high, dtype=np.float64), dtype=np.float64
     )
+
+
+class RoomTask(BatchTask):
+    """B copies of a room task: ``state`` columns x, y and the goal code (index into the
+    task's goal names; 0 at reset), plus any the task adds (:mod:`rlci.envs._kernels`)."""
+
+    def __init__(self, param_vector: FloatArray, params: Any, batch_size: int) -> None:
+        super().__init__(param_vector, batch_size)
+        self.params = params
+        self.position[:] = params.start
+
+    @property
+    def position(self) -> FloatArray:
+        """The positions (B, 2), a view of ``state``."""
+        return self.state[:, _kernels.X : _kernels.Y + 1]
+
+    @property
+    def goal(self) -> IntArray:
+        """The goal code of each copy's last step (0 at reset), an index into its names."""
+        return self.state[:, _kernels.GOAL].astype(np.intp)

@@ -12,7 +12,7 @@ import numpy.typing as npt
 from rlci._typing import FloatArray, IntArray
 from rlci.envs import _kernels
 from rlci.envs import _navigation as nav
-from rlci.envs._core import BatchTask, TaskEnv, TaskVectorEnv, UInt8Array
+from rlci.envs._core import TaskEnv, TaskVectorEnv, UInt8Array
 from rlci.envs.rendering import trajectory_rgb
 
 GOAL_NAMES: tuple[str, ...] = ("none", "small", "flashing")
@@ -149,7 +149,7 @@ def flashing_goal_layout(params: FlashingGoalParams) -> nav.RoomLayout:
     )
 
 
-class FlashingGoalTask(BatchTask):
+class FlashingGoalTask(nav.RoomTask):
     """B copies of FlashingGoal: positions (B, 2) and the goal that ended each episode.
 
     ``state`` columns (:mod:`rlci.envs._kernels`): x, y and the goal code (index into
@@ -159,20 +159,10 @@ class FlashingGoalTask(BatchTask):
     task_code: ClassVar[int] = _kernels.FLASHING_GOAL
     outcome_names: ClassVar[tuple[str, ...]] = GOAL_NAMES[1:]
 
+    params: FlashingGoalParams
+
     def __init__(self, params: FlashingGoalParams, batch_size: int) -> None:
-        super().__init__(_kernels.flashing_goal_params(params), batch_size)
-        self.params = params
-        self.position[:] = params.start
-
-    @property
-    def position(self) -> FloatArray:
-        """The positions (B, 2), a view of ``state``."""
-        return self.state[:, _kernels.X : _kernels.Y + 1]
-
-    @property
-    def goal(self) -> IntArray:
-        """The goal code of each copy's last step (0 at reset), an index into GOAL_NAMES."""
-        return self.state[:, _kernels.GOAL].astype(np.intp)
+        super().__init__(_kernels.flashing_goal_params(params), params, batch_size)
 
     def info(self) -> dict[str, npt.NDArray[Any]]:
         """``goal``: "small", "flashing" or "none" per copy."""

@@ -8,10 +8,10 @@ from typing import Any, ClassVar
 import numpy as np
 import numpy.typing as npt
 
-from rlci._typing import BoolArray, FloatArray, IntArray
+from rlci._typing import BoolArray, FloatArray
 from rlci.envs import _kernels
 from rlci.envs import _navigation as nav
-from rlci.envs._core import BatchTask, TaskEnv, TaskVectorEnv, UInt8Array
+from rlci.envs._core import TaskEnv, TaskVectorEnv, UInt8Array
 from rlci.envs.rendering import trajectory_rgb
 
 GOAL_NAMES: tuple[str, ...] = ("none", "old", "new")
@@ -130,7 +130,7 @@ def moving_goal_layout(params: MovingGoalParams, goal_moved: bool) -> nav.RoomLa
     return nav.RoomLayout(params.room_low, params.room_high, params.start, regions)
 
 
-class MovingGoalTask(BatchTask):
+class MovingGoalTask(nav.RoomTask):
     """B copies of MovingGoal: positions (B, 2), episode counts and the last goal code.
 
     ``state`` columns (:mod:`rlci.envs._kernels`): x, y, the goal code (index into
@@ -144,20 +144,10 @@ class MovingGoalTask(BatchTask):
     task_code: ClassVar[int] = _kernels.MOVING_GOAL
     outcome_names: ClassVar[tuple[str, ...]] = GOAL_NAMES[1:]
 
+    params: MovingGoalParams
+
     def __init__(self, params: MovingGoalParams, batch_size: int) -> None:
-        super().__init__(_kernels.moving_goal_params(params), batch_size)
-        self.params = params
-        self.position[:] = params.start
-
-    @property
-    def position(self) -> FloatArray:
-        """The positions (B, 2), a view of ``state``."""
-        return self.state[:, _kernels.X : _kernels.Y + 1]
-
-    @property
-    def goal(self) -> IntArray:
-        """The goal code of each copy's last step (0 at reset), an index into GOAL_NAMES."""
-        return self.state[:, _kernels.GOAL].astype(np.intp)
+        super().__init__(_kernels.moving_goal_params(params), params, batch_size)
 
     @property
     def episode(self) -> npt.NDArray[np.int64]:
