@@ -33,12 +33,10 @@ from typing import TYPE_CHECKING, Any
 
 from rlci.stats._aggregate import (
     AggregateInterval,
-    PerformanceProfile,
     aggregate_iqm,
     aggregate_mean,
     aggregate_median,
     aggregate_optimality_gap,
-    performance_profile,
     probability_of_improvement,
 )
 from rlci.stats._block_length import (
@@ -56,6 +54,7 @@ from rlci.stats._interval import (
 )
 from rlci.stats._online import ESTIMATOR_METHODS
 from rlci.stats._plan import ResamplingPlan, draw_plan
+from rlci.stats._profile import PerformanceProfile, performance_profile
 from rlci.stats._quantile import min_resamples
 from rlci.stats._sparse_weights import SparseWeightEstimator
 from rlci.stats._stratified import AGGREGATE_METHODS, PROFILE_KINDS

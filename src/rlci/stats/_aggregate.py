@@ -8,7 +8,7 @@ reference implementation is the rliable library), written here in plain numpy:
   of independent matrices (checkpoints of a training curve, settings of a sweep);
 - the point estimates are the paper's section 4.3 aggregates (mean, median of task means,
   interquartile mean, optimality gap), its probability of improvement and its
-  performance profiles (section 4.2);
+  performance profiles (section 4.2; in :mod:`rlci.stats._profile`);
 - the intervals are the paper's stratified bootstrap (section 4.1): each resample draws N
   runs with replacement within every task separately, and, with ``task_bootstrap``, also M
   tasks with replacement ("runs and tasks"); rliable's default interval is the percentile one.
@@ -34,11 +34,9 @@ import numpy as np
 import numpy.typing as npt
 
 from rlci._typing import FloatArray, RNGLike
-from rlci._validation import check_choice, check_real
+from rlci._validation import check_real
 from rlci.stats._core import power_of_two_scale, times_scale
 from rlci.stats._stratified import (
-    PROFILE_KINDS,
-    PROFILES,
     BootstrapSettings,
     Statistic,
     bootstrap_settings_iv,
@@ -48,12 +46,10 @@ from rlci.stats._stratified import (
     one_sample_interval,
     optimality_gap_statistic,
     scores_iv,
-    thresholds_iv,
     two_sample_interval,
 )
 
 AggregateMethod: TypeAlias = Literal["percentile", "basic"]
-ProfileKind: TypeAlias = Literal["score", "average_score"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -89,37 +85,6 @@ class AggregateInterval:
     def width(self) -> FloatArray:
         """high - low."""
         return self.high - self.low
-
-
-@dataclass(frozen=True, eq=False)
-class PerformanceProfile:
-    """A performance profile (a tau-curve) with pointwise stratified bootstrap intervals.
-
-    Attributes
-    ----------
-    kind : str
-        "score": the fraction of all runs (of all tasks) scoring above tau, the paper's
-        score distribution; "average_score": the fraction of tasks whose mean score over
-        runs is above tau.
-    thresholds : ndarray of float64, shape (k,)
-        The taus the profile is evaluated at.
-    fraction : ndarray of float64, shape scores.shape[:-2] + (k,)
-        The profile at each tau.
-    low, high : ndarray of float64, same shape
-        Pointwise 1 - alpha intervals (one interval per tau, not a simultaneous band).
-    alpha : float
-        1 - confidence level.
-    method : str
-        "percentile" or "basic".
-    """
-
-    kind: str
-    thresholds: FloatArray
-    fraction: FloatArray
-    low: FloatArray
-    high: FloatArray
-    alpha: float
-    method: str
 
 
 # --------------------------------------------------------------------------- public
@@ -325,49 +290,6 @@ def probability_of_improvement(
     return AggregateInterval(
         "probability_of_improvement", estimate, low, high, settings.alpha, settings.method
     )
-
-
-def performance_profile(
-    scores: npt.ArrayLike,
-    thresholds: npt.ArrayLike,
-    *,
-    kind: ProfileKind = "score",
-    alpha: float = 0.05,
-    n_resamples: int = 2000,
-    method: AggregateMethod = "percentile",
-    task_bootstrap: bool = False,
-    rng: RNGLike = None,
-) -> PerformanceProfile:
-    """A performance profile: the fraction of scores above each tau, with intervals.
-
-    The score distribution F(tau) = (N M)^-1 sum_{n,m} 1[x[n, m] > tau] pools the runs of
-    all tasks; the average-score distribution M^-1 sum_m 1[mean_n x[n, m] > tau] counts
-    tasks by their mean (Agarwal et al. 2021, section 4.2; the paper recommends the score
-    distribution, whose variance is smaller). The intervals are pointwise, one per tau.
-
-    Parameters
-    ----------
-    scores : array_like, shape (n_runs,) or (..., n_runs, n_tasks)
-        As for :func:`aggregate_mean`.
-    thresholds : array_like, shape (k,)
-        The taus (finite).
-    kind : {"score", "average_score"}
-        Which distribution.
-    alpha, n_resamples, method, task_bootstrap, rng
-        As for :func:`aggregate_mean`.
-
-    Returns
-    -------
-    PerformanceProfile
-        ``fraction``, ``low`` and ``high`` of shape scores.shape[:-2] + (k,).
-    """
-    taus = thresholds_iv(thresholds)
-    kind_ = check_choice(kind, "kind", PROFILE_KINDS)
-    settings = bootstrap_settings_iv(alpha, n_resamples, method, task_bootstrap, rng)
-    array = scores_iv(scores, "scores")
-    statistic = PROFILES[kind_](taus)
-    fraction, low, high = one_sample_interval(array, statistic, settings, width=taus.size)
-    return PerformanceProfile(kind_, taus, fraction, low, high, settings.alpha, settings.method)
 
 
 _SAFE_MAGNITUDE = 2.0**100
