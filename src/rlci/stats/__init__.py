@@ -16,7 +16,9 @@
 - aggregate metrics across runs and tasks after Agarwal et al. (2021): :func:`aggregate_mean`,
   :func:`aggregate_median`, :func:`aggregate_iqm`, :func:`aggregate_optimality_gap`,
   :func:`probability_of_improvement` and :func:`performance_profile`, with stratified
-  bootstrap intervals;
+  bootstrap intervals, and their dict-of-algorithms forms :func:`aggregate`,
+  :func:`pairwise_improvement` and :func:`performance_profiles` (rliable's
+  ``get_interval_estimates``; :mod:`rlci.plotting` draws what they return);
 - HAC intervals (:func:`hac_interval`, :func:`fixed_b_interval`, :func:`long_run_variance`,
   :func:`fixed_b_critical_value`, from :mod:`rlci.stats._hac` and :mod:`rlci.stats._fixed_b`,
   the coverage study's modules),
@@ -43,6 +45,12 @@ from rlci.stats._block_length import (
     auto_block_lengths,
     optimal_block_length,
     paper_block_length,
+)
+from rlci.stats._by_algorithm import (
+    AGGREGATE_METRICS,
+    aggregate,
+    pairwise_improvement,
+    performance_profiles,
 )
 from rlci.stats._change import LevelShift, level_shift_test
 from rlci.stats._global_window import GlobalWindowEstimator
@@ -82,6 +90,7 @@ def __getattr__(name: str) -> Any:
 
 __all__ = [
     "AGGREGATE_METHODS",
+    "AGGREGATE_METRICS",
     "BOOTSTRAP_METHODS",
     "ESTIMATOR_METHODS",
     "PROFILE_KINDS",
@@ -94,6 +103,7 @@ __all__ = [
     "ResamplingPlan",
     "SparseWeightEstimator",
     "ValueTrace",
+    "aggregate",
     "aggregate_iqm",
     "aggregate_mean",
     "aggregate_median",
@@ -109,7 +119,9 @@ __all__ = [
     "min_resamples",
     "normal_interval",
     "optimal_block_length",
+    "pairwise_improvement",
     "paper_block_length",
     "performance_profile",
+    "performance_profiles",
     "probability_of_improvement",
 ]
