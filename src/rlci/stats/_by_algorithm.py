@@ -86,7 +86,7 @@ def scores_by_algorithm_iv(scores_by_algorithm: object) -> dict[str, FloatArray]
     return arrays
 
 
-def _not_ragged(scores: object, name: str) -> object:
+def _not_ragged(scores: npt.ArrayLike, name: str) -> npt.ArrayLike:
     """``scores``, or ValueError if its rows have different lengths (no array shape)."""
     try:
         np.shape(scores)
