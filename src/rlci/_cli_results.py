@@ -58,6 +58,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     """``rlci compare``: :func:`rlci.experiments.compare.compare_settings` as a table."""
     from rlci.experiments.compare import compare_settings, format_comparison
 
+    _check_plot_file(args.plot)
     try:
         with bad_input():
             comparison = compare_settings(
@@ -76,7 +77,31 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         print(strict_json.dumps(comparison.to_json(), indent=2))
     else:
         print(format_comparison(comparison))
+    if args.plot is not None:
+        _write_comparison_plot(comparison, args.plot, args.out)
     return 0
+
+
+def _check_plot_file(path: str | None) -> None:
+    """UsageError unless ``--plot`` names a file of a format the figure is written in."""
+    from rlci.experiments.compare_figure import figure_format
+
+    if path is not None:
+        with bad_input():
+            figure_format(path)
+
+
+def _write_comparison_plot(comparison: Any, path: str, out_dir: str) -> None:
+    """``--plot FILE``: :func:`rlci.experiments.compare_figure.save_comparison_figure`."""
+    from rlci._files import UnsafeOutput
+    from rlci.experiments.compare_figure import save_comparison_figure
+
+    try:
+        save_comparison_figure(comparison, path, out_dir)
+    except UnsafeOutput as err:
+        raise UsageError(str(err)) from None
+    except OSError as err:
+        raise UsageError(f"--plot {path!r}: {err.strerror or err}") from None
 
 
 def add_compare(commands: argparse._SubParsersAction[Any]) -> None:
@@ -126,5 +151,12 @@ def add_compare(commands: argparse._SubParsersAction[Any]) -> None:
         "--json",
         action="store_true",
         help="print a JSON object (strict JSON: a non-finite number is null)",
+    )
+    parser.add_argument(
+        "--plot",
+        default=None,
+        metavar="FILE",
+        help="also write the comparison's figure (mean and IQM of A and B, P(A beats B)) "
+        "to FILE (.png, .pdf or .svg)",
     )
     parser.set_defaults(handler=_cmd_compare)

@@ -160,6 +160,7 @@ def plot_probability_of_improvement(
     *,
     colors: Mapping[str, Any] | None = None,
     xlabel: str = "P(X > Y)",
+    ylabels: tuple[str, str] = ("Algorithm X", "Algorithm Y"),
     ax: Any = None,
 ) -> Any:
     """P(X > Y) of pairs of algorithms with their intervals: one row per pair.
@@ -176,6 +177,8 @@ def plot_probability_of_improvement(
         A colour per algorithm; the others get the cycle in order of first appearance.
     xlabel : str
         The x-axis label.
+    ylabels : (str, str)
+        The labels of the left (X) and right (Y) axes.
     ax : matplotlib Axes, optional
         Where to draw (its own style is kept); default a new figure.
 
@@ -210,11 +213,11 @@ def plot_probability_of_improvement(
     ax.set_xlim(max(0.0, low - pad), min(1.0, high + pad))
     ax.set_yticklabels([x for x, _, _ in pairs], fontsize=_style.LABEL_SIZE)
     ax.set_xlabel(xlabel, fontsize=_style.LABEL_SIZE)
-    ax.set_ylabel("Algorithm X", fontsize=_style.LABEL_SIZE)
+    ax.set_ylabel(ylabels[0], fontsize=_style.LABEL_SIZE)
     twin = ax.twinx()
     twin.set_ylim(ax.get_ylim())
     twin.set_yticks(ax.get_yticks(), [y for _, y, _ in pairs], fontsize=_style.LABEL_SIZE)
-    twin.set_ylabel("Algorithm Y", fontsize=_style.LABEL_SIZE)
+    twin.set_ylabel(ylabels[1], fontsize=_style.LABEL_SIZE)
     twin.tick_params(axis="y", length=0)
     for side in ("left", "right", "top"):
         twin.spines[side].set_visible(False)
