@@ -57,7 +57,8 @@ def plot_comparison(comparison: Comparison) -> Any:
     labels = {"A": _label(c, "A"), "B": _label(c, "B")}
     colours = {labels["A"]: COLOURS[0], labels["B"]: COLOURS[1], "A": COLOURS[0]}
     fig = Figure(figsize=(10.5, 2.8), layout="constrained")
-    left, right = list(fig.subfigures(1, 2, width_ratios=[2.1, 1.0]))
+    halves: Any = fig.subfigures(1, 2, width_ratios=[2.1, 1.0])
+    left, right = halves
     axes = [*left.subplots(1, 2), right.subplots()]
     for ax in axes:
         style_axes(ax)
