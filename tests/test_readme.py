@@ -26,7 +26,7 @@ MARKER = re.compile(
 def _examples() -> dict[str, tuple[str, str]]:
     """name -> (language, code) of every marked block."""
     found = {m["name"]: (m["lang"], m["code"]) for m in MARKER.finditer(README.read_text())}
-    assert {"own-agent", "run-experiment", "cluster"} <= set(found), sorted(found)
+    assert {"own-agent", "run-experiment", "cluster", "plots"} <= set(found), sorted(found)
     return found
 
 
@@ -82,6 +82,16 @@ def test_the_run_experiment_example_reports_failures_with_a_non_zero_exit(tmp_pa
     done = _run_script(failing, tmp_path, timeout=600)
     assert done.returncode == 1, done.stderr
     assert ": failed: RuntimeError: reference job asked to fail on run 0" in done.stdout
+
+
+def test_the_plots_example_writes_both_figures(tmp_path):
+    language, code = _examples()["plots"]
+    assert language == "python"
+    done = _run_script(code, tmp_path, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert "AggregateInterval(metric='iqm'" in done.stdout
+    for name in ("aggregates.png", "improvement.png"):
+        assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_the_cluster_example_listens_on_loopback_only():

@@ -8,6 +8,8 @@ Continuous-State Domains". The layers, each importing only those below it:
 - :mod:`rlci.envs`: the paper's tasks as Gymnasium environments.
 - :mod:`rlci.features`: tile coding.
 - :mod:`rlci.agents`: batched Sarsa(lambda), exploration policies, confidence-tuned lambda.
+- :mod:`rlci.plotting`: figures of :mod:`rlci.stats` results and of stored runs (it imports
+  only :mod:`rlci.stats`, and matplotlib when it draws).
 - :mod:`rlci.experiments`: the paper's experiments, the runner, the results store, the report.
 
 Importing :mod:`rlci` registers the environments with Gymnasium (lazily, by entry point).

@@ -19,7 +19,8 @@ Layout (one folder per experiment, as bsuite does; everything else is shared):
   the store) and what the CLI commands do;
 - :mod:`~rlci.experiments.results` and :mod:`~rlci.experiments.compare`: the store as a
   tidy pandas DataFrame (:func:`load_results`, :func:`export_results`; pandas is an
-  optional extra) and two settings side by side across runs (:func:`compare_settings`);
+  optional extra) and two settings side by side across runs (:func:`compare_settings`;
+  :mod:`~rlci.experiments.compare_figure` draws a comparison, ``rlci compare --plot``);
 - ``_rl.py`` (settings to Sarsa(lambda) agents, one job = one batched ``train``),
   ``_estimates.py`` (across-run t and Wilson intervals), ``_plotting.py`` (figure style);
 - one package per experiment: ``exploration/``, ``lambda_tuning/`` (registered as

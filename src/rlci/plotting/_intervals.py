@@ -211,6 +211,9 @@ def plot_probability_of_improvement(
     high = max(0.5, *(v[2] for v in values))
     pad = 0.08 * max(high - low, 0.1)
     ax.set_xlim(max(0.0, low - pad), min(1.0, high + pad))
+    from matplotlib.ticker import MultipleLocator
+
+    ax.xaxis.set_major_locator(MultipleLocator(0.1 if high - low <= 0.5 else 0.25))  # 0.5 a tick
     ax.set_yticklabels([x for x, _, _ in pairs], fontsize=_style.LABEL_SIZE)
     ax.set_xlabel(xlabel, fontsize=_style.LABEL_SIZE)
     ax.set_ylabel(ylabels[0], fontsize=_style.LABEL_SIZE)
