@@ -61,15 +61,8 @@ Example
 """
 
 from rlci.experiments.compare import Comparison, compare_settings
-from rlci.experiments.executors import (
-    ClusterError,
-    DaskExecutor,
-    ProcessExecutor,
-    SchedulerUnreachable,
-    SerialExecutor,
-    WorkersLost,
-    make_executor,
-)
+from rlci.experiments.errors import ClusterError, SchedulerUnreachable, WorkersLost
+from rlci.experiments.executors import DaskExecutor, ProcessExecutor, SerialExecutor, make_executor
 from rlci.experiments.experiment import Experiment, Scale
 from rlci.experiments.jobs import Job, JobResult, Trajectory
 from rlci.experiments.registry import EXPERIMENTS, get_experiment, reproduced_experiments

@@ -12,7 +12,7 @@ from typing import Any
 
 from distributed import WorkerPlugin
 
-from rlci.experiments.executors import SchedulerUnreachable
+from rlci.experiments.errors import SchedulerUnreachable
 
 
 class OneBlasThread(WorkerPlugin):

@@ -30,6 +30,10 @@ import time
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any, Protocol, TypeVar
 
+from rlci.experiments.errors import ClusterError as ClusterError
+from rlci.experiments.errors import SchedulerUnreachable as SchedulerUnreachable
+from rlci.experiments.errors import WorkersLost as WorkersLost
+
 T = TypeVar("T")
 
 DEFAULT_CONNECT_TIMEOUT = 3.0
@@ -43,18 +47,6 @@ _POLL_SECONDS = 1.0
 
 _DONE_POLL_SECONDS = 0.02
 """How often a Dask run looks for finished futures (the wait does not block the loop)."""
-
-
-class ClusterError(RuntimeError):
-    """Where the jobs were to run went wrong (a scheduler, a cluster, the extra)."""
-
-
-class SchedulerUnreachable(ClusterError):
-    """No Dask scheduler answered, it has no workers, or the ``cluster`` extra is missing."""
-
-
-class WorkersLost(ClusterError):
-    """A Dask cluster had no worker for longer than its ``worker_timeout`` during a run."""
 
 
 class FutureLike(Protocol):

@@ -4,7 +4,8 @@ Beyond the paper: does bootstrap-UCB exploration beat epsilon-greedy, softmax, o
 initialisation and normal-interval UCB on the continuous-state control tasks
 researchers use, and at what cost in time? Tasks and tile codings in :mod:`.tasks`,
 the sweep in :mod:`.sweep`, the job in :mod:`.job`, the analysis (definitions of mean
-and final return, the verdict rule) in :mod:`.analysis`, figures in :mod:`.figures`.
+and final return, the verdict rule) in :mod:`.analysis`, what it computes per policy and
+task in :mod:`.types`, figures in :mod:`.figures`.
 
 Budget. ``rlci reproduce`` must stay under 20 minutes on a 2-core machine with the
 paper's experiments beside this one, which leaves this one about 6-7 minutes of wall

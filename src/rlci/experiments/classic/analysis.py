@@ -30,9 +30,7 @@ UCB is better on all three tasks, partly if on one or two, not reproduced if on 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal, TypeAlias
 
 import numpy as np
 
@@ -46,10 +44,9 @@ from rlci.experiments._estimates import (
 from rlci.experiments.classic.figures import final_figure, learning_curves
 from rlci.experiments.classic.sweep import NAME, POLICIES, task_episodes
 from rlci.experiments.classic.tasks import TASKS
+from rlci.experiments.classic.types import PolicyResult, TaskAnalysis, TaskVerdict
 from rlci.experiments.types import Estimate, ExperimentData, Section, SettingData, Verdict
 from rlci.stats import probability_of_improvement
-
-TaskVerdict: TypeAlias = Literal["better", "no different", "worse", "inconclusive"]
 
 FINAL_SHARE = 0.1
 """The share of a run's last episodes whose mean is its final return."""
@@ -58,25 +55,6 @@ FINAL_SHARE = 0.1
 def final_episodes(episodes: int) -> int:
     """How many last episodes make the final return: 10% of ``episodes``, at least 1."""
     return max(1, math.ceil(FINAL_SHARE * episodes - 1e-9))
-
-
-@dataclass(frozen=True)
-class PolicyResult:
-    """One policy on one task at its best setting."""
-
-    policy: str
-    best: SettingData
-    returns: np.ndarray
-    """(R, E) returns of the best setting."""
-    mean_return: Estimate
-    final: np.ndarray
-    """(R,) final returns."""
-    final_return: Estimate
-    """Mean final return, Student-t interval (and the bootstrap's numbers)."""
-    final_mean: Estimate
-    """Mean final return, stratified bootstrap interval."""
-    final_iqm: Estimate
-    steps_per_second: float
 
 
 def _probability(x: np.ndarray, y: np.ndarray) -> Estimate:
@@ -157,20 +135,6 @@ def classic_verdict(verdicts: list[TaskVerdict]) -> Verdict:
         return "inconclusive"
     better = verdicts.count("better")
     return "reproduced" if better == len(verdicts) else "partly" if better else "not reproduced"
-
-
-@dataclass(frozen=True)
-class TaskAnalysis:
-    """Everything the report says about one task."""
-
-    task: str
-    episodes: int
-    results: dict[str, PolicyResult]
-    sweep_rows: list[str]
-    improvement: dict[str, Estimate]
-    """P(bootstrap UCB > policy) on final return, per other policy."""
-    best_other: str | None
-    verdict: TaskVerdict
 
 
 def _improvement(results: dict[str, PolicyResult]) -> dict[str, Estimate]:

@@ -3,16 +3,14 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from rlci.experiments import _plotting
 from rlci.experiments._estimates import mean_band
 from rlci.experiments.classic.tasks import TASKS
-
-if TYPE_CHECKING:
-    from rlci.experiments.classic.analysis import TaskAnalysis
+from rlci.experiments.classic.types import TaskAnalysis
 
 
 def learning_curves(analyses: list[TaskAnalysis], out_dir: Path) -> str:
