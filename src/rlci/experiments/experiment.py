@@ -30,9 +30,10 @@ import hashlib
 import json
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
-from rlci._validation import check_bool, check_int, check_real, is_int, show
+from rlci._validation import check_int
+from rlci.experiments._overrides import conform, with_resamples
 from rlci.experiments._schema import INT64_MAX
 from rlci.experiments.jobs import Job, JobFunction
 from rlci.experiments.setting import Scalar, Setting
@@ -79,6 +80,22 @@ class Scale:
             )
 
 
+class SweepModule(Protocol):
+    """What an experiment package's ``sweep`` module states (plain data).
+
+    See :meth:`Experiment.from_sweep`; the fields are those of :class:`Experiment` of
+    the same meaning (``QUICK`` is ``quick_scale``).
+    """
+
+    NAME: str
+    TITLE: str
+    CLAIM: str
+    SEED: int
+    FULL: Scale
+    QUICK: Scale
+    SETTINGS: tuple[Setting, ...]
+
+
 def _no_check(setting: Setting) -> None:
     """Accept every setting (the default ``check_setting``)."""
 
@@ -86,50 +103,6 @@ def _no_check(setting: Setting) -> None:
 def _unit_cost(setting: Setting) -> float:
     """Every setting costs the same per run and episode (the default ``cost``)."""
     return 1.0
-
-
-def resamples_value(value: object) -> Scalar:
-    """``n_resamples`` of any experiment: a positive int, or ``"ideal"`` (the ideal bootstrap)."""
-    if value == "ideal":
-        return "ideal"
-    if isinstance(value, str) or not is_int(value):
-        raise TypeError(
-            f"n_resamples must be an integer or 'ideal'; got {type(value).__name__} {show(value)}"
-        )
-    return check_int(value, "n_resamples", minimum=1, maximum=INT64_MAX)
-
-
-def _with_resamples(settings: list[Setting], value: Scalar) -> list[Setting]:
-    """``settings`` with ``n_resamples=value``; ideal ones kept if resampled ones exist."""
-    values = {s.param("n_resamples") for s in settings if s.has("n_resamples")}
-    keep_ideal = "ideal" in values and len(values) > 1
-    return [
-        s.replace(n_resamples=value)
-        if s.has("n_resamples") and not (keep_ideal and s.param("n_resamples") == "ideal")
-        else s
-        for s in settings
-    ]
-
-
-def conform(key: str, value: object, like: Scalar) -> Scalar:
-    """``value`` as a new value of the parameter ``key`` whose current value is ``like``.
-
-    The type must match (TypeError naming the key otherwise): an integer for an integer,
-    a finite real number for a float (an int becomes a float), True or False for a bool,
-    text for text; a parameter whose value is None takes any scalar (checked when the
-    setting is rebuilt).
-    """
-    if key == "n_resamples":  # an int B or "ideal" (B -> infinity), whatever it is now
-        return resamples_value(value)
-    if isinstance(like, bool):
-        return check_bool(value, key)
-    if isinstance(like, int):
-        return check_int(value, key)
-    if isinstance(like, float):
-        return check_real(value, key)
-    if isinstance(like, str) and not isinstance(value, str):
-        raise TypeError(f"{key} must be text; got {type(value).__name__} {show(value)}")
-    return value  # type: ignore[return-value]
 
 
 @dataclass(frozen=True)
@@ -215,6 +188,38 @@ class Experiment:
         if wrong:
             raise ValueError(f"settings {wrong!r} do not belong to experiment {self.name!r}")
 
+    @classmethod
+    def from_sweep(
+        cls, sweep: SweepModule, *, job_fn: JobFunction, analyse: Analysis, **options: Any
+    ) -> Experiment:
+        """The experiment of an experiment package: its sweep, its job and its analysis.
+
+        Parameters
+        ----------
+        sweep : module
+            The package's ``sweep`` module: ``NAME``, ``TITLE``, ``CLAIM``, ``SEED``,
+            ``FULL``, ``QUICK`` and ``SETTINGS`` (:class:`SweepModule`).
+        job_fn : callable
+            The package's job function, ``Job -> JobResult``.
+        analyse : callable
+            The package's analysis, ``(ExperimentData, out_dir) -> Section``.
+        **options
+            Any of the other fields: ``check_setting``, ``cost``, ``min_runs``,
+            ``in_reproduce``, ``notes``.
+        """
+        return cls(
+            name=sweep.NAME,
+            title=sweep.TITLE,
+            claim=sweep.CLAIM,
+            settings=sweep.SETTINGS,
+            full=sweep.FULL,
+            quick_scale=sweep.QUICK,
+            seed=sweep.SEED,
+            job_fn=job_fn,
+            analyse=analyse,
+            **options,
+        )
+
     @property
     def scale(self) -> Scale:
         """The scale this variant runs: :attr:`quick_scale` if :attr:`quick`, else :attr:`full`."""
@@ -278,17 +283,18 @@ class Experiment:
     ) -> Experiment:
         """A copy with ``runs``/``seed`` replaced and parameter ``overrides`` applied.
 
-        A setting parameter is replaced in every setting that has it; settings that
-        become identical are merged (the first kept). Each value must have the type of
-        the parameter it replaces (:func:`conform`; the command line parses its text to
-        that type first). Raises ValueError naming the key for an unknown key or a value
-        out of range, TypeError for a value of the wrong type, and ValueError for a key
-        that defines the settings' groups (a parameter that is no setting's sweep key yet
-        differs between settings, such as ``policy`` or ``lambda_rule``): overriding it
-        would run one thing under the ids of another. ``n_resamples`` (an int or
-        ``"ideal"`` in every experiment) replaces B in every setting that has it, except
-        that where ideal-bootstrap settings stand beside resampled ones (a group of its
-        own) the ideal ones keep ``"ideal"``: an override never gives them a finite B.
+        A setting parameter is replaced in every setting that has it; settings that become
+        identical are merged (the first kept). Each value must have the type of the
+        parameter it replaces (:func:`~rlci.experiments._overrides.conform`; the command
+        line parses its text to that type first). Raises ValueError naming the key for an
+        unknown key or a value out of range, TypeError for a value of the wrong type, and
+        ValueError for a key that defines the settings' groups (a parameter that is no
+        setting's sweep key yet differs between settings, such as ``policy`` or
+        ``lambda_rule``): overriding it would run one thing under the ids of another.
+        ``n_resamples`` (an int or ``"ideal"`` in every experiment) replaces B in every
+        setting that has it, except that where ideal-bootstrap settings stand beside
+        resampled ones (a group of its own) the ideal ones keep ``"ideal"``: an override
+        never gives them a finite B.
         """
         scale = dataclasses.asdict(self.scale)
         if runs is not None:
@@ -307,7 +313,7 @@ class Experiment:
                 scale[key] = value
                 continue
             if key == "n_resamples":
-                settings = _with_resamples(settings, value)
+                settings = with_resamples(settings, value)
                 continue
             if self._defines_groups(key):
                 raise ValueError(

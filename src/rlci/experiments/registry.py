@@ -8,38 +8,22 @@ paper (``classic``) and the pipeline check
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Mapping
 from types import MappingProxyType
 
+from rlci.experiments.classic import CLASSIC
+from rlci.experiments.coverage import COVERAGE
 from rlci.experiments.experiment import Experiment
+from rlci.experiments.exploration import EXPLORATION
+from rlci.experiments.lambda_tuning import LAMBDA
+from rlci.experiments.reference import REFERENCE
+from rlci.experiments.tracking import TRACKING
 
-_MODULES: tuple[tuple[str, str], ...] = (
-    ("rlci.experiments.exploration", "EXPLORATION"),
-    ("rlci.experiments.lambda_tuning", "LAMBDA"),
-    ("rlci.experiments.tracking", "TRACKING"),
-    ("rlci.experiments.coverage", "COVERAGE"),
-    ("rlci.experiments.classic", "CLASSIC"),
-    ("rlci.experiments.reference", "REFERENCE"),
-)
-"""(module, attribute) of every experiment, in report order."""
+_IN_REPORT_ORDER = (EXPLORATION, LAMBDA, TRACKING, COVERAGE, CLASSIC, REFERENCE)
+"""Every experiment, in the report's order (adding one is one import and one entry)."""
 
-
-def _load() -> Mapping[str, Experiment]:
-    """Import every experiment module."""
-    found: dict[str, Experiment] = {}
-    for module_name, attribute in _MODULES:
-        experiment = getattr(importlib.import_module(module_name), attribute)
-        if not isinstance(experiment, Experiment):
-            raise TypeError(
-                f"{module_name}.{attribute} must be an Experiment; got {type(experiment).__name__}"
-            )
-        found[experiment.name] = experiment
-    return MappingProxyType(found)
-
-
-EXPERIMENTS: Mapping[str, Experiment] = _load()
-"""Every registered experiment by name (read-only)."""
+EXPERIMENTS: Mapping[str, Experiment] = MappingProxyType({e.name: e for e in _IN_REPORT_ORDER})
+"""Every registered experiment by name, in report order (read-only)."""
 
 
 def get_experiment(name: str) -> Experiment:

@@ -32,33 +32,16 @@ Runge-Kutta step and 48 active tiles per state, each a traced weight and a per-w
 bound. ``--quick`` (2 runs, 5/1/5 episodes) runs each setting in seconds.
 """
 
-from rlci.experiments._rl import check_agent_setting, rl_cost
+from rlci.experiments._rl_experiment import rl_experiment
+from rlci.experiments.classic import sweep
 from rlci.experiments.classic.analysis import analyse_classic, classic_verdict, task_verdict
 from rlci.experiments.classic.job import run_classic_job
-from rlci.experiments.classic.sweep import (
-    CLAIM,
-    FULL,
-    NAME,
-    POLICIES,
-    QUICK,
-    SEED,
-    SETTINGS,
-    TITLE,
-)
-from rlci.experiments.experiment import Experiment
+from rlci.experiments.classic.sweep import POLICIES
 
-CLASSIC = Experiment(
-    name=NAME,
-    title=TITLE,
-    claim=CLAIM,
-    settings=SETTINGS,
-    full=FULL,
-    quick_scale=QUICK,
-    seed=SEED,
-    job_fn=run_classic_job,
-    analyse=analyse_classic,
-    check_setting=check_agent_setting,
-    cost=rl_cost,
+CLASSIC = rl_experiment(
+    sweep,
+    run_classic_job,
+    analyse_classic,
     notes=(
         "Best setting per policy: highest mean return over all episodes; final return: "
         "mean of the last 10% of episodes."

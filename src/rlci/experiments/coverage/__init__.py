@@ -19,34 +19,18 @@ sieve calibrations.
 - :mod:`.report`: the section's tables and prose (:func:`analyse_coverage`).
 """
 
+from rlci.experiments.coverage import sweep
 from rlci.experiments.coverage.analysis import CellResult, cell_results, goal_met
 from rlci.experiments.coverage.job import run_coverage_job, setting_seed
 from rlci.experiments.coverage.methods import METHODS, RECOMMENDED
 from rlci.experiments.coverage.processes import PROCESSES, Draw, ar1, drift, drift_target
 from rlci.experiments.coverage.report import analyse_coverage
-from rlci.experiments.coverage.sweep import (
-    CLAIM,
-    FULL,
-    NAME,
-    PROCESS_NAMES,
-    QUICK,
-    SEED,
-    SETTINGS,
-    TITLE,
-    WINDOW_LENGTHS,
-    check_coverage_setting,
-)
+from rlci.experiments.coverage.sweep import PROCESS_NAMES, WINDOW_LENGTHS, check_coverage_setting
 from rlci.experiments.coverage.traces import sarsa_traces
 from rlci.experiments.experiment import Experiment
 
-COVERAGE = Experiment(
-    name=NAME,
-    title=TITLE,
-    claim=CLAIM,
-    settings=SETTINGS,
-    full=FULL,
-    quick_scale=QUICK,
-    seed=SEED,
+COVERAGE = Experiment.from_sweep(
+    sweep,
     job_fn=run_coverage_job,
     analyse=analyse_coverage,
     check_setting=check_coverage_setting,

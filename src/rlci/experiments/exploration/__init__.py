@@ -5,34 +5,16 @@ Five exploration policies for Sarsa(lambda) with tile coding, each over a small 
 policy at its best setting (:mod:`.analysis`) with Figures 1a and 1b (:mod:`.figures`).
 """
 
-from rlci.experiments._rl import check_agent_setting, rl_cost
-from rlci.experiments.experiment import Experiment
+from rlci.experiments._rl_experiment import rl_experiment
+from rlci.experiments.exploration import sweep
 from rlci.experiments.exploration.analysis import analyse_exploration, exploration_verdict
 from rlci.experiments.exploration.job import run_exploration_job
-from rlci.experiments.exploration.sweep import (
-    CLAIM,
-    FULL,
-    NAME,
-    POLICIES,
-    QUICK,
-    SEED,
-    SETTINGS,
-    SWEEPS,
-    TITLE,
-)
+from rlci.experiments.exploration.sweep import POLICIES, SWEEPS
 
-EXPLORATION = Experiment(
-    name=NAME,
-    title=TITLE,
-    claim=CLAIM,
-    settings=SETTINGS,
-    full=FULL,
-    quick_scale=QUICK,
-    seed=SEED,
-    job_fn=run_exploration_job,
-    analyse=analyse_exploration,
-    check_setting=check_agent_setting,
-    cost=rl_cost,
+EXPLORATION = rl_experiment(
+    sweep,
+    run_exploration_job,
+    analyse_exploration,
     notes="Best setting per policy: highest mean cumulative reward.",
 )
 """The exploration experiment: 20 settings x 30 runs x 200 episodes (quick: 6 x 60)."""

@@ -8,33 +8,16 @@ optimistic initial values alone, as in the paper. Sweep in :mod:`.sweep`, job in
 :mod:`.job`, analysis in :mod:`.analysis`, figures in :mod:`.figures`.
 """
 
-from rlci.experiments._rl import check_agent_setting, rl_cost
-from rlci.experiments.experiment import Experiment
+from rlci.experiments._rl_experiment import rl_experiment
+from rlci.experiments.lambda_tuning import sweep
 from rlci.experiments.lambda_tuning.analysis import analyse_lambda, lambda_verdict
 from rlci.experiments.lambda_tuning.job import run_lambda_job
-from rlci.experiments.lambda_tuning.sweep import (
-    CLAIM,
-    FIXED_LAMBDAS,
-    FULL,
-    NAME,
-    QUICK,
-    SEED,
-    SETTINGS,
-    TITLE,
-)
+from rlci.experiments.lambda_tuning.sweep import FIXED_LAMBDAS
 
-LAMBDA = Experiment(
-    name=NAME,
-    title=TITLE,
-    claim=CLAIM,
-    settings=SETTINGS,
-    full=FULL,
-    quick_scale=QUICK,
-    seed=SEED,
-    job_fn=run_lambda_job,
-    analyse=analyse_lambda,
-    check_setting=check_agent_setting,
-    cost=rl_cost,
+LAMBDA = rl_experiment(
+    sweep,
+    run_lambda_job,
+    analyse_lambda,
     notes=(
         "The paper does not say how many episodes; the full variant runs 50 "
         "(the line above gives this run's)."

@@ -12,27 +12,13 @@ Sweep and parameters in :mod:`.sweep`, job in :mod:`.job`, analysis and figure i
 """
 
 from rlci.experiments.experiment import Experiment
+from rlci.experiments.reference import sweep
 from rlci.experiments.reference.analysis import analyse_reference
 from rlci.experiments.reference.job import run_reference_job
-from rlci.experiments.reference.sweep import (
-    CLAIM,
-    FULL,
-    NAME,
-    QUICK,
-    SEED,
-    SETTINGS,
-    TITLE,
-    check_reference_setting,
-)
+from rlci.experiments.reference.sweep import check_reference_setting
 
-REFERENCE = Experiment(
-    name=NAME,
-    title=TITLE,
-    claim=CLAIM,
-    settings=SETTINGS,
-    full=FULL,
-    quick_scale=QUICK,
-    seed=SEED,
+REFERENCE = Experiment.from_sweep(
+    sweep,
     job_fn=run_reference_job,
     analyse=analyse_reference,
     check_setting=check_reference_setting,

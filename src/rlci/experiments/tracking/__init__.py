@@ -9,35 +9,17 @@ the new goal in 70% of the runs, optimistic initialisation never did. Sweep in
 :mod:`.figures`.
 """
 
-from rlci.experiments._rl import check_agent_setting, rl_cost
-from rlci.experiments.experiment import Experiment
+from rlci.experiments._rl_experiment import rl_experiment
+from rlci.experiments.tracking import sweep
 from rlci.experiments.tracking.analysis import analyse_tracking, tracking_verdict
 from rlci.experiments.tracking.job import run_tracking_job
-from rlci.experiments.tracking.sweep import (
-    CLAIM,
-    FULL,
-    MOVE_AFTER,
-    NAME,
-    POLICIES,
-    QUICK,
-    SEED,
-    SETTINGS,
-    TITLE,
-)
+from rlci.experiments.tracking.sweep import LAST_EPISODES, MOVE_AFTER, POLICIES
 
-TRACKING = Experiment(
-    name=NAME,
-    title=TITLE,
-    claim=CLAIM,
-    settings=SETTINGS,
-    full=FULL,
-    quick_scale=QUICK,
-    seed=SEED,
-    job_fn=run_tracking_job,
-    analyse=analyse_tracking,
-    check_setting=check_agent_setting,
-    cost=rl_cost,
-    notes="Converged: more than half of the last 20 episodes end in the new goal.",
+TRACKING = rl_experiment(
+    sweep,
+    run_tracking_job,
+    analyse_tracking,
+    notes=f"Converged: more than half of the last {LAST_EPISODES} episodes end in the new goal.",
 )
 """The tracking experiment: 6 settings x 30 runs x 250 episodes (quick: 6 x 170)."""
 
