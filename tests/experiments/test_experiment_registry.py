@@ -47,10 +47,16 @@ def test_every_setting_of_every_experiment_builds(name, quick):
     pickle.loads(pickle.dumps(jobs[0]))  # jobs travel to processes and Dask workers
 
 
-def test_the_paper_experiments_are_registered_with_30_runs():
-    names = [e.name for e in reproduced_experiments()]
-    for name in ("exploration", "lambda", "tracking"):
-        if name in EXPERIMENTS:
-            assert name in names
-            assert EXPERIMENTS[name].runs == 30
-    assert "reference" not in names
+REPORT_ORDER = ("exploration", "lambda", "tracking", "coverage", "classic", "reference")
+"""Every experiment the registry must hold, in the report's order."""
+
+
+def test_every_experiment_is_registered_in_report_order():
+    assert tuple(EXPERIMENTS) == REPORT_ORDER
+    reproduced = tuple(e.name for e in reproduced_experiments())
+    assert reproduced == ("exploration", "lambda", "tracking", "coverage", "classic")
+
+
+@pytest.mark.parametrize("name", ["exploration", "lambda", "tracking"])
+def test_the_paper_experiments_run_the_papers_30_runs(name):
+    assert EXPERIMENTS[name].runs == 30

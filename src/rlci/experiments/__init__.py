@@ -16,14 +16,16 @@ Layout (one folder per experiment, as bsuite does; everything else is shared):
   :mod:`~rlci.experiments.store`, :mod:`~rlci.experiments.report`,
   :mod:`~rlci.experiments.commands`: serial/process/Dask executors, ``run_experiment``
   (resumable, failure-tolerant), the SQLite results store, ``write_report`` (reads only
-  the store) and what the CLI commands do;
+  the store) and what the CLI commands do; :mod:`~rlci.experiments.errors`: what an
+  executor raises when a scheduler or cluster fails (:class:`ClusterError`);
 - :mod:`~rlci.experiments.results` and :mod:`~rlci.experiments.compare`: the store as a
   tidy pandas DataFrame (:func:`load_results`, :func:`export_results`; pandas is an
   optional extra) and two settings side by side across runs (:func:`compare_settings`);
 - ``_rl.py`` (settings to Sarsa(lambda) agents, one job = one batched ``train``),
-  ``_estimates.py`` (across-run t and Wilson intervals), ``_plotting.py`` (figure style);
+  ``_rl_experiment.py`` (an experiment of such settings), ``_estimates.py`` (across-run
+  t and Wilson intervals), ``_plotting.py`` (figure style);
 - one package per experiment: ``exploration/``, ``lambda_tuning/`` (registered as
-  ``lambda``), ``tracking/``, ``coverage/``, ``reference/``.
+  ``lambda``), ``tracking/``, ``coverage/``, ``classic/``, ``reference/``.
 
 Adding an experiment ``NAME``: create the package ``rlci/experiments/NAME/`` with
 
@@ -39,13 +41,15 @@ Adding an experiment ``NAME``: create the package ``rlci/experiments/NAME/`` wit
   reads only ``data``, computes the summary numbers (stable keys ``NAME.<...>``) and
   the verdict by a rule stated in the section;
 - ``figures.py``: the PNGs the analysis draws (``_plotting.save`` into ``out_dir``);
-- ``__init__.py``: ``NAME_UPPER = Experiment(name=NAME, title=TITLE, claim=CLAIM,
-  settings=SETTINGS, full=FULL, quick_scale=QUICK, seed=SEED, job_fn=..., analyse=...,
-  check_setting=..., cost=...)``;
+- ``__init__.py``: ``NAME_UPPER = Experiment.from_sweep(sweep, job_fn=run_NAME_job,
+  analyse=analyse_NAME, check_setting=..., cost=...)``, which reads the sweep's data
+  from the module; an experiment of Sarsa(lambda) settings (built by ``_rl.py``) is
+  ``rl_experiment(sweep, run_NAME_job, analyse_NAME)`` instead, which checks and costs
+  its settings as agents;
 
-then add one entry ``("rlci.experiments.NAME", "NAME_UPPER")`` to ``_MODULES`` in
-:mod:`~rlci.experiments.registry` (its position is the report's order). The registry
-tests build every setting of every registered experiment and run its quick variant.
+then import ``NAME_UPPER`` in :mod:`~rlci.experiments.registry` and add it to the tuple
+there (its position is the report's order). The registry tests build every setting of
+every registered experiment, full and quick.
 
 Example
 -------
