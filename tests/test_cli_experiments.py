@@ -81,6 +81,7 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, args, message):
 
 
 def test_an_unreachable_scheduler_is_one_line_and_exit_2(tmp_path, capsys, monkeypatch):
+    pytest.importorskip("distributed")
     monkeypatch.setattr("rlci.experiments.executors.DEFAULT_CONNECT_TIMEOUT", 0.5)
     status = main(["run", "reference", "--scheduler", "tcp://127.0.0.1:9", "--out", str(tmp_path)])
     assert status == 2

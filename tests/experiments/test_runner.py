@@ -125,6 +125,7 @@ def test_make_executor_follows_the_flags():
 
 
 def test_an_unreachable_scheduler_is_one_clear_error():
+    pytest.importorskip("distributed")
     with pytest.raises(
         SchedulerUnreachable,
         match=r"cannot reach the Dask scheduler at "
