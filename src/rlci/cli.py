@@ -49,9 +49,6 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: {message}")
 
 
-# --------------------------------------------------------------------------- interval
-
-
 # --------------------------------------------------------------------------- experiments
 
 
@@ -283,7 +280,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _one_line(err: BaseException) -> str:
     """The first line of an exception's message (its type name if it has none)."""
-    from rlci.experiments._schema import DamagedStore, NotAStore
+    from rlci.experiments.store import DamagedStore, NotAStore
 
     text = str(err).strip()
     ours = isinstance(err, (DamagedStore, NotAStore, sqlite3.OperationalError))

@@ -71,8 +71,10 @@ Policies (frozen dataclasses, :mod:`rlci.agents.policies`):
     matters a great deal for exploration. ``restart=RestartOnChange(alpha=1e-4, recent=5,
     min_history=30)`` adds a change detector that forgets a run's histories when the
     values it relies on fall (beyond the paper).
-``ConfidenceLambda(interval=BootstrapUCB(), smoothing=0.1)``: lambda from confidence (6.2),
-    see :mod:`rlci.agents.lambda_tuning` for the definition of "normalized".
+``ConfidenceLambda(interval=BootstrapUCB(), smoothing=0.1, rule="normalized")``: lambda
+    from confidence (6.2), see :mod:`rlci.agents.lambda_tuning` for the definition of
+    "normalized"; ``rule="history"`` is the no-interval control (lambda = 1 while a tile
+    of the next pair has fewer than ``min_history`` values, else 0).
 ``DenseSarsaLambda(DenseFeatures(function, d), n_actions, *, ...)``: ``SarsaLambda`` on
     dense features with their defaults (``alpha=0.01``, accumulating traces).
 

@@ -1,12 +1,14 @@
-"""``tracking``: the paper's section 6.3 on ``rlci/MovingGoal-v0``.
+"""``tracking``: the paper's section 6.3 on ``rlci/MovingGoal-v1``.
 
 Sarsa(lambda) with epsilon = 0 on the moving-goal task (-1 per step, +10 at the goal;
-after 150 episodes the goal is teleported near its old place, the old region still ends
-the episode but pays 0): greedy with respect to the bootstrap upper confidence bound,
-against greedy with optimistic initial values. The paper: the bootstrap explorer found
-the new goal in 70% of the runs, optimistic initialisation never did. Sweep in
-:mod:`.sweep`, job in :mod:`.job`, analysis in :mod:`.analysis`, figures in
-:mod:`.figures`.
+after 150 episodes the goal is teleported beyond its old place, on the same heading from
+the start, and the old region still ends the episode but pays 0; see
+:class:`rlci.envs.MovingGoalV1Env`): greedy with respect to the bootstrap upper
+confidence bound, against greedy with optimistic initial values, beside a greedy control
+and the change-detecting explorer. ``--set env=rlci/MovingGoal-v0`` runs the mirrored
+room instead. The paper: the bootstrap explorer found the new goal in 70% of the runs,
+optimistic initialisation never did. Sweep in :mod:`.sweep`, job in :mod:`.job`,
+analysis in :mod:`.analysis`, figures in :mod:`.figures`.
 """
 
 from rlci.experiments._rl_experiment import rl_experiment
