@@ -9,6 +9,7 @@ import pickle
 import pytest
 
 from rlci.experiments import EXPERIMENTS, Experiment, get_experiment, reproduced_experiments
+from rlci.experiments._rl import check_agent_setting, rl_cost
 
 
 def test_the_registry_cannot_be_changed():
@@ -60,3 +61,10 @@ def test_every_experiment_is_registered_in_report_order():
 @pytest.mark.parametrize("name", ["exploration", "lambda", "tracking"])
 def test_the_paper_experiments_run_the_papers_30_runs(name):
     assert EXPERIMENTS[name].runs == 30
+
+
+@pytest.mark.parametrize("name", ["exploration", "lambda", "tracking", "classic"])
+def test_the_rl_experiments_check_and_cost_their_settings_as_agents(name):
+    experiment = EXPERIMENTS[name]
+    assert experiment.check_setting is check_agent_setting
+    assert experiment.cost is rl_cost

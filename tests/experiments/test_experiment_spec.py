@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import pickle
+import types
 
 import numpy as np
 import pytest
@@ -108,6 +109,28 @@ def test_experiment_validates_its_fields():
     with pytest.raises(ValueError, match="at least one setting"):
         scale = Scale(1, 1, 1)
         Experiment("x", "t", "c", (), scale, scale, 0, run_reference_job, REFERENCE.analyse)
+
+
+def test_from_sweep_takes_every_sweep_field_from_the_module():
+    sweep = types.SimpleNamespace(
+        NAME="walk",
+        TITLE="A title",
+        CLAIM="A claim.",
+        SEED=7,
+        FULL=Scale(4, 3, 2),
+        QUICK=Scale(2, 1, 1),
+        SETTINGS=(Setting.make("walk", "b", {"barrier": 3}, sweep_keys=("barrier",)),),
+    )
+    experiment = Experiment.from_sweep(
+        sweep, job_fn=run_reference_job, analyse=REFERENCE.analyse, min_runs=2, notes="n"
+    )
+    assert (experiment.name, experiment.title, experiment.claim) == ("walk", "A title", "A claim.")
+    assert (experiment.seed, experiment.settings) == (7, sweep.SETTINGS)
+    assert (experiment.full, experiment.quick_scale) == (sweep.FULL, sweep.QUICK)
+    assert (experiment.min_runs, experiment.notes, experiment.quick) == (2, "n", False)
+    assert experiment.job_fn is run_reference_job and experiment.analyse is REFERENCE.analyse
+    with pytest.raises(TypeError, match="unexpected keyword argument 'note'"):
+        Experiment.from_sweep(sweep, job_fn=run_reference_job, analyse=REFERENCE.analyse, note="")
 
 
 def test_quick_variant_keeps_the_structure():

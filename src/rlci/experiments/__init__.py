@@ -6,7 +6,9 @@ Layout (one folder per experiment, as bsuite does; everything else is shared):
   data with a stable id such as ``exploration/bootstrap_ucb/window=100``);
 - :mod:`~rlci.experiments.experiment`: the sweep model, :class:`Experiment` and
   :class:`Scale` (runs, episodes, runs per job; one for the full experiment, one for
-  ``--quick``), with :meth:`Experiment.variant` and :meth:`Experiment.with_overrides`;
+  ``--quick``), with :meth:`Experiment.variant` and :meth:`Experiment.with_overrides`,
+  and :class:`SweepModule`, what a package's ``sweep`` module states for
+  :meth:`Experiment.from_sweep`;
 - :mod:`~rlci.experiments.jobs`: the job transport, :class:`Job` (what a worker gets)
   and :class:`JobResult` / :class:`Trajectory` (what it sends back);
 - :mod:`~rlci.experiments.types`: what an analysis reads and returns,
@@ -67,7 +69,7 @@ Example
 from rlci.experiments.compare import Comparison, compare_settings
 from rlci.experiments.errors import ClusterError, SchedulerUnreachable, WorkersLost
 from rlci.experiments.executors import DaskExecutor, ProcessExecutor, SerialExecutor, make_executor
-from rlci.experiments.experiment import Experiment, Scale
+from rlci.experiments.experiment import Experiment, Scale, SweepModule
 from rlci.experiments.jobs import Job, JobResult, Trajectory
 from rlci.experiments.registry import EXPERIMENTS, get_experiment, reproduced_experiments
 from rlci.experiments.report import Report, write_report
@@ -97,6 +99,7 @@ __all__ = [
     "SerialExecutor",
     "Setting",
     "SettingData",
+    "SweepModule",
     "Trajectory",
     "WorkersLost",
     "compare_settings",
