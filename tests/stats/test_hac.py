@@ -22,7 +22,7 @@ from rlci.stats._fixed_b_calibration import (
 )
 from rlci.stats._hac import hac_interval, long_run_variance
 from rlci.stats._hac_table import AR1_TABLE, AR1_TABLE_KAPPAS, AR1_TABLE_NS
-from rlci.stats._quadratic_form import _imhof_exceedance
+from rlci.stats._quadratic_form import imhof_exceedance
 
 
 def _ar1(rng: np.random.Generator, shape: tuple[int, int], phi: float) -> np.ndarray:
@@ -48,7 +48,7 @@ def _exact_gaussian_ar1_coverage(
     factor = np.linalg.cholesky(sigma)
     weights = np.linalg.eigvalsh(factor.T @ form @ factor)
     weights = weights[np.abs(weights) > 1e-12 * np.abs(weights).max()]
-    return 1.0 - _imhof_exceedance(weights)
+    return 1.0 - imhof_exceedance(weights)
 
 
 # --------------------------------------------------------------------------- validation
@@ -144,7 +144,7 @@ def test_imhof_reproduces_student_t_tail(nu: int) -> None:
     # t_nu^2 > c^2  <=>  Z_0^2 - (c^2 / nu) sum_{j<=nu} Z_j^2 > 0
     c = sps.t.ppf(0.975, nu)
     weights = np.concatenate(([1.0], np.full(nu, -(c * c) / nu)))
-    assert _imhof_exceedance(weights) == pytest.approx(0.05, abs=1e-7)
+    assert imhof_exceedance(weights) == pytest.approx(0.05, abs=1e-7)
 
 
 def test_fixed_b_limit_matches_kiefer_vogelsang_bunzel() -> None:
@@ -297,12 +297,12 @@ def test_fixed_b_covers_skewed_ar1_near_nominal(phi: float) -> None:
 
 
 def test_bandwidth_rules_match_their_formulas_by_hand() -> None:
-    from rlci.stats._hac import _andrews_bandwidth, _autocovariances, _newey_west_bandwidth
+    from rlci.stats._hac import _andrews_bandwidth, _newey_west_bandwidth, autocovariances
 
     x = _ar1(np.random.default_rng(12), (1, 250), 0.6)[0]
     e = x - x.mean()
     n = e.size
-    gammas = _autocovariances(e[None, :])
+    gammas = autocovariances(e[None, :])
     # Andrews (1991) eq. 6.4, AR(1) plug-in for the Bartlett kernel.
     rho = np.sum(e[1:] * e[:-1]) / np.sum(e[:-1] ** 2)
     alpha1 = 4 * rho**2 / ((1 - rho) ** 2 * (1 + rho) ** 2)
@@ -358,7 +358,7 @@ def test_imhof_tail_is_accurate_at_extreme_levels(alpha: float) -> None:
     # t_19^2 > c^2 is a quadratic form of the fixed-b kind: its tail is known exactly.
     c = sps.t.isf(alpha / 2.0, 19)
     weights = np.concatenate(([1.0], np.full(19, -(c * c) / 19)))
-    error = abs(_imhof_exceedance(weights) - alpha)
+    error = abs(imhof_exceedance(weights) - alpha)
     assert error < 1e-3 * min(alpha, 1.0 - alpha)
 
 
@@ -428,14 +428,14 @@ def test_yule_walker_aic_matches_toeplitz_solves_and_a_direct_aic() -> None:
     from scipy.linalg import solve_toeplitz
 
     from rlci.stats._fixed_b_calibration import _yule_walker_aic
-    from rlci.stats._hac import _autocovariances
+    from rlci.stats._hac import autocovariances
 
     x = _ar1(np.random.default_rng(31), (6, 120), 0.6)
     x[:3] = signal.lfilter(
         [1.0], [1.0, -1.2, 0.3], np.random.default_rng(32).standard_normal((3, 120))
     )
     e = x - x.mean(axis=-1, keepdims=True)
-    gammas = _autocovariances(e)
+    gammas = autocovariances(e)
     phi, order = _yule_walker_aic(gammas[:, :9], 120, 8)
     for row in range(6):
         g = gammas[row]

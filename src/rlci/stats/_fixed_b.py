@@ -57,10 +57,10 @@ import numpy.typing as npt
 from rlci._typing import FloatArray
 from rlci._validation import check_samples
 from rlci.stats._args import alpha_iv
-from rlci.stats._fixed_b_calibration import _ar1_critical, _sieve_critical
-from rlci.stats._hac import _autocovariances, _b_iv, _bartlett_omega, _centre, _rescaled_half
+from rlci.stats._fixed_b_calibration import ar1_critical, sieve_critical
+from rlci.stats._hac import autocovariances, bartlett_omega, centre, rescaled_half
 from rlci.stats._interval import Interval
-from rlci.stats._quadratic_form import _imhof_exceedance, _solve_critical
+from rlci.stats._quadratic_form import imhof_exceedance, solve_critical
 
 Calibration: TypeAlias = Literal["ar1", "sieve", "none"]
 
@@ -90,6 +90,15 @@ def _critical_alpha_iv(alpha: object) -> float:
             f"(beyond, its integral is not accurate); got {alpha!r}"
         )
     return level
+
+
+def _b_iv(b: object) -> float:
+    """``b`` as a float in (0, 1]."""
+    if isinstance(b, bool) or not isinstance(b, (int, float, np.floating, np.integer)):
+        raise TypeError(f"b must be a real number; got {type(b).__name__} {b!r}")
+    if not 0.0 < float(b) <= 1.0:
+        raise ValueError(f"b must be in (0, 1]; got {b!r}")
+    return float(b)
 
 
 def _calibration_iv(calibration: object) -> Calibration:
@@ -202,16 +211,16 @@ def fixed_b_interval(
     """
     x, level, fraction, rule = _fixed_b_interval_iv(samples, alpha, b, calibration)
     n = x.shape[-1]
-    center, centred, exponent = _centre(x)
-    gammas = _autocovariances(centred)
-    omega = _bartlett_omega(gammas, np.full(center.shape, max(1.0, fraction * n)))
+    center, centred, exponent = centre(x)
+    gammas = autocovariances(centred)
+    omega = bartlett_omega(gammas, np.full(center.shape, max(1.0, fraction * n)))
     if rule == "ar1":
-        critical = _ar1_critical(centred, gammas, fraction, level)
+        critical = ar1_critical(centred, gammas, fraction, level)
     elif rule == "sieve":
-        critical = _sieve_critical(gammas, fraction, level)
+        critical = sieve_critical(gammas, fraction, level)
     else:
         critical = np.full(center.shape, _fixed_b_critical(n, fraction, level))
-    return _rescaled_half(critical * np.sqrt(omega / n), exponent, center)
+    return rescaled_half(critical * np.sqrt(omega / n), exponent, center)
 
 
 # --------------------------------------------------------------------------- critical values
@@ -262,9 +271,9 @@ def _fixed_b_critical(n: int, b: float, alpha: float) -> float:
 
     def excess(c: float) -> float:
         weights = np.concatenate(([1.0], -(c * c / size) * lambdas))
-        return _imhof_exceedance(weights) - alpha
+        return imhof_exceedance(weights) - alpha
 
-    return _solve_critical(excess, alpha, xtol=1e-10, rtol=1e-12)
+    return solve_critical(excess, alpha, xtol=1e-10, rtol=1e-12)
 
 
 @functools.lru_cache(maxsize=32)

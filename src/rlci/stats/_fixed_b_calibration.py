@@ -34,7 +34,7 @@ import numpy as np
 
 from rlci._typing import FloatArray, IntArray
 from rlci.stats._hac_table import AR1_TABLE, AR1_TABLE_KAPPAS, AR1_TABLE_NS
-from rlci.stats._quadratic_form import _gil_pelaez_exceedance, _solve_critical
+from rlci.stats._quadratic_form import gil_pelaez_exceedance, solve_critical
 
 _AR1_GRID_N = 400
 """Longest window whose AR(1) critical values are computed at its own length."""
@@ -50,7 +50,7 @@ _EXACT_TERMS = 80
 """Eigenvalues kept exactly in the characteristic function; the rest to second order."""
 
 
-def _ar1_critical(centred: FloatArray, gammas: FloatArray, b: float, alpha: float) -> FloatArray:
+def ar1_critical(centred: FloatArray, gammas: FloatArray, b: float, alpha: float) -> FloatArray:
     """Per-series critical values exact for a Gaussian AR(1) with the series' own rho."""
     n = centred.shape[-1]
     lagged = np.sum(centred[..., :-1] ** 2, axis=-1)
@@ -161,7 +161,7 @@ def _equivalent_ar1(ratio: FloatArray) -> FloatArray:
     return np.asarray(np.where(ratio == 0.0, 0.0, out), dtype=np.float64)
 
 
-def _sieve_critical(gammas: FloatArray, b: float, alpha: float) -> FloatArray:
+def sieve_critical(gammas: FloatArray, b: float, alpha: float) -> FloatArray:
     """Critical values exact for the Gaussian AR(1) equivalent to each series' AR(p) sieve."""
     n = gammas.shape[-1]
     rows = gammas.reshape(-1, n)  # one row per series: the fit updates arrays in place
@@ -237,7 +237,7 @@ def _ar1_critical_value(n: int, phi: float, b: float, alpha: float) -> float:
     def excess(c: float) -> float:
         return _rank_one_exceedance(c, *spectrum) - alpha
 
-    return _solve_critical(excess, alpha, xtol=1e-8, rtol=1e-10)
+    return solve_critical(excess, alpha, xtol=1e-8, rtol=1e-10)
 
 
 @functools.lru_cache(maxsize=128)
@@ -303,4 +303,4 @@ def _rank_one_exceedance(
         (2.0 * c2 * d[:1], [2.0 * (float(np.sum(a2)) + a0)], 2.0 * c2 * d[d > 1e-3 * d[0]][-1:])
     )
     mean = float(np.sum(a2) + a0 - c2 * (np.sum(d) + d1))
-    return _gil_pelaez_exceedance(im_cf, rates, mean)
+    return gil_pelaez_exceedance(im_cf, rates, mean)

@@ -46,7 +46,7 @@ _RHO_LIMIT = 0.97
 # --------------------------------------------------------------------------- estimators
 
 
-def _autocovariances(centred: FloatArray) -> FloatArray:
+def autocovariances(centred: FloatArray) -> FloatArray:
     """``gamma_j = n^-1 sum_t e_t e_{t+j}`` for j = 0..n-1 along the last axis (by FFT)."""
     n = centred.shape[-1]
     size = 1 << (2 * n - 1).bit_length()
@@ -55,7 +55,7 @@ def _autocovariances(centred: FloatArray) -> FloatArray:
     return np.asarray(np.fft.irfft(power, n=size, axis=-1)[..., :n] / n, dtype=np.float64)
 
 
-def _centre(x: FloatArray) -> tuple[FloatArray, FloatArray, IntArray]:
+def centre(x: FloatArray) -> tuple[FloatArray, FloatArray, IntArray]:
     """Window means, centred windows in units of ``2^e`` per series, and the exponents e.
 
     Squares of raw values overflow above about 1e154 and underflow below about 1e-162,
@@ -78,7 +78,7 @@ def _centre(x: FloatArray) -> tuple[FloatArray, FloatArray, IntArray]:
     return center, centred, np.asarray(level + spread, dtype=np.intp)
 
 
-def _rescaled_half(half_unit: FloatArray, exponent: IntArray, center: FloatArray) -> Interval:
+def rescaled_half(half_unit: FloatArray, exponent: IntArray, center: FloatArray) -> Interval:
     """The interval ``center +- 2^e half_unit``; endpoints beyond the float range are +-inf."""
     with np.errstate(over="ignore"):
         half = np.ldexp(half_unit, exponent)
@@ -92,7 +92,7 @@ def _bartlett_weights(bandwidth: FloatArray, n: int) -> FloatArray:
     return np.asarray(np.clip(1.0 - lags / bandwidth[..., None], 0.0, None), dtype=np.float64)
 
 
-def _bartlett_omega(gammas: FloatArray, bandwidth: FloatArray) -> FloatArray:
+def bartlett_omega(gammas: FloatArray, bandwidth: FloatArray) -> FloatArray:
     """``omega_hat = gamma_0 + 2 sum_{j>=1} k(j / M) gamma_j`` (clipped at 0 for rounding)."""
     weights = _bartlett_weights(bandwidth, gammas.shape[-1])
     omega = 2.0 * np.sum(weights * gammas, axis=-1) - gammas[..., 0]
@@ -159,15 +159,6 @@ def _bandwidths(
 # --------------------------------------------------------------------------- validation
 
 
-def _b_iv(b: object) -> float:
-    """``b`` as a float in (0, 1]."""
-    if isinstance(b, bool) or not isinstance(b, (int, float, np.floating, np.integer)):
-        raise TypeError(f"b must be a real number; got {type(b).__name__} {b!r}")
-    if not 0.0 < float(b) <= 1.0:
-        raise ValueError(f"b must be in (0, 1]; got {b!r}")
-    return float(b)
-
-
 def _bandwidth_iv(bandwidth: object) -> BandwidthRule | float:
     """A bandwidth rule name or a number >= 1."""
     if isinstance(bandwidth, str):
@@ -223,9 +214,9 @@ def long_run_variance(
         The estimates (float64, >= 0).
     """
     x, rule = _long_run_variance_iv(samples, bandwidth)
-    _, centred, exponent = _centre(x)
-    gammas = _autocovariances(centred)
-    omega_unit = _bartlett_omega(gammas, _bandwidths(centred, gammas, rule))
+    _, centred, exponent = centre(x)
+    gammas = autocovariances(centred)
+    omega_unit = bartlett_omega(gammas, _bandwidths(centred, gammas, rule))
     with np.errstate(over="ignore", under="ignore"):
         return np.asarray(np.ldexp(omega_unit, 2 * exponent), dtype=np.float64)
 
@@ -266,8 +257,8 @@ def hac_interval(
     """
     x, level, rule = _hac_interval_iv(samples, alpha, bandwidth)
     n = x.shape[-1]
-    center, centred, exponent = _centre(x)
-    gammas = _autocovariances(centred)
-    omega = _bartlett_omega(gammas, _bandwidths(centred, gammas, rule))
+    center, centred, exponent = centre(x)
+    gammas = autocovariances(centred)
+    omega = bartlett_omega(gammas, _bandwidths(centred, gammas, rule))
     half = normal_critical_value(level, route="scipy") * np.sqrt(omega / n)
-    return _rescaled_half(half, exponent, center)
+    return rescaled_half(half, exponent, center)

@@ -26,7 +26,7 @@ from scipy import stats as _sps
 from rlci._typing import FloatArray
 
 
-def _solve_critical(
+def solve_critical(
     excess: Callable[[float], float], alpha: float, *, xtol: float, rtol: float
 ) -> float:
     """The root c of the decreasing ``excess(c) = P(|t| > c) - alpha``, bracketed from z/2.
@@ -41,11 +41,11 @@ def _solve_critical(
     return float(optimize.brentq(excess, low, high, xtol=xtol, rtol=rtol))
 
 
-def _imhof_exceedance(weights: FloatArray) -> float:
+def imhof_exceedance(weights: FloatArray) -> float:
     """``P(sum_j w_j Z_j^2 > 0)`` for iid standard normal Z_j (Imhof 1961, eq. 3.2, x = 0).
 
     The characteristic function ``prod_j (1 - 2i w_j u)^(-1/2)`` inverted by
-    :func:`_gil_pelaez_exceedance`; its modulus is taken as a sum of logs so that
+    :func:`gil_pelaez_exceedance`; its modulus is taken as a sum of logs so that
     hundreds of weights never overflow a product.
     """
     w = np.asarray(weights, dtype=np.float64)
@@ -55,14 +55,14 @@ def _imhof_exceedance(weights: FloatArray) -> float:
         log_modulus = -0.25 * np.sum(np.log1p(wu * wu), axis=-1)
         return np.asarray(np.exp(log_modulus) * np.sin(0.5 * np.sum(np.arctan(wu), axis=-1)))
 
-    return _gil_pelaez_exceedance(im_cf, 2.0 * np.abs(w), float(np.sum(w)))
+    return gil_pelaez_exceedance(im_cf, 2.0 * np.abs(w), float(np.sum(w)))
 
 
 _GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(24)
 """Gauss-Legendre rule on [-1, 1] used on every piece of the Gil-Pelaez integral."""
 
 
-def _gil_pelaez_exceedance(
+def gil_pelaez_exceedance(
     im_cf: Callable[[FloatArray], FloatArray], rates: FloatArray, mean: float
 ) -> float:
     """``P(Q > 0) = 1/2 + (1/pi) int_0^inf Im(phi_Q(u)) / u du`` (Gil-Pelaez 1951).
