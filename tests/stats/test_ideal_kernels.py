@@ -24,6 +24,8 @@ from ideal_reference import ideal_resample_mean_quantiles as numpy_quantiles
 from rlci._jit import pairwise_sum
 from rlci.stats import SparseWeightEstimator, bootstrap_interval, paper_block_length
 from rlci.stats._core import Blocks, needs_rescale, power_of_two_scale
+from rlci.stats._ideal_convolution import convolution_quantiles
+from rlci.stats._ideal_exact import exact_quantile
 from rlci.stats._ideal_kernels import (
     METHOD_BASIC,
     METHOD_PERCENTILE,
@@ -31,14 +33,11 @@ from rlci.stats._ideal_kernels import (
     ROUTE_DEGENERATE,
     ROUTE_EXACT,
     ROUTE_SADDLEPOINT,
-    _convolution_quantiles,
-    _exact_quantile,
-    _normal_quantile,
-    _saddlepoint_quantile,
     ideal_window_interval,
     ideal_window_interval_route,
     resample_mean_quantiles,
 )
+from rlci.stats._ideal_saddlepoint import normal_quantile, saddlepoint_quantile
 from rlci.stats._saddlepoint import ideal_resample_mean_quantiles
 
 METHODS = {"basic": METHOD_BASIC, "percentile": METHOD_PERCENTILE}
@@ -378,7 +377,7 @@ def test_exact_walk_from_either_tail_is_numpy_s_exact_quantile(values, n_blocks)
     width = expected[-1] - expected[0]
     for p, want in zip(levels, expected, strict=True):
         for upper in (False, True):
-            got = centre + scale[0] * _exact_quantile(ordered, n_blocks, p, upper)
+            got = centre + scale[0] * exact_quantile(ordered, n_blocks, p, upper)
             assert abs(got - want) <= 1e-13 * width, (p, upper)
 
 
@@ -386,8 +385,8 @@ def test_exact_walk_finds_the_flat_midpoints_of_the_lattice():
     # F jumps exactly to 1/9^5 at the minimum (all picks the 0): a flat up to the next atom.
     ordered = np.sort(np.array(LATTICE))
     p = 1.0 / 9.0**5
-    assert _exact_quantile(ordered, 5, p, False) == pytest.approx(0.5 * (0.0 + 1.0 / 5.0))
-    assert _exact_quantile(ordered, 5, 1.0 - p, True) == pytest.approx(0.5 * (3.0 + 14.0 / 5.0))
+    assert exact_quantile(ordered, 5, p, False) == pytest.approx(0.5 * (0.0 + 1.0 / 5.0))
+    assert exact_quantile(ordered, 5, 1.0 - p, True) == pytest.approx(0.5 * (3.0 + 14.0 / 5.0))
 
 
 def test_grid_convolution_kernel_is_numpy_s():
@@ -400,7 +399,7 @@ def test_grid_convolution_kernel_is_numpy_s():
         expected = numpy_convolution(standard, counts, np.full(5, n_blocks), levels)
         for k in range(5):
             got = np.empty(2)
-            _convolution_quantiles(standard[k].copy(), n_blocks, levels, got)
+            convolution_quantiles(standard[k].copy(), n_blocks, levels, got)
             width = expected[k, 1] - expected[k, 0]
             assert np.all(np.abs(got - expected[k]) <= 1e-12 * width)
 
@@ -416,9 +415,9 @@ def test_saddlepoint_kernel_is_numpy_s_and_fails_where_it_fails():
     problem = _Problem.of(standard, counts, np.full(40, 20), rho_3)
     for p in (0.025, 0.1, 0.95):
         expected, solved = numpy_saddlepoint(problem, p)
-        z = _normal_quantile(p)
+        z = normal_quantile(p)
         for k in range(40):
-            got = _saddlepoint_quantile(standard[k].copy(), 20, rho_3[k] / 6.0, z)
+            got = saddlepoint_quantile(standard[k].copy(), 20, rho_3[k] / 6.0, z)
             assert math.isnan(got) == (not solved[k])
             if solved[k]:
                 assert abs(got - expected[k]) <= 1e-13
@@ -442,7 +441,7 @@ def test_pairwise_sum_and_normal_quantile_are_bitwise_numpy_s_and_cpython_s():
         values = rng.standard_normal(count) * 10.0 ** rng.uniform(-5, 5, count)
         assert pairwise_sum(values, 0, count) == values.sum()
     for p in np.concatenate([rng.uniform(1e-9, 1 - 1e-9, 500), [0.025, 0.975, 0.05, 1e-300]]):
-        assert _normal_quantile(float(p)) == NormalDist().inv_cdf(float(p))
+        assert normal_quantile(float(p)) == NormalDist().inv_cdf(float(p))
 
 
 def test_kernel_refuses_a_block_length_or_method_it_cannot_do():

@@ -10,12 +10,9 @@ import numpy as np
 import pytest
 
 from rlci.stats import bootstrap_interval, paper_block_length
-from rlci.stats._ideal_kernels import (
-    _convolution_quantiles,
-    _normal_quantile,
-    _saddlepoint_quantile,
-    _standardise,
-)
+from rlci.stats._ideal_convolution import convolution_quantiles
+from rlci.stats._ideal_kernels import _standardise
+from rlci.stats._ideal_saddlepoint import normal_quantile, saddlepoint_quantile
 from rlci.stats._saddlepoint import (
     EXACT_MAX_MULTISETS,
     SKEW_LIMIT,
@@ -142,7 +139,7 @@ def test_grid_convolution_agrees_with_enumeration():
     exact = ideal_resample_mean_quantiles(means, 4, probabilities)  # C(11, 4) = 330
     on_grid = np.empty((4, 3))
     for k in range(4):
-        _convolution_quantiles(standard[k], 4, probabilities, on_grid[k])
+        convolution_quantiles(standard[k], 4, probabilities, on_grid[k])
     grid = means.mean(axis=-1)[:, None] + scale[:, None] * on_grid
     width = exact[:, 2] - exact[:, 0]
     # A discrete distribution of 330 atoms against its continuous grid version: within
@@ -200,7 +197,7 @@ def test_saddlepoint_reports_the_roots_it_cannot_find():
     standard = standardised(np.array([[0.0] * 95 + [60.0]]))[1][0]
     rho_3 = np.mean(standard**3) / math.sqrt(20)
     assert abs(rho_3) > SKEW_LIMIT  # and the dispatcher would not even try it
-    assert math.isnan(_saddlepoint_quantile(standard, 20, rho_3 / 6.0, _normal_quantile(0.025)))
+    assert math.isnan(saddlepoint_quantile(standard, 20, rho_3 / 6.0, normal_quantile(0.025)))
 
 
 def test_saddlepoint_root_is_a_root_of_the_tail_formula():
@@ -208,8 +205,8 @@ def test_saddlepoint_root_is_a_root_of_the_tail_formula():
     means = block_means(ar1(5, 100, rng), 5)
     standard = standardised(means)[1]
     rho_3 = np.mean(standard**3, axis=-1) / math.sqrt(20)
-    z = _normal_quantile(0.05)
-    quantile = [_saddlepoint_quantile(standard[k], 20, rho_3[k] / 6.0, z) for k in range(5)]
+    z = normal_quantile(0.05)
+    quantile = [saddlepoint_quantile(standard[k], 20, rho_3[k] / 6.0, z) for k in range(5)]
     assert not np.isnan(quantile).any()
     for k in range(5):
         # Solve K'(theta) = x by bisection and check Phi(r*) = p there, independently.
