@@ -19,9 +19,12 @@ import sparse_scenario as scenario
 from rlci._jit import pairwise_sum
 from rlci.stats import SparseWeightEstimator, level_shift_test
 from rlci.stats import _sparse_ideal_kernel as ideal_kernel
-from rlci.stats import _sparse_kernels as kernels
+from rlci.stats import _sparse_level_shift_kernels as level_shift_kernels
 from rlci.stats._change import forecast_statistic
 from rlci.stats._histories import Histories
+from rlci.stats._sparse_common import einsum_dot
+from rlci.stats._sparse_history_kernels import NEVER
+from rlci.stats._sparse_resample_kernels import order_statistics, picks_from_counts
 
 WIDTH_TOLERANCE = 1e-12
 """Largest |kernel - numpy| bound, as a fraction of the interval width."""
@@ -139,7 +142,7 @@ def _record_transcribed(pool: dict[str, np.ndarray], keys: np.ndarray, vals: np.
         pool["history"][row, pool["filled"][row] % pool["history"].shape[1]] = value
         pool["filled"][row] += 1
         pool["current"][key] = value
-        if pool["since"][key] < kernels.NEVER:
+        if pool["since"][key] < NEVER:
             pool["since"][key] += 1
         pool["fresh"][key] = False
 
@@ -156,7 +159,7 @@ def test_record_appends_in_order_compares_with_the_values_before_and_grows() -> 
         "slot": np.full(80, -1),
         "history": np.zeros((80, 6)),
         "filled": np.zeros(80, dtype=np.int64),
-        "since": np.full(80, kernels.NEVER, dtype=np.int64),
+        "since": np.full(80, NEVER, dtype=np.int64),
         "fresh": np.ones(80, dtype=np.bool_),
         "n_slots": np.zeros(1, dtype=np.int64),
     }
@@ -206,10 +209,10 @@ def test_sums_in_numpy_order_are_bitwise_numpys() -> None:
         x = rng.standard_normal(n) * 10.0 ** rng.uniform(-8, 8) + rng.standard_normal()
         y = rng.standard_normal(n)
         assert pairwise_sum(x, 0, n) == x.sum()
-        assert kernels.einsum_dot(x, 0, y, 0, n) == np.einsum("i,i->", x, y)
+        assert einsum_dot(x, 0, y, 0, n) == np.einsum("i,i->", x, y)
     z = rng.standard_normal(60)
     assert pairwise_sum(z, 7, 40) == z[7:47].sum()
-    assert kernels.einsum_dot(z, 1, z, 3, 50) == np.einsum("...i,...i->...", z[1:51], z[3:53])
+    assert einsum_dot(z, 1, z, 3, 50) == np.einsum("...i,...i->...", z[1:51], z[3:53])
 
 
 @pytest.mark.parametrize("lower, upper", [(24, 974), (0, 997), (5, 6), (300, 500)])
@@ -225,7 +228,7 @@ def test_order_statistics_are_those_of_a_sort(lower: int, upper: int) -> None:
     for values in draws:
         ordered = np.sort(values)
         for z in (1.6, 0.0, 5.0):
-            got = kernels.order_statistics(values, lower, upper, z, z, np.empty((4, 1000)))
+            got = order_statistics(values, lower, upper, z, z, np.empty((4, 1000)))
             assert got == (ordered[lower], ordered[lower + 1], ordered[upper], ordered[upper + 1])
 
 
@@ -235,7 +238,7 @@ def test_picks_follow_the_count_matrix() -> None:
     counts_t = np.zeros((30, 50))
     np.add.at(counts_t, (starts, np.arange(50)), 1.0)
     picks = np.empty((50, 12), dtype=np.int32)
-    kernels.picks_from_counts(counts_t, picks)
+    picks_from_counts(counts_t, picks)
     np.testing.assert_array_equal(picks, np.sort(starts.T, axis=1))
 
 
@@ -247,7 +250,7 @@ def test_forecast_statistic_kernel_is_bitwise_level_shift_tests() -> None:
         x[1, : n - recent] = 1.0  # constant reference, a recent departure: t = +-inf
         x[2] = np.arange(n)  # an exact trend
         expected = forecast_statistic(x, recent)
-        got = np.array([kernels.forecast_statistic(row, n, recent) for row in x])
+        got = np.array([level_shift_kernels.forecast_statistic(row, n, recent) for row in x])
         np.testing.assert_array_equal(got, expected)
 
 

@@ -30,7 +30,7 @@ from rlci.envs._core import TaskVectorEnv
 from rlci.envs._kernels import compiled_form
 from rlci.features import TileCoder
 from rlci.stats import SparseWeightEstimator
-from rlci.stats._sparse_kernels import NORMAL_METHOD
+from rlci.stats._sparse_common import NORMAL_METHOD
 
 _MAX_STEPS = 4096
 """Batch steps per compiled call: Python regains control (a KeyboardInterrupt) this often."""

@@ -23,14 +23,11 @@ from rlci.agents._kernels import OK, RECORD_NONE, RECORD_VISITS, choose, learn_r
 from rlci.agents._traces import clear_rows, make_room
 from rlci.envs._kernels import vector_step
 from rlci.features.tile_coding import TileKernelArgs, encode_rows
+from rlci.stats._sparse_bounds_kernels import compute_bounds
+from rlci.stats._sparse_common import NORMAL_METHOD
+from rlci.stats._sparse_dirty_kernels import classify_dirty, dirty_keys
+from rlci.stats._sparse_history_kernels import record_values
 from rlci.stats._sparse_ideal_kernel import ideal_bounds
-from rlci.stats._sparse_kernels import (
-    NORMAL_METHOD,
-    classify_dirty,
-    compute_bounds,
-    dirty_keys,
-    record_values,
-)
 
 DONE = 0
 """Every run has finished its episodes."""

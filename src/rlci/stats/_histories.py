@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from rlci._typing import BoolArray, FloatArray, IntArray
-from rlci.stats import _sparse_kernels as kernels
+from rlci.stats import _sparse_history_kernels as kernels
 
 _NEVER = kernels.NEVER
 """``since`` of a weight never bootstrapped."""
@@ -19,7 +19,7 @@ class Histories:
     Histories are stored only for weights that have changed at least once, as rows of a
     pool of float64 ring buffers of length w that grows by doubling. Keys are flat
     ``run * n_weights + weight`` indices. Appends, lengths, windows and forgetting are
-    loops of :mod:`rlci.stats._sparse_kernels` (one call each, not a dozen numpy calls on
+    loops of :mod:`rlci.stats._sparse_history_kernels` (one call each, not a dozen numpy calls on
     a few hundred values).
 
     Attributes

@@ -5,6 +5,9 @@ for lumpy distributions (|rho_3| > SKEW_LIMIT, or no saddlepoint root): the bloc
 distribution put on a grid of spacing h, its M-fold convolution as the M-th power of a
 radix-2 real transform of its own (:func:`_convolution_power`), and the quantile
 interpolated linearly within a grid cell.
+
+A name in parentheses in a kernel's docstring is the function of the numpy oracle
+(tests/stats/ideal_reference.py) that the kernel transcribes.
 """
 
 from __future__ import annotations

@@ -15,6 +15,9 @@ atom where the integer mass reaches p N^M (and peeks at the next atom for the fl
 rule), so it visits about p C multisets from the nearer tail (about 5% of them at
 p = 0.025) instead of all C. Ties need no care: the quantile and the flat rule depend on
 the atoms only through F, not on the order of equal atoms.
+
+A name in parentheses in a kernel's docstring is the function of the numpy oracle
+(tests/stats/ideal_reference.py) that the kernel transcribes.
 """
 
 from __future__ import annotations

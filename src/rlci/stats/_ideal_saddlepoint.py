@@ -5,6 +5,9 @@ for windows whose resample mean is not too skewed: the Lugannani-Rice saddlepoin
 Barndorff-Nielsen's r* form (:mod:`rlci.stats._saddlepoint`), solved for r* = z by a
 safeguarded Newton iteration; a root not found is NaN, and the caller then takes the grid
 convolution. :func:`normal_quantile` gives z (CPython's AS241, bitwise).
+
+A name in parentheses in a kernel's docstring is the function of the numpy oracle
+(tests/stats/ideal_reference.py) that the kernel transcribes.
 """
 
 from __future__ import annotations

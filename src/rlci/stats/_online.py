@@ -36,7 +36,7 @@ from rlci.stats._resample import (
     transposed_counts,
 )
 from rlci.stats._saddlepoint import IdealBootstrap
-from rlci.stats._sparse_kernels import picks_from_counts
+from rlci.stats._sparse_resample_kernels import picks_from_counts
 
 EstimatorMethod: TypeAlias = Literal["basic", "percentile", "studentized", "normal"]
 Unvisited: TypeAlias = "float | Literal['inf', 'value']"

@@ -61,9 +61,10 @@ iteration is the same for every window; windows whose block means are all equal 
 windows) get T* quantiles equal to that value, zero width.
 
 Implementation. The routes are compiled kernels run window by window
-(:mod:`rlci.stats._ideal_kernels`; faster than batched numpy even for large batches). The
-exact route does not enumerate all multisets: it walks them in increasing order of their
-sums from the nearer tail and stops at the quantile's atom (about p C of the C multisets).
+(:mod:`rlci.stats._ideal_kernels`, which chooses the route, and a module per route;
+faster than batched numpy even for large batches). The exact route does not enumerate
+all multisets: it walks them in increasing order of their sums from the nearer tail and
+stops at the quantile's atom (about p C of the C multisets).
 
 References
 ----------

@@ -9,7 +9,7 @@ on their history's mean keeping their width. The estimator's public API, its sta
 its recording and query logic stay in :mod:`rlci.stats._sparse_weights`.
 
 Two implementations: :meth:`CachedBounds._compute_keys` runs the compiled kernels of
-:mod:`rlci.stats._sparse_kernels` (the paper's setting and "normal"; the ideal bootstrap
+:mod:`rlci.stats._sparse_bounds_kernels` (the paper's setting and "normal"; the ideal bootstrap
 with :mod:`rlci.stats._sparse_ideal_kernel` where the build has it; see
 :class:`QueryKernel`), :meth:`CachedBounds._compute` the numpy path (every setting).
 """
@@ -26,7 +26,6 @@ import numpy.typing as npt
 
 from rlci._typing import BoolArray, FloatArray, IntArray
 from rlci.stats import _sparse_ideal_kernel as ideal_kernel
-from rlci.stats import _sparse_kernels as kernels
 from rlci.stats._block_length import paper_block_length
 from rlci.stats._core import plus_offset, power_of_two_scale, times_scale, window_mean
 from rlci.stats._histories import Histories
@@ -38,6 +37,9 @@ from rlci.stats._online import (
 )
 from rlci.stats._quantile import quantile_rule
 from rlci.stats._resample import GATHER_MAX_ROWS
+from rlci.stats._sparse_bounds_kernels import compute_bounds
+from rlci.stats._sparse_common import BASIC, NORMAL_METHOD, PERCENTILE
+from rlci.stats._sparse_dirty_kernels import classify_dirty
 from rlci.stats._sparse_fused import FusedBootstrap, fused_intervals
 from rlci.stats._sparse_ideal import ideal_history_intervals
 
@@ -53,7 +55,7 @@ WindowsPath = Callable[
 
 @dataclass(frozen=True, eq=False)
 class QueryKernel:
-    """Constants of the compiled query path (:func:`rlci.stats._sparse_kernels.compute_bounds`).
+    """Constants of the compiled query path (:func:`compute_bounds`).
 
     It serves "normal" and, for "basic" and "percentile", the fused setting (the history
     grid, a fixed block-length rule, B resamples, float64 products): the paper's.
@@ -90,7 +92,7 @@ class QueryKernel:
             [paper_block_length(n) if s.block_length is None else s.block_length for n in lengths],
             dtype=np.int64,
         )
-        method = kernels.BASIC if s.method == "basic" else kernels.PERCENTILE
+        method = BASIC if s.method == "basic" else PERCENTILE
         none = np.zeros(1, dtype=np.int64)
         return cls(
             grid, blocks, np.ones(grid.size), np.zeros(1, np.int32), none, 2, 0, 0.0, 0, 0.0,
@@ -113,7 +115,7 @@ class QueryKernel:
             grid = np.array([s.min_history], dtype=np.int64)
             return cls(
                 grid, none, np.ones(1), np.zeros(1, np.int32), none, 2, 0, 0.0, 0, 0.0,
-                kernels.NORMAL_METHOD, z,
+                NORMAL_METHOD, z,
             )  # fmt: skip
         if s.n_resamples is None:
             return cls._ideal(s, z)
@@ -125,10 +127,10 @@ class QueryKernel:
             [(int(n), int(b)) for n, b in zip(grid, blocks, strict=True)]
         )
         rule = quantile_rule(s.n_resamples, s.alpha)
-        method = kernels.BASIC if s.method == "basic" else kernels.PERCENTILE
+        method = BASIC if s.method == "basic" else PERCENTILE
         # selection thresholds: normal quantiles with about three times the needed values
         # beyond (fewer, and the selection does not start over on all B: see
-        # kernels.order_statistics)
+        # rlci.stats._sparse_resample_kernels.order_statistics)
         b = s.n_resamples
         z_low = -NormalDist().inv_cdf(min(0.5, SPARE * (rule.lower_index + 2) / b))
         z_high = -NormalDist().inv_cdf(min(0.5, SPARE * (b - rule.upper_index) / b))
@@ -169,14 +171,14 @@ class CachedBounds:
         """
         s, q, pool = self.settings, self._query, self._pool
         assert q is not None
-        classes, need, sizes = kernels.classify_dirty(
+        classes, need, sizes = classify_dirty(
             keys, s.n_weights, pool.slot, pool.filled, pool.since, self._low, s.window,
-            s.min_history, q.grid, self._width_refresh, q.method == kernels.NORMAL_METHOD,
+            s.min_history, q.grid, self._width_refresh, q.method == NORMAL_METHOD,
             need_low and s.n_resamples is None, s.n_runs,
         )  # fmt: skip
         # the ideal bootstrap's windows are left to its own kernel (below): skip them all
         skip = np.full(q.grid.size, q.ideal, dtype=np.bool_)
-        if q.method != kernels.NORMAL_METHOD and not q.ideal:
+        if q.method != NORMAL_METHOD and not q.ideal:
             for g in np.flatnonzero(sizes).tolist():  # ascending grid length
                 length = int(q.grid[g])
                 if s.plan_refresh == 1 and sizes[g] <= GATHER_MAX_ROWS * s.n_runs:
@@ -185,7 +187,7 @@ class CachedBounds:
                 else:
                     runs = np.flatnonzero(need[g])
                     self._plans.stacked(runs, length, int(q.block_lengths[g]), self._calls)
-        left = kernels.compute_bounds(
+        left = compute_bounds(
             keys, classes, skip, s.n_weights, pool.history, pool.filled, pool.slot,
             pool.current, pool.since, self._fresh, self._low, self._high, self._center,
             q.grid, q.block_lengths, q.scales, q.picks, q.pick_offsets, q.n_resamples,

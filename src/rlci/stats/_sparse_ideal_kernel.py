@@ -5,7 +5,7 @@ g values (g its grid length, or its own length under ``partial="exact"``), the i
 infinity) moving-block bootstrap compiled in :mod:`rlci.stats._ideal_kernels`. That
 module is imported by name where the build has it (:data:`AVAILABLE`); without it the
 estimator keeps its numpy path for the ideal bootstrap. The unvisited and re-centred
-weights of such a call are served by :func:`rlci.stats._sparse_kernels.compute_bounds`.
+weights of such a call are served by :func:`rlci.stats._sparse_bounds_kernels.compute_bounds`.
 """
 
 from __future__ import annotations
@@ -16,7 +16,8 @@ from typing import Any
 import numpy as np
 
 from rlci._jit import compiled, pairwise_sum
-from rlci.stats._sparse_kernels import extreme_or_constant, window_into
+from rlci.stats._sparse_bounds_kernels import extreme_or_constant
+from rlci.stats._sparse_history_kernels import window_into
 
 try:  # by name: a build without the compiled ideal bootstrap still imports this module
     _IDEAL: Any = importlib.import_module("rlci.stats._ideal_kernels")

@@ -14,7 +14,7 @@ import numpy.typing as npt
 
 from rlci._typing import BoolArray, FloatArray, IntArray
 from rlci._validation import check_choice, check_indices, check_int, check_real
-from rlci.stats import _sparse_kernels as kernels
+from rlci.stats import _sparse_dirty_kernels as kernels
 from rlci.stats._change import MIN_REFERENCE, level_shift_test
 from rlci.stats._histories import Histories
 from rlci.stats._interval import Interval
@@ -29,6 +29,7 @@ from rlci.stats._online import (
 )
 from rlci.stats._sparse_bounds import CachedBounds, QueryKernel
 from rlci.stats._sparse_fused import FusedBootstrap, precision_iv
+from rlci.stats._sparse_level_shift_kernels import level_shift_alarms
 
 
 class SparseWeightEstimator(CachedBounds):
@@ -306,7 +307,7 @@ class SparseWeightEstimator(CachedBounds):
         if min_length >= recent + MIN_REFERENCE:
             pool = self._pool
             keys = runs * self.settings.n_weights + weights
-            alarm: BoolArray = kernels.level_shift_alarms(
+            alarm: BoolArray = level_shift_alarms(
                 pool.history, pool.slot, pool.filled, keys.ravel(), recent, min_length,
                 self._critical_values(recent, alpha),
             )[0]  # fmt: skip
