@@ -9,13 +9,12 @@ broken worker pool.
 
 from __future__ import annotations
 
-import sys
 import time
 import traceback
 from collections import deque
 from dataclasses import dataclass, field
-from typing import Any
 
+from rlci.experiments._progress import RunProgress
 from rlci.experiments.executors import Executor, FutureLike
 from rlci.experiments.experiment import Experiment
 from rlci.experiments.jobs import Job, JobResult
@@ -137,10 +136,13 @@ _WAIT_NOTICE_SECONDS = 60.0
 class Dispatch:
     """One call of ``run_experiments``: claims, submissions and results."""
 
-    def __init__(self, store: ResultsStore, executor: Executor, clock: float) -> None:
+    def __init__(
+        self, store: ResultsStore, executor: Executor, clock: float, progress: RunProgress
+    ) -> None:
         self.store = store
         self.executor = executor
         self.clock = clock
+        self.progress = progress
         self.capacity = max(1, executor.n_workers) + 1
         # Jobs that were in flight when the pool broke, rerun one at a time so that the
         # next break names its job: a job that breaks the pool alone is recorded as
@@ -149,22 +151,19 @@ class Dispatch:
         self.isolated: str | None = None
         self.noticed = -float("inf")
 
-    def execute(
-        self, work: list[tuple[Job, Tally]], tallies: list[Tally], bar: Any, names: str
-    ) -> None:
+    def execute(self, work: list[tuple[Job, Tally]], tallies: list[Tally]) -> None:
         """Run ``work`` to the end: submit claimed jobs, store results, wait for others."""
         queue = deque(work)
         elsewhere: list[tuple[Job, Tally]] = []
         in_flight: dict[FutureLike, tuple[Job, Tally]] = {}
-        finished = 0
         while queue or in_flight or elsewhere or self.suspects:
-            self._fill(queue, in_flight, elsewhere, bar)
+            self._fill(queue, in_flight, elsewhere)
             if not in_flight:
                 if queue or self.suspects:
                     continue
-                queue.extend(self._released(elsewhere, bar))
+                queue.extend(self._released(elsewhere))
                 if not queue and elsewhere:
-                    self._notice(elsewhere, bar)
+                    self._notice(elsewhere)
                     time.sleep(_WAIT_SECONDS)
                 continue
             future = next(iter(self.executor.as_completed(list(in_flight))))
@@ -176,19 +175,14 @@ class Dispatch:
                     continue
                 outcome = _lost(job, err)
             self._store(job, tally, outcome)
-            finished += 1
             failed = sum(len(t.failures) for t in tallies)
-            bar.set_description_str(
-                f"{names} ({finished}/{len(work)} jobs, {failed} failed)", refresh=False
-            )
-            bar.update(tally.experiment.job_weight(job))
+            self.progress.job_done(tally.experiment.job_weight(job), failed)
 
     def _fill(
         self,
         queue: deque[tuple[Job, Tally]],
         in_flight: dict[FutureLike, tuple[Job, Tally]],
         elsewhere: list[tuple[Job, Tally]],
-        bar: Any,
     ) -> None:
         """Claim and submit jobs until ``capacity`` are in flight (or none are left)."""
         if self.suspects:
@@ -212,9 +206,9 @@ class Dispatch:
             elif claim == "taken":
                 elsewhere.append((job, tally))
             else:  # another run stored it since this one started
-                self._skipped(job, tally, bar)
+                self._skipped(job, tally)
 
-    def _released(self, elsewhere: list[tuple[Job, Tally]], bar: Any) -> list[tuple[Job, Tally]]:
+    def _released(self, elsewhere: list[tuple[Job, Tally]]) -> list[tuple[Job, Tally]]:
         """Jobs another run held that are now stored (counted) or free again (returned)."""
         free = []
         done = self.store.done_keys([job.key for job, _ in elsewhere])
@@ -222,13 +216,13 @@ class Dispatch:
             job, tally = item
             if job.key in done:
                 elsewhere.remove(item)
-                self._skipped(job, tally, bar)
+                self._skipped(job, tally)
             elif self.store.claim(job.key, tally.session_id) == "claimed":
                 elsewhere.remove(item)
                 free.append(item)
         return free
 
-    def _notice(self, elsewhere: list[tuple[Job, Tally]], bar: Any) -> None:
+    def _notice(self, elsewhere: list[tuple[Job, Tally]]) -> None:
         """Say what the run waits for: which sessions, where, and until when at most.
 
         The wait is bounded: a holder that stops beating is taken over when its
@@ -241,12 +235,7 @@ class Dispatch:
         now = time.time()
         holders = self.store.holders([job.key for job, _ in elsewhere])
         shown = "; ".join(holder.describe(now) for holder in holders) or "claims being released"
-        message = f"rlci: waiting for {len(elsewhere)} job(s) another run holds: {shown}"
-        write = getattr(bar, "write", None)
-        if write is not None:
-            write(message, file=sys.stderr)
-        else:
-            print(message, file=sys.stderr)
+        self.progress.write(f"rlci: waiting for {len(elsewhere)} job(s) another run holds: {shown}")
 
     def _recover(
         self,
@@ -267,11 +256,11 @@ class Dispatch:
         in_flight.clear()
         return True
 
-    def _skipped(self, job: Job, tally: Tally, bar: Any) -> None:
+    def _skipped(self, job: Job, tally: Tally) -> None:
         """A job stored by another run while this one waited."""
         tally.n_skipped += 1
+        self.progress.job_skipped(tally.experiment.job_weight(job))
         self._count(tally)
-        bar.update(tally.experiment.job_weight(job))
 
     def _store(self, job: Job, tally: Tally, outcome: JobOutcome) -> None:
         """Write a finished job and count it."""
@@ -299,3 +288,11 @@ class Dispatch:
         )
         tally.seconds = time.perf_counter() - self.clock
         tally.finished = True
+        if not interrupted:
+            self.progress.experiment_done(
+                tally.experiment.name,
+                tally.n_jobs,
+                tally.n_skipped,
+                len(tally.failures) + len(tally.stored_failures),
+                tally.seconds,
+            )

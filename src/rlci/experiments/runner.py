@@ -13,11 +13,9 @@ runs on one folder split the work.
 from __future__ import annotations
 
 import os
-import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
 
 from rlci.experiments._dispatch import (
     Dispatch,
@@ -25,6 +23,7 @@ from rlci.experiments._dispatch import (
     Tally,
     stored_divergence,
 )
+from rlci.experiments._progress import HEARTBEAT_SECONDS, RunProgress
 from rlci.experiments.executors import Executor, SerialExecutor
 from rlci.experiments.experiment import Experiment
 from rlci.experiments.jobs import Job
@@ -54,26 +53,6 @@ class RunOutcome:
         return not self.failures
 
 
-def _progress(total: float, desc: str, quiet: bool) -> Any:
-    """A tqdm bar over the expected work of the jobs, with an ETA.
-
-    Off if ``quiet`` or stderr is not a terminal. Progress is weighted by each job's
-    expected cost (:meth:`Experiment.job_weight`), so the ETA is not fooled by a sweep
-    whose settings differ a hundredfold in cost.
-    """
-    from tqdm.auto import tqdm
-
-    disable = quiet or not sys.stderr.isatty()
-    return tqdm(
-        total=total,
-        desc=desc,
-        disable=disable,
-        dynamic_ncols=True,
-        file=sys.stderr,
-        bar_format="{desc}: {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}]",
-    )
-
-
 class JobsFailed(RuntimeError):
     """Some jobs failed or diverged; ``outcomes`` holds every experiment's outcome.
 
@@ -99,6 +78,7 @@ def run_experiments(
     quiet: bool = False,
     argv: Sequence[str] = (),
     check: bool = False,
+    heartbeat_seconds: float = HEARTBEAT_SECONDS,
 ) -> list[RunOutcome]:
     """Run every job of every experiment not yet done in ``out_dir/results.sqlite``.
 
@@ -121,13 +101,18 @@ def run_experiments(
     executor : Executor, optional
         Where jobs run (default: serially in this process). The caller owns it.
     quiet : bool
-        No progress bar (it is also off when stderr is not a terminal).
+        No progress output. Otherwise, on stderr: a progress bar with an ETA when stderr is
+        a terminal; off a terminal (a log file, a pipe) a line when the run starts, one per
+        finished experiment and a heartbeat line (jobs done, time elapsed, time left)
+        every ``heartbeat_seconds``.
     argv : sequence of str
         The command line, recorded with each experiment's session.
     check : bool
         Raise :class:`JobsFailed` (after storing everything) if a job failed or
         diverged. By default the failures are in the returned outcomes: check
         ``outcome.ok`` (the README's example does), as ``rlci run`` does to exit 1.
+    heartbeat_seconds : float
+        Seconds between two heartbeat lines off a terminal (default 30).
 
     Returns
     -------
@@ -138,22 +123,28 @@ def run_experiments(
     clock = time.perf_counter()
     with ResultsStore.open(out_dir) as store:
         tallies, work = _plan(store, experiments, executor.name, argv)
-        run = Dispatch(store, executor, clock)
-        names = ", ".join(t.experiment.name for t in tallies)
-        bar = _progress(sum(t.experiment.job_weight(j) for j, t in work), names, quiet)
+        progress = RunProgress(
+            len(work),
+            sum(t.experiment.job_weight(j) for j, t in work),
+            ", ".join(t.experiment.name for t in tallies),
+            n_stored=sum(t.n_skipped for t in tallies),
+            quiet=quiet,
+            heartbeat_seconds=heartbeat_seconds,
+        )
+        run = Dispatch(store, executor, clock, progress)
         for tally in tallies:
             if tally.pending == 0:
                 run.finish(tally)
         interrupted = True
         try:
             with Heartbeat(store.path, [tally.session_id for tally in tallies]):
-                run.execute(work, tallies, bar, names)
+                run.execute(work, tallies)
             interrupted = False
         except BaseException:
             executor.abort()  # stop the workers now rather than after their jobs
             raise
         finally:
-            bar.close()
+            progress.close()
             for tally in tallies:
                 if not tally.finished:
                     run.finish(tally, interrupted=interrupted)
@@ -206,6 +197,7 @@ def run_experiment(
     quiet: bool = False,
     argv: Sequence[str] = (),
     check: bool = False,
+    heartbeat_seconds: float = HEARTBEAT_SECONDS,
 ) -> RunOutcome:
     """Run every job of ``experiment`` not yet done (see :func:`run_experiments`).
 
@@ -213,6 +205,12 @@ def run_experiment(
     ``outcome.ok`` is False and ``outcome.failures`` names them.
     """
     outcomes = run_experiments(
-        [experiment], out_dir, executor=executor, quiet=quiet, argv=argv, check=check
+        [experiment],
+        out_dir,
+        executor=executor,
+        quiet=quiet,
+        argv=argv,
+        check=check,
+        heartbeat_seconds=heartbeat_seconds,
     )
     return outcomes[0]
