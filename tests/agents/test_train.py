@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable
 from typing import Any
 
@@ -22,6 +23,7 @@ from rlci.agents import (
     episode_outcomes,
     train,
 )
+from rlci.agents._compiled_train import can_compile
 from rlci.features import TileCoder
 
 MakeVec = Callable[..., gym.vector.VectorEnv]
@@ -269,3 +271,49 @@ def test_for_env_takes_bounds_for_an_unbounded_box() -> None:
         SarsaLambda.for_env(env, bounds=([0.0, 0.0], [1.0, 1.0]))
     with pytest.raises(TypeError, match="bounds must be a pair"):
         SarsaLambda.for_env(env, bounds=3)  # type: ignore[arg-type]
+
+
+def _final_count(stderr: str) -> str:
+    """The last ``n/total`` a tqdm bar drew."""
+    counts = re.findall(r"(\d+/\d+) \[", stderr)
+    assert counts, stderr
+    return counts[-1]
+
+
+@pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "python"])
+def test_progress_shows_a_bar_over_every_runs_episodes(
+    compiled: bool, capsys: pytest.CaptureFixture[str]
+) -> None:
+    def run(progress: bool) -> TrainResult:
+        env = gym.make_vec(
+            "rlci/FlashingGoal-v0", num_envs=3, vectorization_mode="vector_entry_point"
+        )
+        agent = SarsaLambda.for_env(
+            env, num_tilings=4, tiles_per_dim=6, policy=EpsilonGreedy(0.1), seed=3
+        )
+        assert can_compile(agent, env, False)
+        track = None if compiled else ([0.5, 0.5], 0)  # tracking Q runs the Python loop
+        return train(agent, env, 5, track_q=track, progress=progress)
+
+    quiet = run(False)
+    assert capsys.readouterr().err == ""
+    shown = run(True)
+    stderr = capsys.readouterr().err
+    assert stderr.lstrip("\r").startswith("train:") and _final_count(stderr) == "15/15"
+    np.testing.assert_array_equal(shown.steps, quiet.steps)
+    np.testing.assert_array_equal(shown.returns, quiet.returns)
+
+
+def test_progress_counts_a_diverged_runs_remaining_episodes_and_keeps_on_episode(
+    make_chain: Make, capsys: pytest.CaptureFixture[str]
+) -> None:
+    env = gym.vector.SyncVectorEnv(
+        [lambda: make_chain(goal_reward=np.inf), lambda: make_chain(goal_reward=1.0)]
+    )
+    seen: list[EpisodeSummary] = []
+    agent = chain_agent(n_runs=2, policy=Greedy(), seed=0)
+    train(agent, env, 4, on_episode=seen.append, progress=True)
+    assert _final_count(capsys.readouterr().err) == "8/8"
+    assert len(seen) == 5  # the diverged episode of run 0 and the 4 of run 1
+    with pytest.raises(TypeError, match="progress must be"):
+        train(chain_agent(policy=Greedy()), make_chain(), 1, progress=1)  # type: ignore[arg-type]

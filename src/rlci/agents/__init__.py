@@ -55,11 +55,13 @@ Batched acting and learning, one row per run (observations or an :class:`Encoded
     bit for bit); ``agent.upper_bounds(obs) -> (R, A)`` (UCB
     policies); ``agent.begin_episode(runs=None)`` clears traces; ``agent.env_seeds()``
     per-run env seeds.
-``train(agent, env, n_episodes, *, record_episodes=(), track_q=None, on_episode=None)``
+``train(agent, env, n_episodes, *, record_episodes=(), track_q=None, on_episode=None,
+progress=False)``
     ``TrainResult``: ``run_ids`` (R,), ``steps``, ``returns``, ``outcomes`` (R, n_episodes),
     ``diverged``, ``diverged_episode`` (R,), ``trajectories``, ``q_track``, ``restarts``
     (R, n_episodes), ``records`` (a property: flat columns, one row per run and episode);
-    ``on_episode`` gets an :class:`EpisodeSummary` (run, episode, steps, return, outcome).
+    ``on_episode`` gets an :class:`EpisodeSummary` (run, episode, steps, return, outcome);
+    ``progress=True`` shows a tqdm bar of the R x n_episodes episodes on stderr.
 Policies (frozen dataclasses, :mod:`rlci.agents.policies`):
     ``Greedy()``, ``EpsilonGreedy(epsilon=0.1)``, ``Softmax(temperature=1.0)``, ``Uniform()``,
     ``NormalUCB(window=100, alpha=0.05, min_history=10, unvisited="inf", history="visits",

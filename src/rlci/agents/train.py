@@ -41,7 +41,7 @@ import numpy as np
 import numpy.typing as npt
 
 from rlci._typing import BoolArray, FloatArray, IntArray
-from rlci._validation import is_int, show
+from rlci._validation import check_bool, is_int, show
 from rlci.agents._compiled_train import can_compile, train_compiled
 from rlci.agents._results import (
     Bookkeeping,
@@ -50,6 +50,7 @@ from rlci.agents._results import (
     TrainResult,
     observations_iv,
 )
+from rlci.agents._train_progress import episode_bar
 from rlci.agents.sarsa import SarsaLambda
 from rlci.envs._core import TaskVectorEnv
 
@@ -289,6 +290,7 @@ def train(
     record_episodes: Sequence[int] = (),
     track_q: tuple[npt.ArrayLike, int] | None = None,
     on_episode: Callable[[EpisodeSummary], None] | None = None,
+    progress: bool = False,
 ) -> TrainResult:
     """Train ``agent`` on ``env`` until every run has finished ``n_episodes`` episodes.
 
@@ -310,6 +312,9 @@ def train(
         Called after each finished episode with its :class:`EpisodeSummary` (run, episode,
         steps, return, outcome), e.g. for a progress bar or a live plot; also for the
         episode a run diverged in (outcome "diverged").
+    progress : bool, default False
+        Show a tqdm bar on stderr over the R x ``n_episodes`` episodes (finished episodes
+        of all runs, with an ETA); off a terminal it is redrawn every 30 s.
 
     Returns
     -------
@@ -320,11 +325,18 @@ def train(
     vec = args.env
     book = Bookkeeping(agent.n_runs, args.n_episodes)
     q_track = None
-    if can_compile(agent, vec, args.track_obs is not None):
-        assert isinstance(vec, TaskVectorEnv)
-        done = train_compiled(agent, vec, book, args.record_episodes, on_episode)
-    else:
-        done, q_track = _train_python(agent, args, book, on_episode)
+    bar = None
+    if check_bool(progress, "progress"):
+        on_episode, bar = episode_bar(agent.n_runs, args.n_episodes, on_episode)
+    try:
+        if can_compile(agent, vec, args.track_obs is not None):
+            assert isinstance(vec, TaskVectorEnv)
+            done = train_compiled(agent, vec, book, args.record_episodes, on_episode)
+        else:
+            done, q_track = _train_python(agent, args, book, on_episode)
+    finally:
+        if bar is not None:
+            bar.close()
     return TrainResult(
         run_ids=np.asarray(agent.run_ids, dtype=np.intp),
         steps=book.steps,
