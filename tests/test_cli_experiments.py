@@ -11,6 +11,7 @@ import pytest
 from rlci.cli import main
 from rlci.experiments import commands
 from rlci.experiments.reference import REFERENCE
+from rlci.experiments.runner import run_experiment
 
 QUICK = ["reference", "--quick", "--workers", "1", "--quiet"]
 
@@ -92,7 +93,9 @@ def test_report_reads_the_store_and_writes_markdown_figures_and_summary(tmp_path
     assert main(["report", "--out", str(tmp_path)]) == 0
     report = (tmp_path / "report.md").read_text()
     assert "Reference: random-walk exit times" in report
-    assert "**Verdict: " in report and "took " in report
+    assert "Verdict: indicative (6 runs; fewer than 10 runs per setting decide nothing)" in report
+    assert "| indicative (6 runs) |" in report and "**Verdict" not in report
+    assert "took " in report
     assert (tmp_path / "reference_exit_times.png").stat().st_size > 10_000
     summary = json.loads((tmp_path / "summary.json").read_text())
     estimate = summary["reference.barrier_3.mean_steps"]
@@ -100,6 +103,71 @@ def test_report_reads_the_store_and_writes_markdown_figures_and_summary(tmp_path
     assert estimate["n"] == REFERENCE.variant(quick=True).runs
     assert estimate["low"] <= estimate["value"] <= estimate["high"]
     assert summary["reference.verdict"] in {"reproduced", "partly", "not reproduced"}
+    assert summary["reference.indicative"] is True
+
+
+def test_a_verdict_from_ten_runs_is_stated_in_bold(tmp_path, capsys):
+    args = ["run", *QUICK, "--runs", "10", "--set", "runs_per_job=10", "--out", str(tmp_path)]
+    assert main(args) == 0
+    assert main(["report", "--out", str(tmp_path)]) == 0
+    report = (tmp_path / "report.md").read_text()
+    assert "**Verdict: " in report and "indicative" not in report
+    assert json.loads((tmp_path / "summary.json").read_text())["reference.indicative"] is False
+
+
+def test_a_quick_verdict_names_what_the_full_study_measured(monkeypatch):
+    from rlci.experiments._full_run import FULL_RUN, verdict_cell, verdict_lines
+    from rlci.experiments.types import Section
+
+    section = Section("tracking", "reproduced", "a rule", "x", "")
+    data = _data_with_runs("tracking", 6)
+    assert verdict_cell(section, data) == "indicative (6 runs); full study: not reproduced"
+    lines = verdict_lines(section, data)
+    assert lines[0].startswith("Verdict: indicative (6 runs;") and "'reproduced'" in lines[0]
+    assert FULL_RUN["tracking"].measured in lines[2] and "30 runs per setting" in lines[2]
+    assert verdict_cell(section, _data_with_runs("tracking", 10)) == "**reproduced**"
+
+
+def _data_with_runs(name, runs):
+    from rlci.experiments.types import ExperimentData, SettingData
+
+    setting = REFERENCE.settings[0]
+    return ExperimentData(name, {}, (SettingData(setting, {}, (), runs),), 0.0)
+
+
+@pytest.mark.parametrize(
+    ("spec", "message"),
+    [
+        ("study", "must be FILE.py:NAME or MODULE:NAME"),
+        ("missing.py:STUDY", "cannot load 'missing.py': FileNotFoundError"),
+        ("rlci.experiments.reference:NOTHING", "defines no 'NOTHING'"),
+        ("rlci.experiments.reference:NAME", "must name an Experiment; got str"),
+    ],
+)
+def test_a_bad_own_experiment_is_one_line_and_exit_2(tmp_path, capsys, spec, message):
+    assert main(["run", *QUICK, "--out", str(tmp_path)]) == 0
+    capsys.readouterr()
+    assert main(["report", "--out", str(tmp_path), "--experiment", spec]) == 2
+    assert message in _error_line(capsys)
+
+
+def test_report_takes_an_own_experiment_by_module_name(tmp_path, capsys, monkeypatch):
+    import dataclasses
+    import sys
+    import types
+
+    own = dataclasses.replace(REFERENCE, name="walks", settings=tuple(
+        dataclasses.replace(s, experiment="walks") for s in REFERENCE.settings
+    ))  # fmt: skip
+    module = types.ModuleType("my_walks")
+    module.WALKS = own  # type: ignore[attr-defined]
+    monkeypatch.setitem(sys.modules, "my_walks", module)
+    run_experiment(own.variant(quick=True), tmp_path, quiet=True)
+    assert main(["report", "--out", str(tmp_path)]) == 2
+    assert "'walks' that rlci does not register" in _error_line(capsys)
+    assert main(["report", "--out", str(tmp_path), "--experiment", "my_walks:WALKS"]) == 0
+    assert "(1 experiments, 1 figures)" in capsys.readouterr().out
+    assert "## Reference: random-walk exit times" in (tmp_path / "report.md").read_text()
 
 
 def test_report_without_a_database_is_exit_2(tmp_path, capsys):
@@ -144,10 +212,13 @@ def test_an_experiment_whose_jobs_all_failed_gets_an_inconclusive_section(tmp_pa
     assert summary["reference.verdict"] == "inconclusive"
 
 
-def test_the_progress_bar_is_quiet_off_a_terminal_and_shows_on_one(tmp_path, capsys, monkeypatch):
+def test_progress_is_lines_off_a_terminal_and_a_bar_on_one(tmp_path, capsys, monkeypatch):
     args = ["run", "reference", "--quick", "--workers", "1", "--out", str(tmp_path)]
     assert main(args) == 0
-    assert capsys.readouterr().err == ""  # stderr is not a terminal under pytest
+    lines = capsys.readouterr().err.splitlines()  # stderr is not a terminal under pytest
+    assert lines[0] == "rlci: reference: 4 jobs to run"
+    assert lines[-1].startswith("rlci: reference finished: 4 jobs (0 failed) after ")
+    assert not any("%|" in line for line in lines)
 
     class Terminal(io.StringIO):
         def isatty(self) -> bool:

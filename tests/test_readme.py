@@ -26,7 +26,7 @@ MARKER = re.compile(
 def _examples() -> dict[str, tuple[str, str]]:
     """name -> (language, code) of every marked block."""
     found = {m["name"]: (m["lang"], m["code"]) for m in MARKER.finditer(README.read_text())}
-    assert {"own-agent", "run-experiment", "cluster"} <= set(found), sorted(found)
+    assert {"own-agent", "own-experiment", "run-experiment", "cluster"} <= set(found), sorted(found)
     return found
 
 
@@ -57,6 +57,43 @@ def test_the_own_agent_recipe_runs_and_prints_an_interval_per_query(tmp_path):
         numbers = [float(x) for x in re.findall(r"-?\d+\.\d+", line.split(":", 1)[1])]
         low_values, high_values, low_thetas, high_thetas = numbers
         assert low_values < high_values and low_thetas < high_thetas
+
+
+def _rlci(folder: Path, *args: str) -> subprocess.CompletedProcess[str]:
+    """``python -m rlci ARGS`` in ``folder`` with the rlci under test."""
+    source = str(Path(rlci.__file__).resolve().parents[1])
+    env = {**os.environ, "PYTHONPATH": source + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    return subprocess.run(
+        [sys.executable, "-m", "rlci", *args],
+        cwd=folder,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+
+
+def test_the_own_experiment_example_runs_and_rlci_report_reports_it(tmp_path):
+    language, code = _examples()["own-experiment"]
+    assert language == "python"
+    done = _run_script(code, tmp_path, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout == "6 jobs run, ok: True; report: bandit-results/report.md\n"
+    assert "## Bandit: how much to explore" in (tmp_path / "bandit-results/report.md").read_text()
+    (tmp_path / "bandit-results/report.md").unlink()
+
+    unknown = _rlci(tmp_path, "report", "--out", "bandit-results")
+    assert unknown.returncode == 2
+    assert "holds experiment(s) 'bandit' that rlci does not register" in unknown.stderr
+    assert "--experiment FILE.py:NAME" in unknown.stderr
+
+    named = _rlci(tmp_path, "report", "--out", "bandit-results", "--experiment", "example.py:STUDY")
+    assert named.returncode == 0, named.stderr
+    assert "(1 experiments, 0 figures)" in named.stdout
+    report = (tmp_path / "bandit-results/report.md").read_text()
+    assert "## Bandit: how much to explore" in report
+    assert "| 0.1 | " in report
 
 
 @pytest.mark.slow

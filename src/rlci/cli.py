@@ -175,9 +175,11 @@ def _cmd_report(args: argparse.Namespace) -> int:
     """``rlci report``: see :func:`rlci.experiments.commands.report_command`."""
     from rlci.experiments import commands
 
+    with bad_input("--experiment: "):
+        own = [commands.load_experiment(spec) for spec in args.experiment or ()]
     try:
-        ok = commands.report_command(out=args.out)
-    except FileNotFoundError as err:
+        ok = commands.report_command(out=args.out, experiments=own)
+    except (FileNotFoundError, commands.UnknownExperiments) as err:
         raise UsageError(str(err)) from None
     return EXIT_OK if ok else EXIT_FAILURE
 
@@ -191,6 +193,12 @@ def _add_report(commands: argparse._SubParsersAction[_Parser]) -> None:
         "database only; nothing is rerun.",
     )
     add_out(parser)
+    parser.add_argument(
+        "--experiment",
+        action="append",
+        metavar="FILE.py:NAME",
+        help="an Experiment of your own recorded in DIR (repeatable), e.g. my_study.py:STUDY",
+    )
     parser.set_defaults(handler=_cmd_report)
 
 

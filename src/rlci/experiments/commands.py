@@ -13,16 +13,20 @@ mistaken for it.
 
 from __future__ import annotations
 
+import importlib
+import importlib.util
 import os
 import sys
 import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from types import ModuleType
 
 from rlci.agents import warm_up
 from rlci.experiments.executors import Executor
 from rlci.experiments.experiment import Experiment
 from rlci.experiments.registry import get_experiment, reproduced_experiments
+from rlci.experiments.report import Report
 from rlci.experiments.runner import RunOutcome, run_experiments
 from rlci.experiments.setting import Scalar
 from rlci.experiments.store import db_path
@@ -80,17 +84,84 @@ def run_command(
     return outcome.ok
 
 
-def report_command(*, out: str | os.PathLike[str] = DEFAULT_OUT) -> bool:
-    """``rlci report``: write ``out/report.md``, figures and ``summary.json`` from the store."""
+class UnknownExperiments(LookupError):
+    """The store holds experiments that rlci does not register and the caller did not give."""
+
+
+def _import(where: str) -> ModuleType:
+    """The module at the file ``where`` (executed as a module of its own) or named ``where``."""
+    if not (where.endswith(".py") or os.sep in where):
+        return importlib.import_module(where)
+    path = Path(where)
+    if not path.is_file():
+        raise FileNotFoundError(f"no file {where!r}")
+    spec = importlib.util.spec_from_file_location(f"_rlci_own_{path.stem}", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def load_experiment(spec: str) -> Experiment:
+    """The :class:`Experiment` named by ``FILE.py:NAME`` or ``package.module:NAME``.
+
+    A file is executed as a module of its own (a script's ``if __name__ ==
+    "__main__":`` part does not run). ValueError for a malformed ``spec``, a file or
+    module that cannot be loaded or a missing name; TypeError if ``NAME`` is not an
+    Experiment.
+    """
+    where, sep, name = spec.rpartition(":")
+    if not sep or not where or not name.isidentifier():
+        raise ValueError(f"experiment must be FILE.py:NAME or MODULE:NAME; got {spec!r}")
+    try:
+        module = _import(where)
+    except Exception as err:  # the user's code: whatever it raises is bad input here
+        raise ValueError(f"cannot load {where!r}: {type(err).__name__}: {err}") from None
+    if not hasattr(module, name):
+        raise ValueError(f"{where!r} defines no {name!r}")
+    experiment = getattr(module, name)
+    if not isinstance(experiment, Experiment):
+        raise TypeError(f"{spec!r} must name an Experiment; got {type(experiment).__name__}")
+    return experiment
+
+
+def _write_report(out: str | os.PathLike[str], experiments: Sequence[Experiment]) -> Report:
+    """Write the report; one summary line on stdout, one line per failed analysis on stderr."""
     from rlci.experiments.report import write_report
 
-    report = write_report(out)
+    report = write_report(out, experiments=experiments)
     print(
         f"report: {report.path} ({len(report.sections)} experiments, "
         f"{len(report.figures)} figures); summary: {report.summary_path}"
     )
     for error in report.errors:
         print(f"rlci: {error}", file=sys.stderr)
+    return report
+
+
+def report_command(
+    *, out: str | os.PathLike[str] = DEFAULT_OUT, experiments: Sequence[Experiment] = ()
+) -> bool:
+    """``rlci report``: write ``out/report.md``, figures and ``summary.json`` from the store.
+
+    ``experiments`` are one's own experiments recorded there (``--experiment``). Raises
+    :class:`UnknownExperiments` (after writing the report of the others) if the store
+    holds an experiment that is neither registered nor given: its analysis is in the
+    user's code, and a report without it would look complete.
+    """
+    report = _write_report(out, experiments)
+    if report.unknown:
+        names = ", ".join(repr(name) for name in report.unknown)
+        others = (
+            f"; the report of the other {len(report.sections)} was written"
+            if report.sections
+            else ""
+        )
+        raise UnknownExperiments(
+            f"{db_path(out)} holds experiment(s) {names} that rlci does not register (an "
+            f"Experiment of your own): give its definition with --experiment FILE.py:NAME{others}"
+        )
     return not report.errors
 
 
@@ -110,7 +181,7 @@ def reproduce_command(
     )
     for outcome in outcomes:
         _print_outcome(outcome, out)
-    reported = report_command(out=out)
+    reported = not _write_report(out, ()).errors
     print(
         f"reproduce: {len(experiments)} experiments in {time.perf_counter() - clock:.1f} s"
         f" -> {Path(out) / 'report.md'}"

@@ -1,14 +1,23 @@
 """The report: ``report.md``, PNG figures and ``summary.json``, from the store only.
 
 ``write_report(out_dir)`` opens ``out_dir/results.sqlite``, and for every experiment
-with a recorded session (in registry order) loads the data of its latest configuration
-and calls the experiment's analysis, which returns a
-:class:`~rlci.experiments.types.Section`. Nothing is rerun.
+with a recorded session (in registry order, then the caller's own experiments) loads
+the data of its latest configuration and calls the experiment's analysis, which returns
+a :class:`~rlci.experiments.types.Section`. Nothing is rerun. An experiment of one's own
+is analysed when its :class:`~rlci.experiments.Experiment` is passed
+(``experiments=[...]``; ``rlci report --experiment FILE.py:NAME``): the store records
+its name and settings, not its analysis. Recorded experiments that are neither
+registered nor passed are named in :attr:`Report.unknown`.
+
+A verdict from fewer than :data:`~rlci.experiments._full_run.DECISIVE_RUNS` runs per
+setting (a quick run's) is shown as "indicative (N runs)", not in bold, beside what the
+full study measured.
 
 ``summary.json`` is one flat JSON object: each headline number under its stable dotted
 key (``exploration.bootstrap_ucb.flashing_goal_fraction``, ...) as
 ``{"value", "low", "high", "n"}`` (a 95% interval and the number of runs), plus
-``<experiment>.verdict``, ``<experiment>.seconds`` (wall time of its sessions, which
+``<experiment>.verdict``, ``<experiment>.indicative`` (fewer runs than decide a
+verdict), ``<experiment>.seconds`` (wall time of its sessions, which
 overlap other experiments' in ``rlci reproduce``), ``<experiment>.compute_seconds``,
 ``wall_seconds`` (union of all sessions) and a ``meta`` object.
 """
@@ -19,6 +28,7 @@ import dataclasses
 import datetime as _dt
 import os
 import traceback
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -27,6 +37,7 @@ from rlci import __version__
 from rlci import _json as strict_json
 from rlci.experiments._estimates import BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED
 from rlci.experiments._files import write_text_atomically
+from rlci.experiments._full_run import is_indicative, verdict_cell, verdict_lines
 from rlci.experiments.experiment import Experiment
 from rlci.experiments.registry import EXPERIMENTS
 from rlci.experiments.store import DamagedStore, ResultsStore, db_path
@@ -47,6 +58,9 @@ class Report:
     seconds: dict[str, float]
     errors: tuple[str, ...] = ()
     """One line per experiment whose analysis raised (its section says so)."""
+    unknown: tuple[str, ...] = ()
+    """Experiments recorded in the store that are neither registered nor passed to
+    :func:`write_report` (no analysis to call: not in the report)."""
 
 
 def _format_seconds(seconds: float) -> str:
@@ -93,9 +107,8 @@ def _advice(data: ExperimentData) -> list[str]:
     return lines
 
 
-def _section_markdown(section: Section, data: ExperimentData) -> str:
+def _section_markdown(section: Section, data: ExperimentData, experiment: Experiment) -> str:
     """One experiment's part of report.md."""
-    experiment = EXPERIMENTS[section.experiment]
     notes = [f"*Notes: {experiment.notes}*", ""] if experiment.notes else []
     lines = [
         f"## {experiment.title}",
@@ -104,8 +117,7 @@ def _section_markdown(section: Section, data: ExperimentData) -> str:
         "",
         f"**Measured.** {section.measured}",
         "",
-        f"**Verdict: {section.verdict}.** Rule: {section.verdict_rule}.",
-        "",
+        *verdict_lines(section, data),
         f"*{_config_line(data)}; {_format_seconds(data.compute_seconds)} of compute "
         f"in its jobs; its sessions took {_format_seconds(data.elapsed_seconds)} of "
         "wall clock (shared with the experiments run alongside in `rlci "
@@ -168,7 +180,11 @@ def _bootstrap_table(section: Section) -> list[str]:
     ]
 
 
-def _overview(sections: list[tuple[Section, ExperimentData]], wall_seconds: float) -> str:
+def _overview(
+    sections: list[tuple[Section, ExperimentData]],
+    wall_seconds: float,
+    known: Mapping[str, Experiment],
+) -> str:
     """The table at the top: claim, measured, verdict and compute time per experiment.
 
     The time column is compute (the sum of the experiment's job times): ``rlci
@@ -181,9 +197,9 @@ def _overview(sections: list[tuple[Section, ExperimentData]], wall_seconds: floa
     ]
     for section, data in sections:
         rows.append(
-            f"| {section.experiment} | {EXPERIMENTS[section.experiment].claim} | "
+            f"| {section.experiment} | {known[section.experiment].claim} | "
             f"{section.measured} | "
-            f"**{section.verdict}** | {_format_seconds(data.compute_seconds)} |"
+            f"{verdict_cell(section, data)} | {_format_seconds(data.compute_seconds)} |"
         )
     compute = sum(data.compute_seconds for _, data in sections)
     rows += [
@@ -196,18 +212,39 @@ def _overview(sections: list[tuple[Section, ExperimentData]], wall_seconds: floa
     return "\n".join(rows)
 
 
-def write_report(out_dir: str | os.PathLike[str]) -> Report:
+def _known_experiments(experiments: Sequence[Experiment]) -> dict[str, Experiment]:
+    """The registered experiments, then the caller's (which replace a registered one of
+    the same name)."""
+    for experiment in experiments:
+        if not isinstance(experiment, Experiment):
+            raise TypeError(f"experiments must hold Experiment objects; got {experiment!r}")
+    return {**EXPERIMENTS, **{experiment.name: experiment for experiment in experiments}}
+
+
+def write_report(
+    out_dir: str | os.PathLike[str], *, experiments: Sequence[Experiment] = ()
+) -> Report:
     """Write ``report.md``, figures and ``summary.json`` into ``out_dir`` from its store.
+
+    Parameters
+    ----------
+    out_dir : path
+        The folder of ``results.sqlite``; the report is written there.
+    experiments : sequence of Experiment
+        Experiments of one's own recorded in the store (by :func:`run_experiment`), to
+        analyse after the registered ones; one with a registered name replaces it.
 
     Raises FileNotFoundError if ``out_dir`` holds no results database.
     """
     out = Path(out_dir)
+    known = _known_experiments(experiments)
     analysed: list[tuple[Section, ExperimentData]] = []
     errors: list[str] = []
     with ResultsStore.open_existing(out) as store:
         recorded = store.experiments()
         wall_seconds = store.wall_seconds()
-        names = [n for n in EXPERIMENTS if n in recorded]
+        names = [n for n in known if n in recorded]
+        unknown = tuple(sorted(set(recorded) - set(known)))
         for name in names:
             data: ExperimentData | None = ExperimentData(name, {}, (), 0.0)
             try:
@@ -215,18 +252,16 @@ def write_report(out_dir: str | os.PathLike[str]) -> Report:
                 if data is None:
                     continue
                 if not data.settings:
-                    analysed.append((_empty_section(EXPERIMENTS[name], data), data))
+                    analysed.append((_empty_section(known[name], data), data))
                     continue
-                analysed.append(
-                    (_only_from_numbers(EXPERIMENTS[name].analyse(data, out), data), data)
-                )
+                analysed.append((_only_from_numbers(known[name].analyse(data, out), data), data))
             except DamagedStore:  # the store itself is not trusted: no report from it
                 raise
             except Exception as err:  # one broken section must not hide the others
                 assert data is not None
                 errors.append(f"{name}: analysis failed: {type(err).__name__}: {err}")
                 analysed.append(
-                    (_failed_section(EXPERIMENTS[name], errors[-1], traceback.format_exc()), data)
+                    (_failed_section(known[name], errors[-1], traceback.format_exc()), data)
                 )
     summary: dict[str, Any] = {
         "meta": {
@@ -242,6 +277,7 @@ def write_report(out_dir: str | os.PathLike[str]) -> Report:
         summary[f"{section.experiment}.seconds"] = round(data.elapsed_seconds, 3)
         summary[f"{section.experiment}.compute_seconds"] = round(data.compute_seconds, 3)
         summary[f"{section.experiment}.quick"] = bool(data.config.get("quick"))
+        summary[f"{section.experiment}.indicative"] = is_indicative(section, data)
         summary.update({key: est.to_json() for key, est in section.summary.items()})
     text = [
         "# rlci reproduction report",
@@ -252,10 +288,12 @@ def write_report(out_dir: str | os.PathLike[str]) -> Report:
         "is a 95% interval across independent runs (Student-t for means, Wilson for "
         "fractions). Verdicts are computed from the numbers by the rule printed with them.",
         "",
-        _overview(analysed, wall_seconds),
+        _overview(analysed, wall_seconds, known),
         "",
     ]
-    text += [_section_markdown(section, data) for section, data in analysed]
+    text += [
+        _section_markdown(section, data, known[section.experiment]) for section, data in analysed
+    ]
     report_path = out / REPORT_NAME
     write_text_atomically(report_path, "\n".join(text))
     summary_path = out / SUMMARY_NAME
@@ -265,7 +303,13 @@ def write_report(out_dir: str | os.PathLike[str]) -> Report:
     figures = tuple(name for section, _ in analysed for name in section.figures)
     seconds = {section.experiment: data.elapsed_seconds for section, data in analysed}
     return Report(
-        report_path, summary_path, tuple(s for s, _ in analysed), figures, seconds, tuple(errors)
+        report_path,
+        summary_path,
+        tuple(s for s, _ in analysed),
+        figures,
+        seconds,
+        tuple(errors),
+        unknown,
     )
 
 
