@@ -77,6 +77,9 @@ Policies (frozen dataclasses, :mod:`rlci.agents.policies`):
     see :mod:`rlci.agents.lambda_tuning` for the definition of "normalized".
 ``DenseSarsaLambda(DenseFeatures(function, d), n_actions, *, ...)``: ``SarsaLambda`` on
     dense features with their defaults (``alpha=0.01``, accumulating traces).
+``TabularUCB(n_states, n_actions, *, window=20, min_history=3, unvisited="inf", ...)``:
+    bootstrap UCB for a tabular agent of one's own (:mod:`rlci.agents.tabular_ucb`):
+    ``record(s, a, q)``, ``act(s, rng)``, ``ucb(s, a)``; integer or hashable states.
 
 Compiled: the agent's step is numba code (:mod:`rlci.agents._kernels`); on rlci's own tasks
 with a policy that acts on Q and a fixed lambda, :func:`train` runs its whole loop compiled
@@ -101,6 +104,7 @@ from rlci.agents.policies import (
     Uniform,
 )
 from rlci.agents.sarsa import AgentStep, Encoded, RunStreams, SarsaLambda, run_streams
+from rlci.agents.tabular_ucb import TabularUCB
 from rlci.agents.train import (
     EpisodeSummary,
     EpisodeTrajectory,
@@ -125,6 +129,7 @@ __all__ = [
     "RunStreams",
     "SarsaLambda",
     "Softmax",
+    "TabularUCB",
     "TrainResult",
     "Uniform",
     "episode_outcomes",
