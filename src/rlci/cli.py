@@ -78,7 +78,9 @@ def _add_execution(parser: _Parser) -> None:
         metavar="S",
         help="root seed (default: the experiment's own)",
     )
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "--quiet", action="store_true", help="no progress output (bar or lines) on stderr"
+    )
 
 
 def _recorded_args(args: argparse.Namespace) -> list[str]:
