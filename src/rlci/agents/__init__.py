@@ -55,11 +55,13 @@ Batched acting and learning, one row per run (observations or an :class:`Encoded
     bit for bit); ``agent.upper_bounds(obs) -> (R, A)`` (UCB
     policies); ``agent.begin_episode(runs=None)`` clears traces; ``agent.env_seeds()``
     per-run env seeds.
-``train(agent, env, n_episodes, *, record_episodes=(), track_q=None, on_episode=None)``
+``train(agent, env, n_episodes, *, record_episodes=(), track_q=None, on_episode=None,
+progress=False)``
     ``TrainResult``: ``run_ids`` (R,), ``steps``, ``returns``, ``outcomes`` (R, n_episodes),
     ``diverged``, ``diverged_episode`` (R,), ``trajectories``, ``q_track``, ``restarts``
     (R, n_episodes), ``records`` (a property: flat columns, one row per run and episode);
-    ``on_episode`` gets an :class:`EpisodeSummary` (run, episode, steps, return, outcome).
+    ``on_episode`` gets an :class:`EpisodeSummary` (run, episode, steps, return, outcome);
+    ``progress=True`` shows a tqdm bar of the R x n_episodes episodes on stderr.
 Policies (frozen dataclasses, :mod:`rlci.agents.policies`):
     ``Greedy()``, ``EpsilonGreedy(epsilon=0.1)``, ``Softmax(temperature=1.0)``, ``Uniform()``,
     ``NormalUCB(window=100, alpha=0.05, min_history=10, unvisited="inf", history="visits",
@@ -77,6 +79,9 @@ Policies (frozen dataclasses, :mod:`rlci.agents.policies`):
     of the next pair has fewer than ``min_history`` values, else 0).
 ``DenseSarsaLambda(DenseFeatures(function, d), n_actions, *, ...)``: ``SarsaLambda`` on
     dense features with their defaults (``alpha=0.01``, accumulating traces).
+``TabularUCB(n_states, n_actions, *, window=20, min_history=3, unvisited="inf", ...)``:
+    bootstrap UCB for a tabular agent of one's own (:mod:`rlci.agents.tabular_ucb`):
+    ``record(s, a, q)``, ``act(s, rng)``, ``ucb(s, a)``; integer or hashable states.
 
 Compiled: the agent's step is numba code (:mod:`rlci.agents._kernels`); on rlci's own tasks
 with a policy that acts on Q and a fixed lambda, :func:`train` runs its whole loop compiled
@@ -101,6 +106,7 @@ from rlci.agents.policies import (
     Uniform,
 )
 from rlci.agents.sarsa import AgentStep, Encoded, RunStreams, SarsaLambda, run_streams
+from rlci.agents.tabular_ucb import TabularUCB
 from rlci.agents.train import (
     EpisodeSummary,
     EpisodeTrajectory,
@@ -125,6 +131,7 @@ __all__ = [
     "RunStreams",
     "SarsaLambda",
     "Softmax",
+    "TabularUCB",
     "TrainResult",
     "Uniform",
     "episode_outcomes",
