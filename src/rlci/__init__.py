@@ -10,13 +10,19 @@ Continuous-State Domains". The layers, each importing only those below it:
 - :mod:`rlci.agents`: batched Sarsa(lambda), exploration policies, confidence-tuned lambda.
 - :mod:`rlci.experiments`: the paper's experiments, the runner, the results store, the report.
 
-Importing :mod:`rlci` registers the environments with Gymnasium (lazily, by entry point).
+Importing :mod:`rlci` imports no layer: ``import rlci.stats`` loads neither Gymnasium nor
+the environments (nor numba before a kernel is needed). It does register the
+environments with Gymnasium, by string entry points that import no environment module:
+at once if Gymnasium is already imported, else as soon as it is (a one-shot import hook,
+:mod:`rlci._registration`). So ``import rlci`` then ``gymnasium.make("rlci/FlashingGoal-v0")``
+works in either import order, as does ``gymnasium.make("rlci:rlci/FlashingGoal-v0")``
+alone; ``import rlci.envs`` registers too.
 """
 
 __version__ = "0.3.0"
 
-from rlci.envs._registration import register_envs as _register_envs
+from rlci._registration import register_with_gymnasium as _register_with_gymnasium
 
-_register_envs()
+_register_with_gymnasium()
 
 __all__ = ["__version__"]

@@ -19,11 +19,15 @@ from rlci.envs import (
 )
 
 VALUE_ERRORS: list[tuple[type, dict[str, Any], str]] = [
-    (FlashingGoalEnv, {"step_size": 0.0}, r"step_size must be > 0; got 0\.0"),
+    (FlashingGoalEnv, {"step_size": 0.0}, r"step_size must be in \(0\.0, inf\); got 0\.0"),
     (FlashingGoalEnv, {"step_size": 2.0}, r"step_size must be smaller than the room; got 2\.0"),
-    (FlashingGoalEnv, {"step_size": float("nan")}, r"step_size must be finite; got nan"),
-    (FlashingGoalEnv, {"noise_prob": 1.5}, r"noise_prob must be in \[0, 1\]; got 1\.5"),
-    (FlashingGoalEnv, {"noise_scale": -0.1}, r"noise_scale must be >= 0; got -0\.1"),
+    (
+        FlashingGoalEnv,
+        {"step_size": float("nan")},
+        r"step_size must be a finite real number; got nan",
+    ),
+    (FlashingGoalEnv, {"noise_prob": 1.5}, r"noise_prob must be in \[0\.0, 1\.0\]; got 1\.5"),
+    (FlashingGoalEnv, {"noise_scale": -0.1}, r"noise_scale must be in \[0\.0, inf\); got -0\.1"),
     (
         FlashingGoalEnv,
         {"room_high": (0.0, 1.0)},
@@ -40,9 +44,13 @@ VALUE_ERRORS: list[tuple[type, dict[str, Any], str]] = [
         {"start": (0.65, 0.2)},
         r"start .* must lie outside the small goal; got start=\(0\.65, 0\.2\)",
     ),
-    (FlashingGoalEnv, {"start_noise": -1.0}, r"start_noise must be >= 0; got -1\.0"),
+    (FlashingGoalEnv, {"start_noise": -1.0}, r"start_noise must be in \[0\.0, inf\); got -1\.0"),
     (FlashingGoalEnv, {"start_noise": 0.5}, r"start \(\+- start_noise=0\.5\) must lie outside"),
-    (FlashingGoalEnv, {"small_goal_radius": 0.0}, r"small_goal_radius must be > 0; got 0\.0"),
+    (
+        FlashingGoalEnv,
+        {"small_goal_radius": 0.0},
+        r"small_goal_radius must be in \(0\.0, inf\); got 0\.0",
+    ),
     (
         FlashingGoalEnv,
         {"flashing_goal_center": (2.0, 0.5)},
@@ -58,9 +66,9 @@ VALUE_ERRORS: list[tuple[type, dict[str, Any], str]] = [
     (
         FlashingGoalEnv,
         {"flashing_rewards": (1.0, float("inf"))},
-        r"flashing_rewards must be finite; got inf",
+        r"flashing_rewards must be a finite real number; got inf",
     ),
-    (FlashingGoalEnv, {"gamma": 1.01}, r"gamma must be in \[0, 1\]; got 1\.01"),
+    (FlashingGoalEnv, {"gamma": 1.01}, r"gamma must be in \[0\.0, 1\.0\]; got 1\.01"),
     (
         FlashingGoalEnv,
         {"render_mode": "human"},
@@ -82,61 +90,77 @@ VALUE_ERRORS: list[tuple[type, dict[str, Any], str]] = [
         {"step_size": 0.01},
         r"new_goal_center must be within max_move_steps=50\.0 steps .* 70\.0 steps",
     ),
-    (MovingGoalEnv, {"move_after_episodes": -1}, r"move_after_episodes must be >= 0; got -1"),
-    (MovingGoalEnv, {"goal_radius": -0.1}, r"goal_radius must be > 0; got -0\.1"),
-    (MovingGoalEnv, {"goal_reward": float("nan")}, r"goal_reward must be finite; got nan"),
-    (MovingGoalEnv, {"start_noise": -0.1}, r"start_noise must be >= 0; got -0\.1"),
-    (MovingGoalEnv, {"noise_scale": -0.1}, r"noise_scale must be >= 0; got -0\.1"),
+    (
+        MovingGoalEnv,
+        {"move_after_episodes": -1},
+        r"move_after_episodes must be an integer in \[0, inf\); got -1",
+    ),
+    (MovingGoalEnv, {"goal_radius": -0.1}, r"goal_radius must be in \(0\.0, inf\); got -0\.1"),
+    (
+        MovingGoalEnv,
+        {"goal_reward": float("nan")},
+        r"goal_reward must be a finite real number; got nan",
+    ),
+    (MovingGoalEnv, {"start_noise": -0.1}, r"start_noise must be in \[0\.0, inf\); got -0\.1"),
+    (MovingGoalEnv, {"noise_scale": -0.1}, r"noise_scale must be in \[0\.0, inf\); got -0\.1"),
     (
         MovingGoalEnv,
         {"goal_center": (0.5, float("inf"))},
         r"goal_center must be finite; got \(0\.5, inf\)",
     ),
-    (PoleBalancingEnv, {"gravity": 0.0}, r"gravity must be > 0; got 0\.0"),
-    (PoleBalancingEnv, {"cart_mass": -1.0}, r"cart_mass must be > 0; got -1\.0"),
-    (PoleBalancingEnv, {"pole_mass": 0}, r"pole_mass must be > 0; got 0"),
-    (PoleBalancingEnv, {"half_length": 0.0}, r"half_length must be > 0; got 0\.0"),
-    (PoleBalancingEnv, {"force": -10.0}, r"force must be > 0; got -10\.0"),
-    (PoleBalancingEnv, {"tau": 0.0}, r"tau must be > 0; got 0\.0"),
-    (PoleBalancingEnv, {"x_threshold": 0.0}, r"x_threshold must be > 0; got 0\.0"),
+    (PoleBalancingEnv, {"gravity": 0.0}, r"gravity must be in \(0\.0, inf\); got 0\.0"),
+    (PoleBalancingEnv, {"cart_mass": -1.0}, r"cart_mass must be in \(0\.0, inf\); got -1\.0"),
+    (PoleBalancingEnv, {"pole_mass": 0}, r"pole_mass must be in \(0\.0, inf\); got 0"),
+    (PoleBalancingEnv, {"half_length": 0.0}, r"half_length must be in \(0\.0, inf\); got 0\.0"),
+    (PoleBalancingEnv, {"force": -10.0}, r"force must be in \(0\.0, inf\); got -10\.0"),
+    (PoleBalancingEnv, {"tau": 0.0}, r"tau must be in \(0\.0, inf\); got 0\.0"),
+    (PoleBalancingEnv, {"x_threshold": 0.0}, r"x_threshold must be in \(0\.0, inf\); got 0\.0"),
     (
         PoleBalancingEnv,
         {"theta_threshold_degrees": 90.0},
-        r"theta_threshold_degrees must be in \(0, 90\); got 90\.0",
+        r"theta_threshold_degrees must be in \(0\.0, 90\.0\); got 90\.0",
     ),
     (PoleBalancingEnv, {"start_noise": 0.3}, r"start_noise must be in \[0, 0\.2094\) .*; got 0\.3"),
-    (PoleBalancingEnv, {"x_dot_bound": 0.0}, r"x_dot_bound must be > 0; got 0\.0"),
-    (PoleBalancingEnv, {"theta_dot_bound": -1.0}, r"theta_dot_bound must be > 0; got -1\.0"),
+    (PoleBalancingEnv, {"x_dot_bound": 0.0}, r"x_dot_bound must be in \(0\.0, inf\); got 0\.0"),
+    (
+        PoleBalancingEnv,
+        {"theta_dot_bound": -1.0},
+        r"theta_dot_bound must be in \(0\.0, inf\); got -1\.0",
+    ),
     (
         PoleBalancingEnv,
         {"render_mode": "rgb_array"},
         r"render_mode must be None or one of \[\]; got 'rgb_array'",
     ),
-    (FlashingGoalVectorEnv, {"num_envs": 0}, r"num_envs must be >= 1; got 0"),
+    (FlashingGoalVectorEnv, {"num_envs": 0}, r"num_envs must be an integer in \[1, inf\); got 0"),
     (
         FlashingGoalVectorEnv,
         {"max_episode_steps": 0},
-        r"max_episode_steps must be >= 1 or None; got 0",
+        r"max_episode_steps must be an integer in \[1, inf\); got 0",
     ),
-    (PoleBalancingVectorEnv, {"tau": -0.02}, r"tau must be > 0; got -0\.02"),
+    (PoleBalancingVectorEnv, {"tau": -0.02}, r"tau must be in \(0\.0, inf\); got -0\.02"),
 ]
 
 TYPE_ERRORS: list[tuple[type, dict[str, Any], str]] = [
-    (FlashingGoalEnv, {"step_size": "0.1"}, r"step_size must be a real number; got '0\.1'"),
-    (FlashingGoalEnv, {"noise_prob": True}, r"noise_prob must be a real number; got True"),
+    (FlashingGoalEnv, {"step_size": "0.1"}, r"step_size must be a real number; got str '0\.1'"),
+    (FlashingGoalEnv, {"noise_prob": True}, r"noise_prob must be a real number; got bool True"),
     (FlashingGoalEnv, {"start": "ab"}, r"start must be a pair of floats \(x, y\); got 'ab'"),
     (
         FlashingGoalEnv,
         {"flashing_rewards": 5.0},
         r"flashing_rewards must be a sequence of floats; got 5\.0",
     ),
-    (MovingGoalEnv, {"move_after_episodes": 1.5}, r"move_after_episodes must be an int; got 1\.5"),
-    (PoleBalancingEnv, {"gamma": None}, r"gamma must be a real number; got None"),
-    (FlashingGoalVectorEnv, {"num_envs": 2.0}, r"num_envs must be an int; got 2\.0"),
+    (
+        MovingGoalEnv,
+        {"move_after_episodes": 1.5},
+        r"move_after_episodes must be an integer; got float 1\.5",
+    ),
+    (PoleBalancingEnv, {"gamma": None}, r"gamma must be a real number; got NoneType None"),
+    (FlashingGoalVectorEnv, {"num_envs": 2.0}, r"num_envs must be an integer; got float 2\.0"),
     (
         FlashingGoalVectorEnv,
         {"max_episode_steps": "100"},
-        r"max_episode_steps must be an int or None; got '100'",
+        r"max_episode_steps must be an integer or None; got str '100'",
     ),
 ]
 
@@ -158,9 +182,9 @@ def test_constructor_type_errors(cls: type, kwargs: dict[str, Any], message: str
 
 
 def test_gymnasium_make_passes_constants_through_validation() -> None:
-    with pytest.raises(ValueError, match=r"noise_prob must be in \[0, 1\]; got -0\.5"):
+    with pytest.raises(ValueError, match=r"noise_prob must be in \[0\.0, 1\.0\]; got -0\.5"):
         gym.make("rlci/FlashingGoal-v0", noise_prob=-0.5)
-    with pytest.raises(ValueError, match=r"gravity must be > 0; got -9\.8"):
+    with pytest.raises(ValueError, match=r"gravity must be in \(0\.0, inf\); got -9\.8"):
         gym.make_vec("rlci/PoleBalancing-v0", num_envs=2, vectorization_mode="vector_entry_point",
                      gravity=-9.8)  # fmt: skip
 

@@ -282,17 +282,17 @@ def test_validation() -> None:
         TileCoder([0.0], [np.inf])
     with pytest.raises(ValueError, match="high must exceed low"):
         TileCoder([1.0], [1.0])
-    with pytest.raises(ValueError, match="num_tilings must be >= 1; got 0"):
+    with pytest.raises(ValueError, match=r"num_tilings must be an integer in \[1, inf\); got 0"):
         TileCoder([0.0], [1.0], num_tilings=0)
-    with pytest.raises(TypeError, match=r"num_tilings must be an int; got 2\.5"):
+    with pytest.raises(TypeError, match=r"num_tilings must be an integer; got float 2\.5"):
         TileCoder([0.0], [1.0], num_tilings=2.5)  # type: ignore[arg-type]
-    with pytest.raises(ValueError, match="table_size must be >= 1"):
+    with pytest.raises(ValueError, match=r"table_size must be an integer in \[1, inf\); got 0"):
         TileCoder([0.0], [1.0], table_size=0)
     with pytest.raises(ValueError, match="tiles_per_dim must be an int or have one entry"):
         TileCoder([0.0, 0.0], [1.0, 1.0], tiles_per_dim=[2, 3, 4])
-    with pytest.raises(ValueError, match="tiles_per_dim must be >= 1"):
+    with pytest.raises(ValueError, match=r"tiles_per_dim must be an integer in \[1, inf\); got 0"):
         TileCoder([0.0], [1.0], tiles_per_dim=0)
-    with pytest.raises(TypeError, match="tiles_per_dim must hold integers"):
+    with pytest.raises(TypeError, match=r"tiles_per_dim\[0\] must be an integer; got float 1\.5"):
         TileCoder([0.0], [1.0], tiles_per_dim=[1.5])  # type: ignore[list-item]
     with pytest.raises(ValueError, match="wrap must have one entry"):
         TileCoder([0.0], [1.0], wrap=[True, False])

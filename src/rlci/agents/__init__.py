@@ -60,6 +60,9 @@ Batched acting and learning, one row per run (observations or an :class:`Encoded
     ``diverged``, ``diverged_episode`` (R,), ``trajectories``, ``q_track``, ``restarts``
     (R, n_episodes), ``records`` (a property: flat columns, one row per run and episode);
     ``on_episode`` gets an :class:`EpisodeSummary` (run, episode, steps, return, outcome).
+    ``agent`` is a ``SarsaLambda`` or any object with the members of :class:`TrainableAgent`
+    (``n_runs``, ``n_actions``, ``run_ids``, ``diverged``, ``restarts``, ``env_seeds()``,
+    ``encode``, ``begin_episode``, ``act``, ``step``, ``q_values``).
 Policies (frozen dataclasses, :mod:`rlci.agents.policies`):
     ``Greedy()``, ``EpsilonGreedy(epsilon=0.1)``, ``Softmax(temperature=1.0)``, ``Uniform()``,
     ``NormalUCB(window=100, alpha=0.05, min_history=10, unvisited="inf", history="visits",
@@ -102,6 +105,7 @@ from rlci.agents.sarsa import AgentStep, Encoded, RunStreams, SarsaLambda, run_s
 from rlci.agents.train import (
     EpisodeSummary,
     EpisodeTrajectory,
+    TrainableAgent,
     TrainResult,
     episode_outcomes,
     train,
@@ -124,6 +128,7 @@ __all__ = [
     "SarsaLambda",
     "Softmax",
     "TrainResult",
+    "TrainableAgent",
     "Uniform",
     "episode_outcomes",
     "normalized_lambda",

@@ -13,7 +13,7 @@ buffers and reports closed episodes.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import Any, Protocol, TypeGuard, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -22,13 +22,15 @@ from rlci._rng import UniformBlocks
 from rlci._typing import FloatArray, IntArray
 from rlci.agents import _loop
 from rlci.agents._kernels import RECORD_CHANGES, RECORD_NONE, RECORD_VISITS
-from rlci.agents._linear import PerWeightBounds, SparseValues
+from rlci.agents._linear import DenseValues, GlobalWindowBounds, PerWeightBounds, SparseValues
 from rlci.agents._results import Bookkeeping, EpisodeSummary, EpisodeTrajectory, observations_iv
+from rlci.agents._streams import RunUniforms
+from rlci.agents._trainable import TrainableAgent
 from rlci.agents.lambda_tuning import ConfidenceLambda
-from rlci.agents.sarsa import SarsaLambda
-from rlci.envs._core import TaskVectorEnv
+from rlci.agents.policies import Policy
 from rlci.envs._kernels import compiled_form
-from rlci.features import TileCoder
+from rlci.envs._vector_env import TaskVectorEnv
+from rlci.features import Representation, TileCoder
 from rlci.stats import SparseWeightEstimator
 from rlci.stats._sparse_kernels import NORMAL_METHOD
 
@@ -39,18 +41,55 @@ _ENV_BLOCK = 4096
 once any runs short, each with less than half a block left, so that refills are rare)."""
 
 
-def can_compile(agent: SarsaLambda, env: Any, tracking: bool) -> bool:
-    """Whether this agent can train on this env in the compiled loop (module docstring)."""
-    if tracking or isinstance(agent.lam, ConfidenceLambda):
+class CompilableAgent(TrainableAgent, Protocol):
+    """A :class:`TrainableAgent` whose own arrays the compiled loop runs on in place (those of
+    :class:`rlci.agents.SarsaLambda`): a tile coder, a sparse value store, the policy's
+    stream of uniforms and kernel parameters, and the interval bounds it acts on."""
+
+    @property
+    def features(self) -> Representation: ...
+    @property
+    def policy(self) -> Policy: ...
+    @property
+    def lam(self) -> float | ConfidenceLambda: ...
+    @property
+    def gamma(self) -> float: ...
+    @property
+    def _values(self) -> SparseValues | DenseValues: ...
+    @property
+    def _uniforms(self) -> RunUniforms: ...
+    @property
+    def _policy_bounds(self) -> PerWeightBounds | GlobalWindowBounds | None: ...
+    @property
+    def _policy_params(self) -> FloatArray: ...
+    @property
+    def _k(self) -> int: ...
+
+
+_COMPILED_STATE: tuple[str, ...] = (
+    "features", "policy", "lam", "gamma", "_values", "_uniforms", "_policy_bounds",
+    "_policy_params", "_k",
+)  # fmt: skip
+"""What :class:`CompilableAgent` adds to :class:`TrainableAgent`."""
+
+
+def can_compile(agent: TrainableAgent, env: Any, tracking: bool) -> TypeGuard[CompilableAgent]:
+    """Whether this agent can train on this env in the compiled loop (module docstring): a
+    capability of the agent's state, whatever its class."""
+    if not all(hasattr(agent, name) for name in _COMPILED_STATE):
         return False
-    if not isinstance(agent.features, TileCoder) or not isinstance(agent._values, SparseValues):
+    compilable = cast(CompilableAgent, agent)
+    if tracking or isinstance(compilable.lam, ConfidenceLambda):
         return False
-    if agent.policy.needs_bounds and _planless_estimator(agent) is None:
+    values = compilable._values
+    if not isinstance(compilable.features, TileCoder) or not isinstance(values, SparseValues):
+        return False
+    if compilable.policy.needs_bounds and _planless_estimator(compilable) is None:
         return False
     return isinstance(env, TaskVectorEnv)
 
 
-def _planless_estimator(agent: SarsaLambda) -> SparseWeightEstimator | None:
+def _planless_estimator(agent: CompilableAgent) -> SparseWeightEstimator | None:
     """The policy's per-weight estimator if its bounds need no resampling plans (the ideal
     bootstrap or the normal interval, on the compiled query path) and no restarts."""
     bounds = agent._policy_bounds
@@ -141,7 +180,7 @@ class _Trajectories:
 
 
 def train_compiled(
-    agent: SarsaLambda,
+    agent: CompilableAgent,
     env: TaskVectorEnv,
     book: Bookkeeping,
     episodes: frozenset[int],
@@ -234,7 +273,7 @@ def _outcome_names(
 
 
 def _report(
-    agent: SarsaLambda,
+    agent: CompilableAgent,
     book: Bookkeeping,
     codes: npt.NDArray[np.int64],
     names: tuple[str, ...],
@@ -251,6 +290,6 @@ def _report(
                 episode = int(book.diverged_episode[r])
             else:
                 episode = int(book.episode[r]) - 1
-            trajectories.close(int(r), agent.run_ids[r], str(book.outcomes[r, episode]))
+            trajectories.close(int(r), agent.run_ids[int(r)], str(book.outcomes[r, episode]))
             if on_episode is not None:
                 on_episode(book.summary(int(r), episode, agent.run_ids))

@@ -40,176 +40,38 @@ uniforms every step, so run ``r``'s trajectory is the same whatever runs share t
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal, NamedTuple, TypeAlias
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from rlci._typing import BoolArray, FloatArray, IntArray
-from rlci._validation import (
-    check_bool,
-    check_choice,
-    check_int,
-    check_probability,
-    check_real,
-    show,
+from rlci.agents import _saving, persistence
+from rlci.agents._linear import new_values
+from rlci.agents._sarsa_args import TraceKind, actions_iv, rows_iv, sarsa_lambda_iv
+from rlci.agents._sarsa_step import (
+    build_bounds,
+    choose_actions,
+    distinct_bounds,
+    learn,
+    record_mode,
 )
-from rlci.agents import persistence
-from rlci.agents._kernels import RECORD_CHANGES, RECORD_NONE, RECORD_VISITS, choose
-from rlci.agents._linear import (
-    DenseValues,
-    GlobalWindowBounds,
-    PerWeightBounds,
-    SparseLearned,
-    SparseValues,
-    new_bounds,
-    new_values,
-)
+from rlci.agents._sarsa_types import AgentStep, Encoded, diverged_rows
 from rlci.agents._streams import RunStreams, RunUniforms, run_streams
-from rlci.agents.lambda_tuning import ConfidenceLambda, tuned_lambda
-from rlci.agents.policies import (
-    POLICY_CLASSES,
-    BootstrapUCB,
-    EpsilonGreedy,
-    NormalUCB,
-    Policy,
-)
-from rlci.agents.rules import sarsa_td_error
-from rlci.features import Representation, TileCoder, tile_coder_for
+from rlci.agents.lambda_tuning import ConfidenceLambda
+from rlci.agents.policies import EpsilonGreedy, Policy
+from rlci.features import Representation, tile_coder_for
 
-__all__ = ["AgentStep", "Encoded", "RunStreams", "SarsaLambda", "diverged_rows", "run_streams"]
-
-TraceKind: TypeAlias = Literal["replacing", "accumulating"]
-_POLICY_TYPES = POLICY_CLASSES
-_TRACE_KINDS: dict[str, tuple[TraceKind, ...]] = {
-    "sparse": ("replacing", "accumulating"),
-    "dense": ("accumulating",),
-}
-"""The trace kinds each representation kind defines (the first is the default)."""
-
-
-@dataclass(frozen=True)
-class _Args:
-    """Validated constructor arguments of :class:`SarsaLambda`."""
-
-    n_actions: int
-    n_runs: int
-    alpha: float
-    gamma: float
-    lam: float | ConfidenceLambda
-    traces: TraceKind
-    clear_other_traces: bool
-    trace_cutoff: float
-    initial_value: float
-    seed: int
-    run_ids: tuple[int, ...]
-
-
-def _run_ids_iv(run_ids: Any, n_runs: int) -> tuple[int, ...]:
-    """``n_runs`` distinct non-negative ints (default ``0 .. n_runs - 1``)."""
-    if run_ids is None:
-        return tuple(range(n_runs))
-    ids = tuple(check_int(i, "run_ids entries", minimum=0) for i in run_ids)
-    if len(ids) != n_runs:
-        raise ValueError(f"run_ids must hold n_runs={n_runs} non-negative ints; got {run_ids!r}")
-    if len(set(ids)) != len(ids):
-        raise ValueError(f"run_ids must be distinct; got {run_ids!r}")
-    return ids
-
-
-def _sarsa_lambda_iv(
-    features: Any,
-    n_actions: Any,
-    n_runs: Any,
-    policy: Any,
-    alpha: Any,
-    lam: Any,
-    gamma: Any,
-    traces: Any,
-    clear_other_traces: Any,
-    trace_cutoff: Any,
-    initial_value: Any,
-    seed: Any,
-    run_ids: Any,
-) -> _Args:
-    """Validate the arguments of :class:`SarsaLambda`."""
-    if not isinstance(features, Representation) or features.kind not in _TRACE_KINDS:
-        raise TypeError(
-            f"features must be a rlci.features.Representation (a TileCoder or "
-            f"DenseFeatures); got {show(features)}"
-        )
-    n_actions_i = check_int(n_actions, "n_actions", minimum=1)
-    n_runs_i = check_int(n_runs, "n_runs", minimum=1)
-    seed_i = check_int(seed, "seed", minimum=0)
-    if not isinstance(policy, _POLICY_TYPES):
-        raise TypeError(
-            f"policy must be one of {[t.__name__ for t in _POLICY_TYPES]}; got {show(policy)}"
-        )
-    kinds = _TRACE_KINDS[features.kind]
-    traces_v = kinds[0] if traces is None else check_choice(traces, "traces", kinds)
-    clear = check_bool(clear_other_traces, "clear_other_traces")
-    if clear and traces_v != "replacing":
-        raise ValueError(f"clear_other_traces needs traces='replacing'; got traces={traces_v!r}")
-    lam_v = lam if isinstance(lam, ConfidenceLambda) else check_probability(lam, "lam")
-    return _Args(
-        n_actions=n_actions_i,
-        n_runs=n_runs_i,
-        alpha=check_real(alpha, "alpha", low=0.0, low_open=True),
-        gamma=check_probability(gamma, "gamma"),
-        lam=lam_v,
-        traces=traces_v,
-        clear_other_traces=clear,
-        trace_cutoff=check_real(trace_cutoff, "trace_cutoff", low=0.0, high=1.0, high_open=True),
-        initial_value=check_real(initial_value, "initial_value"),
-        seed=seed_i,
-        run_ids=_run_ids_iv(run_ids, n_runs_i),
-    )
-
-
-@dataclass(frozen=True, eq=False)
-class Encoded:
-    """Observations of all R runs as an agent's representation encodes them.
-
-    From :meth:`SarsaLambda.encode`; every method that takes observations also takes an
-    ``Encoded`` of the same agent, so a loop encodes each observation once.
-    """
-
-    features: npt.NDArray[Any]
-    """Active tile indices (R, T) (sparse representations) or phi(s) (R, d) (dense)."""
-    representation: Representation
-    """The representation that encoded them (the agent's ``features``)."""
-
-
-class AgentStep(NamedTuple):
-    """What :meth:`SarsaLambda.step` returns."""
-
-    actions: IntArray
-    """a_{t+1} (R,), chosen in s_{t+1}."""
-    diverged: BoolArray
-    """The runs (R,) that diverged in this step's update."""
-
-
-def diverged_rows(finite: Sequence[FloatArray] = (), upper: Sequence[FloatArray] = ()) -> BoolArray:
-    """The rows that diverged, given the values a run learns or acts on (each (n, ...)).
-
-    The one definition of divergence for the agent: a TD error, a Q value, a moved weight or
-    an interval centre that is not finite (``finite``), or an upper confidence bound that is
-    NaN or -inf (``upper``). An upper bound of +inf is no divergence: it is the bound of a
-    weight with too little history (``unvisited="inf"``), which the policy explores.
-    A diverged run is frozen: it never learns or records into an estimator again.
-    """
-    if not finite and not upper:
-        raise ValueError("diverged_rows needs at least one array")
-    n = (finite or upper)[0].shape[0]
-    bad: BoolArray = np.zeros(n, dtype=bool)
-    for values in finite:
-        bad |= ~np.isfinite(values).all(axis=tuple(range(1, values.ndim)))
-    for values in upper:
-        broken = np.isnan(values) | (values == -np.inf)
-        bad |= broken.any(axis=tuple(range(1, values.ndim)))
-    return bad
+__all__ = [
+    "AgentStep",
+    "Encoded",
+    "RunStreams",
+    "SarsaLambda",
+    "TraceKind",
+    "diverged_rows",
+    "run_streams",
+]
 
 
 class SarsaLambda:
@@ -282,7 +144,7 @@ class SarsaLambda:
         seed: int = 0,
         run_ids: Sequence[int] | None = None,
     ) -> None:
-        args = _sarsa_lambda_iv(
+        args = sarsa_lambda_iv(
             features, n_actions, n_runs, policy, alpha, lam, gamma, traces,
             clear_other_traces, trace_cutoff, initial_value, seed, run_ids,
         )  # fmt: skip
@@ -318,38 +180,10 @@ class SarsaLambda:
         )
         self._ucb_bar: FloatArray = np.full(self.n_runs, np.nan)
         self._center_bar: FloatArray = np.full(self.n_runs, np.nan)
-        self._policy_bounds, self._lambda_bounds = self._build_bounds(
-            [s.bootstrap for s in streams]
+        self._policy_bounds, self._lambda_bounds = build_bounds(
+            self._values, policy, self.lam, [s.bootstrap for s in streams]
         )
-        histories = {b.history for b in self._distinct_bounds() if isinstance(b, PerWeightBounds)}
-        self._record_mode = (
-            RECORD_NONE if not histories else RECORD_VISITS if histories == {"visits"}
-            else RECORD_CHANGES
-        )  # fmt: skip
-
-    def _build_bounds(
-        self, generators: list[np.random.Generator]
-    ) -> tuple[
-        PerWeightBounds | GlobalWindowBounds | None, PerWeightBounds | GlobalWindowBounds | None
-    ]:
-        """Bounds for the UCB policy and for confidence-tuned lambda (shared if equal)."""
-        policy = self.policy
-        policy_settings = policy if isinstance(policy, (BootstrapUCB, NormalUCB)) else None
-        lam_settings = self.lam.interval if isinstance(self.lam, ConfidenceLambda) else None
-        policy_bounds = lam_bounds = None
-        if policy_settings is not None:
-            policy_bounds = new_bounds(self._values, policy_settings, generators)
-        if lam_settings is not None:
-            if lam_settings == policy_settings:
-                lam_bounds = policy_bounds
-            else:
-                # A second estimator needs its own per-run streams: spawn them from each
-                # run's bootstrap generator (deterministic, per run).
-                second = generators
-                if policy_bounds is not None:
-                    second = [g.spawn(1)[0] for g in generators]
-                lam_bounds = new_bounds(self._values, lam_settings, second)
-        return policy_bounds, lam_bounds
+        self._record_mode = record_mode(distinct_bounds(self._policy_bounds, self._lambda_bounds))
 
     @classmethod
     def for_env(
@@ -393,38 +227,7 @@ class SarsaLambda:
 
     def settings(self) -> dict[str, Any]:
         """The constructor's arguments as JSON-able data (the header of :meth:`save`)."""
-        features = self.features
-        if isinstance(features, TileCoder):
-            feature_settings: dict[str, Any] = {
-                "type": "TileCoder",
-                "low": features.low.tolist(),
-                "high": features.high.tolist(),
-                "num_tilings": features.num_tilings,
-                "tiles_per_dim": list(features.tiles_per_dim),
-                "table_size": features.table_size,
-                "wrap": list(features.wrap),
-            }
-        else:
-            feature_settings = {
-                "type": type(features).__name__,
-                "kind": features.kind,
-                "num_features": int(features.num_features),
-            }
-        return {
-            "features": feature_settings,
-            "n_actions": self.n_actions,
-            "n_runs": self.n_runs,
-            "policy": persistence.policy_to_json(self.policy),
-            "alpha": self.alpha,
-            "lam": persistence.lam_to_json(self.lam),
-            "gamma": self.gamma,
-            "traces": self.traces,
-            "clear_other_traces": self.clear_other_traces,
-            "trace_cutoff": self.trace_cutoff,
-            "initial_value": self.initial_value,
-            "seed": self.seed,
-            "run_ids": list(self.run_ids),
-        }
+        return _saving.settings_of(self)
 
     def save(self, path: str | Path) -> Path:
         """Save the agent to ``path`` (``.npz`` added if missing); returns the path written.
@@ -434,20 +237,7 @@ class SarsaLambda:
         and every random stream's state, so ``SarsaLambda.load(path)`` continues training
         exactly as this agent would. Nothing is pickled.
         """
-        state: dict[str, Any] = {
-            "values": self._values.state(),
-            "uniforms": self._uniforms.state(),
-            "diverged": self.diverged.copy(),
-            "lam_t": self.lam_t.copy(),
-            "restarts": self.restarts.copy(),
-            "ucb_bar": self._ucb_bar.copy(),
-            "center_bar": self._center_bar.copy(),
-        }
-        if self._policy_bounds is not None:
-            state["policy_estimator"] = self._policy_bounds.estimator.state()
-        if self._lambda_bounds is not None and self._lambda_bounds is not self._policy_bounds:
-            state["lambda_estimator"] = self._lambda_bounds.estimator.state()
-        return persistence.write(path, self.settings(), state)
+        return persistence.write(path, self.settings(), _saving.state_of(self))
 
     @classmethod
     def load(cls, path: str | Path, *, features: Representation | None = None) -> SarsaLambda:
@@ -458,57 +248,12 @@ class SarsaLambda:
         the saved kind and number of features.
         """
         settings, state = persistence.read(path)
-        saved = settings["features"]
-        if features is None:
-            if saved["type"] != "TileCoder":
-                raise TypeError(
-                    f"the saved agent's features are a {saved['type']}, which is not saved; "
-                    f"pass them again: SarsaLambda.load(path, features=...)"
-                )
-            features = TileCoder(
-                saved["low"], saved["high"], num_tilings=saved["num_tilings"],
-                tiles_per_dim=saved["tiles_per_dim"], table_size=saved["table_size"],
-                wrap=saved["wrap"],
-            )  # fmt: skip
-        elif saved["type"] != "TileCoder" and (
-            features.kind != saved["kind"] or features.num_features != saved["num_features"]
-        ):
-            raise ValueError(
-                f"features must be of kind {saved['kind']!r} with {saved['num_features']} "
-                f"features, as saved; got kind {features.kind!r}, {features.num_features}"
-            )
         agent = cls(
-            features,
-            settings["n_actions"],
-            n_runs=settings["n_runs"],
-            policy=persistence.policy_from_json(settings["policy"]),
-            alpha=settings["alpha"],
-            lam=persistence.lam_from_json(settings["lam"]),
-            gamma=settings["gamma"],
-            traces=settings["traces"],
-            clear_other_traces=settings["clear_other_traces"],
-            trace_cutoff=settings["trace_cutoff"],
-            initial_value=settings["initial_value"],
-            seed=settings["seed"],
-            run_ids=settings["run_ids"],
+            _saving.features_from(settings["features"], features),
+            **_saving.constructor_arguments(settings),
         )
-        agent._restore(state)
+        _saving.restore(agent, state)
         return agent
-
-    def _restore(self, state: dict[str, Any]) -> None:
-        """Set the state :meth:`save` stored into an agent built with the same settings."""
-        self._values.set_state(state["values"])
-        self._uniforms.set_state(state["uniforms"])
-        self.diverged[...] = np.asarray(state["diverged"], dtype=bool)
-        self.lam_t[...] = state["lam_t"]
-        if "restarts" in state:  # files written before change detection have none
-            self.restarts[...] = state["restarts"]
-        self._ucb_bar[...] = state["ucb_bar"]
-        self._center_bar[...] = state["center_bar"]
-        if self._policy_bounds is not None:
-            self._policy_bounds.estimator.set_state(state["policy_estimator"])
-        if self._lambda_bounds is not None and self._lambda_bounds is not self._policy_bounds:
-            self._lambda_bounds.estimator.set_state(state["lambda_estimator"])
 
     def __repr__(self) -> str:
         return (
@@ -587,60 +332,16 @@ class SarsaLambda:
         broken (:func:`diverged_rows`) is marked diverged and frozen here.
         """
         encoded = self.encode(obs).features
-        actions, _ = self._act(encoded, None if runs is None else self._rows(runs))
+        actions, _ = choose_actions(
+            self, encoded, None if runs is None else rows_iv(runs, self.n_runs)
+        )
         return actions
-
-    def _act(self, encoded: npt.NDArray[Any], rows: IntArray | None) -> tuple[IntArray, BoolArray]:
-        """Actions (R,) and the runs that diverged on the values they act on (R,)."""
-        checked = ~self.diverged
-        if rows is not None:
-            acting = np.zeros(self.n_runs, dtype=bool)
-            acting[rows] = True
-            checked &= acting
-        if self._policy_bounds is None:
-            values = self._values.q_all(encoded)
-        else:
-            queried = None if rows is None else np.flatnonzero(checked)
-            values = self._policy_bounds.upper_all(encoded, queried)
-        actions = np.empty(self.n_runs, dtype=np.intp)
-        newly = np.empty(self.n_runs, dtype=bool)
-        choose(
-            self.policy.code, self._policy_params, np.ascontiguousarray(values, dtype=np.float64),
-            checked, self._policy_bounds is not None, self._uniforms.take(self._k),
-            self.diverged, actions, newly,
-        )  # fmt: skip
-        return actions, newly
 
     # ------------------------------------------------------------------ learning
 
     def begin_episode(self, runs: npt.ArrayLike | None = None) -> None:
         """Clear the traces of ``runs`` (a bool mask (R,) or indices; default all)."""
-        self._values.clear(self._rows(runs))
-
-    def _rows(self, runs: npt.ArrayLike | None) -> IntArray:
-        """Sorted run indices from None (all), a bool mask (R,) or indices."""
-        if runs is None:
-            return np.arange(self.n_runs, dtype=np.intp)
-        array = np.asarray(runs)
-        if array.dtype == bool:
-            if array.shape != (self.n_runs,):
-                raise ValueError(
-                    f"runs as a mask must have shape ({self.n_runs},); got {array.shape}"
-                )
-            return np.flatnonzero(array)
-        if array.size and (array.min() < 0 or array.max() >= self.n_runs):
-            raise ValueError(f"runs must be in [0, {self.n_runs}); got {runs!r}")
-        return np.unique(array.astype(np.intp).ravel())
-
-    def _actions_iv(self, actions: npt.ArrayLike, name: str) -> IntArray:
-        """One action index per run, each in [0, A)."""
-        raw = np.asarray(actions)
-        if raw.dtype.kind not in "iu":
-            raise TypeError(f"{name} must hold integer action indices; got {show(actions)}")
-        array = raw.astype(np.intp, copy=False).reshape(self.n_runs)
-        if array.min() < 0 or array.max() >= self.n_actions:
-            raise ValueError(f"{name} must be in [0, {self.n_actions}); got {show(actions)}")
-        return array
+        self._values.clear(rows_iv(runs, self.n_runs))
 
     def update(
         self,
@@ -661,14 +362,15 @@ class SarsaLambda:
         Only ``runs`` learn (mask or indices; default all); diverged runs never do.
         Returns the mask (R,) of runs that diverged in this update (:func:`diverged_rows`).
         """
-        return self._learn(
+        return learn(
+            self,
             self.encode(obs_t).features,
-            self._actions_iv(a_t, "a_t"),
+            actions_iv(a_t, "a_t", self.n_runs, self.n_actions),
             np.asarray(r_tp1, dtype=np.float64).reshape(self.n_runs),
             self.encode(obs_tp1).features,
-            self._actions_iv(a_tp1, "a_tp1"),
+            actions_iv(a_tp1, "a_tp1", self.n_runs, self.n_actions),
             np.asarray(terminated, dtype=bool).reshape(self.n_runs),
-            self._rows(runs),
+            rows_iv(runs, self.n_runs),
         )
 
     def step(
@@ -690,119 +392,7 @@ class SarsaLambda:
         ``acting`` (default all) the runs whose a_{t+1} matters (not finished runs).
         """
         encoded_tp1 = self.encode(obs_tp1)
-        rows = None if acting is None else self._rows(acting)
-        a_tp1, diverged = self._act(encoded_tp1.features, rows)
+        rows = None if acting is None else rows_iv(acting, self.n_runs)
+        a_tp1, diverged = choose_actions(self, encoded_tp1.features, rows)
         diverged |= self.update(obs_t, a_t, r_tp1, encoded_tp1, a_tp1, terminated, runs=learning)
         return AgentStep(a_tp1, diverged)
-
-    def _learn(
-        self,
-        encoded_t: npt.NDArray[Any],
-        a_t: IntArray,
-        r_tp1: FloatArray,
-        encoded_tp1: npt.NDArray[Any],
-        a_tp1: IntArray,
-        terminated: BoolArray,
-        rows: IntArray,
-    ) -> BoolArray:
-        """TD error, traces and weight step of ``rows``, then divergence, records and decay."""
-        rows = rows[~self.diverged[rows]]
-        newly = np.zeros(self.n_runs, dtype=bool)
-        if rows.size:
-            lam, interval = self._lambda(rows, encoded_tp1, a_tp1)
-            if isinstance(self._values, SparseValues):
-                step = (encoded_t, a_t, r_tp1, encoded_tp1, a_tp1, terminated)
-                learned = self._values.learn(
-                    rows, step, lam, interval, self.gamma, self.diverged, self._record_mode
-                )
-                newly = learned.newly
-                if learned.record.shape[0]:
-                    visited = a_t[:, None] * self.num_features + encoded_t
-                    self._record(rows[~newly[rows]], learned, visited)
-            else:
-                newly = self._learn_dense(rows, encoded_t, a_t, r_tp1, encoded_tp1, a_tp1,
-                                          terminated, lam, interval)  # fmt: skip
-        self._push()
-        return newly
-
-    def _learn_dense(
-        self,
-        rows: IntArray,
-        encoded_t: npt.NDArray[Any],
-        a_t: IntArray,
-        r_tp1: FloatArray,
-        encoded_tp1: npt.NDArray[Any],
-        a_tp1: IntArray,
-        terminated: BoolArray,
-        lam: FloatArray,
-        interval: tuple[FloatArray, ...],
-    ) -> BoolArray:
-        """The step of dense features (numpy: one product per step, no per-call overhead)."""
-        assert isinstance(self._values, DenseValues)
-        newly = np.zeros(self.n_runs, dtype=bool)
-        with np.errstate(over="ignore", invalid="ignore"):
-            q_t = self._values.q_all(encoded_t, rows)
-            q_tp1 = self._values.q_all(encoded_tp1, rows)
-            delta = sarsa_td_error(
-                q_t, a_t[rows], r_tp1[rows], np.where(terminated[rows], 0.0, self.gamma),
-                q_tp1, a_tp1[rows],
-            )  # fmt: skip
-            learned = self._values.learn(rows, encoded_t, a_t, self._values.step_size * delta)
-            ok = ~diverged_rows(
-                finite=[delta, q_t, q_tp1, learned.weights, *interval[1:]],
-                upper=interval[:1],
-            )
-        if not ok.all():
-            newly[rows[~ok]] = True
-            self.diverged |= newly
-        self._values.decay(rows, self.gamma * lam)
-        return newly
-
-    def _distinct_bounds(self) -> list[PerWeightBounds | GlobalWindowBounds]:
-        """The policy's and lambda's bounds, each once."""
-        bounds = [self._policy_bounds]
-        if self._lambda_bounds is not self._policy_bounds:
-            bounds.append(self._lambda_bounds)
-        return [b for b in bounds if b is not None]
-
-    def _record(self, rows: IntArray, learned: SparseLearned, visited: IntArray) -> None:
-        """Tell per-weight estimators every weight that changed; run the change detectors on
-        the weights ``visited`` (R, T) of (s_t, a_t) of the ``rows`` that did not diverge."""
-        for b in self._distinct_bounds():
-            b.record(learned)
-            fired = b.restart_on_change(rows, visited[rows])
-            self.restarts[fired] += 1
-
-    def _push(self) -> None:
-        """Every run's weight vector into the global-window estimators (zeros if diverged)."""
-        if not isinstance(self._values, DenseValues):
-            return
-        bounds = self._distinct_bounds()
-        if not bounds:
-            return
-        theta = self.weights.reshape(self.n_runs, -1)
-        if self.diverged.any():
-            theta = np.where(self.diverged[:, None], 0.0, theta)
-        for b in bounds:
-            b.push(theta)
-
-    def _lambda(
-        self, rows: IntArray, encoded_tp1: npt.NDArray[Any], a_tp1: IntArray
-    ) -> tuple[FloatArray, tuple[FloatArray, ...]]:
-        """lambda_t for the learning rows: fixed, or from the confidence of (s_{t+1}, a_{t+1});
-        with the upper bound and centre (n,) it used (none for a fixed lambda)."""
-        if not isinstance(self.lam, ConfidenceLambda):
-            return np.full(rows.size, self.lam), ()
-        assert self._lambda_bounds is not None
-        if self.lam.rule == "history":  # the no-interval control
-            short = self._lambda_bounds.short(encoded_tp1, a_tp1, self.lam.interval.min_history)
-            lam_rows: FloatArray = np.where(short[rows], 1.0, 0.0)
-            self.lam_t[rows] = lam_rows
-            return lam_rows, ()
-        ucb_all, center_all = self._lambda_bounds.chosen(encoded_tp1, a_tp1)
-        ucb, center = ucb_all[rows], center_all[rows]
-        self._ucb_bar[rows], self._center_bar[rows], lam = tuned_lambda(
-            self._ucb_bar[rows], self._center_bar[rows], ucb, center, self.lam.smoothing
-        )
-        self.lam_t[rows] = lam
-        return lam, (ucb, center)

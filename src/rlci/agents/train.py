@@ -50,10 +50,10 @@ from rlci.agents._results import (
     TrainResult,
     observations_iv,
 )
-from rlci.agents.sarsa import SarsaLambda
-from rlci.envs._core import TaskVectorEnv
+from rlci.agents._trainable import TrainableAgent, missing_members
+from rlci.envs._vector_env import TaskVectorEnv
 
-__all__ = ["EpisodeSummary", "EpisodeTrajectory", "TrainResult", "train"]
+__all__ = ["EpisodeSummary", "EpisodeTrajectory", "TrainResult", "TrainableAgent", "train"]
 
 
 def _info_values(info: dict[str, Any], key: str, n: int) -> npt.NDArray[Any] | None:
@@ -120,8 +120,11 @@ def _train_iv(
     agent: Any, env: Any, n_episodes: Any, record_episodes: Any, track_q: Any
 ) -> _TrainArgs:
     """Validate the arguments of :func:`train`."""
-    if not isinstance(agent, SarsaLambda):
-        raise TypeError(f"agent must be a SarsaLambda; got {agent!r}")
+    if not isinstance(agent, TrainableAgent):
+        raise TypeError(
+            f"agent must be a SarsaLambda or have the members of rlci.agents.TrainableAgent "
+            f"(it lacks {', '.join(missing_members(agent))}); got {show(agent)}"
+        )
     if isinstance(n_episodes, bool) or not isinstance(n_episodes, (int, np.integer)):
         raise TypeError(f"n_episodes must be an int; got {n_episodes!r}")
     if n_episodes < 1:
@@ -149,7 +152,7 @@ class _Recorder:
 
     def __init__(
         self,
-        agent: SarsaLambda,
+        agent: TrainableAgent,
         episodes: frozenset[int],
         track_obs: FloatArray | None,
         track_action: int,
@@ -207,7 +210,7 @@ class _Recorder:
                     )
                 )
 
-    def track(self, agent: SarsaLambda, rows: IntArray) -> None:
+    def track(self, agent: TrainableAgent, rows: IntArray) -> None:
         """Q_t(s, a) of the tracked pair, after this step's update, for the learning rows."""
         if self.q is None:
             return
@@ -217,7 +220,7 @@ class _Recorder:
 
 
 def _train_python(
-    agent: SarsaLambda,
+    agent: TrainableAgent,
     args: _TrainArgs,
     book: Bookkeeping,
     on_episode: Callable[[EpisodeSummary], None] | None,
@@ -282,7 +285,7 @@ def _train_python(
 
 
 def train(
-    agent: SarsaLambda,
+    agent: TrainableAgent,
     env: Any,
     n_episodes: int,
     *,
@@ -294,8 +297,10 @@ def train(
 
     Parameters
     ----------
-    agent : SarsaLambda
-        R runs.
+    agent : SarsaLambda or TrainableAgent
+        R runs: a :class:`rlci.agents.SarsaLambda`, or any agent with the members of
+        :class:`TrainableAgent` (trained in the Python loop; the compiled loop needs a
+        SarsaLambda's arrays).
     env : gymnasium VectorEnv with ``num_envs == R`` (NEXT_STEP autoreset), or an Env if R = 1
         Episodes must end (a time limit: rlci's tasks register one).
     n_episodes : int

@@ -1,6 +1,7 @@
 """The paper's three tasks as Gymnasium environments, single and natively vectorised.
 
-``import rlci`` registers them:
+Importing :mod:`rlci.envs` registers them with Gymnasium (so does ``import rlci``, see
+:mod:`rlci`), by string entry points:
 
 - ``rlci/FlashingGoal-v0`` (section 6.1): :class:`FlashingGoalEnv` and
   :class:`FlashingGoalVectorEnv`;
@@ -33,17 +34,15 @@ Examples
 ['_goal', 'goal']
 """
 
+from rlci._registration import ENV_IDS, register_envs
 from rlci.envs._navigation import ACTION_NAMES, Region, RoomLayout
-from rlci.envs._registration import ENV_IDS, register_envs
 from rlci.envs.flashing_goal import FlashingGoalEnv, FlashingGoalVectorEnv
-from rlci.envs.moving_goal import (
-    MovingGoalEnv,
-    MovingGoalV1Env,
-    MovingGoalV1VectorEnv,
-    MovingGoalVectorEnv,
-)
+from rlci.envs.moving_goal import MovingGoalEnv, MovingGoalVectorEnv
+from rlci.envs.moving_goal_v1 import MovingGoalV1Env, MovingGoalV1VectorEnv
 from rlci.envs.pole_balancing import PoleBalancingEnv, PoleBalancingVectorEnv
 from rlci.envs.rendering import plot_trajectory, trajectory_rgb
+
+register_envs()
 
 __all__ = [
     "ACTION_NAMES",

@@ -9,11 +9,13 @@ argument would be recompiled in every process). The randomness comes in as unifo
 [0, 1), drawn in Python from each copy's own Generator: a reset of one copy consumes
 :data:`N_RESET_UNIFORMS` ``[code]`` of them, a step :data:`N_STEP_UNIFORMS` ``[code]``.
 
-:class:`rlci.envs._core.TaskEnv` and :class:`rlci.envs._core.TaskVectorEnv` step through
+:class:`rlci.envs._core.TaskEnv` and :class:`rlci.envs._vector_env.TaskVectorEnv` step through
 these kernels; :func:`compiled_form` hands the same arrays to a caller (the agents' compiled
 training loop) that runs :func:`vector_step` many times inside one compiled call.
 
-Layouts (column and parameter indices are the module constants below):
+The tasks' own kernels are in :mod:`rlci.envs._navigation_kernels` and
+:mod:`rlci.envs._pole_kernels`; this module packs their constants and dispatches on the
+code. Layouts (column and parameter indices are those modules' constants):
 
 - navigation state: ``x, y, goal`` (goal code: 0 none, else an index + 1 into the task's
   outcome names) and, for MovingGoal, ``episode`` (1 after the first or a seeded reset);
@@ -26,7 +28,6 @@ Layouts (column and parameter indices are the module constants below):
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -35,6 +36,16 @@ import numpy.typing as npt
 
 from rlci._jit import compiled
 from rlci._typing import BoolArray, FloatArray, IntArray
+from rlci.envs._navigation_kernels import (
+    GOAL,
+    X,
+    Y,
+    _flashing_goal_step,
+    _moving_goal_reset,
+    _moving_goal_step,
+    _navigation_reset,
+)
+from rlci.envs._pole_kernels import _pole_balancing_reset, _pole_balancing_step, _pole_failed
 
 if TYPE_CHECKING:
     from rlci.envs.flashing_goal import FlashingGoalParams
@@ -56,23 +67,6 @@ STATE_DIM = (3, 4, 4)
 """Columns of ``state``, by task code."""
 OBS_DIM = (2, 2, 4)
 """Length of an observation, by task code."""
-
-# Navigation state columns.
-X, Y, GOAL, EPISODE = 0, 1, 2, 3
-# Navigation params shared by both navigation tasks.
-LOW_X, LOW_Y, HIGH_X, HIGH_Y = 0, 1, 2, 3
-STEP_SIZE, NOISE_PROB, NOISE_SCALE = 4, 5, 6
-START_X, START_Y, START_NOISE = 7, 8, 9
-# FlashingGoal params.
-SMALL_X, SMALL_Y, SMALL_RADIUS, SMALL_REWARD = 10, 11, 12, 13
-FLASH_X, FLASH_Y, FLASH_RADIUS, FG_STEP_REWARD = 14, 15, 16, 17
-N_FLASH_REWARDS, FLASH_REWARDS = 18, 19
-# MovingGoal params.
-OLD_X, OLD_Y, NEW_X, NEW_Y, GOAL_RADIUS = 10, 11, 12, 13, 14
-MG_STEP_REWARD, GOAL_REWARD, OLD_GOAL_REWARD, MOVE_AFTER = 15, 16, 17, 18
-# PoleBalancing params (its state columns are x, x_dot, theta, theta_dot).
-GRAVITY, CART_MASS, POLE_MASS, HALF_LENGTH, FORCE, TAU = 0, 1, 2, 3, 4, 5
-X_THRESHOLD, THETA_THRESHOLD, PB_START_NOISE = 6, 7, 8
 
 
 def _navigation_params(
@@ -122,214 +116,6 @@ def pole_balancing_params(p: PoleBalancingParams) -> FloatArray:
         ],
         dtype=np.float64,
     )  # fmt: skip
-
-
-# ----------------------------------------------------------------------------- navigation
-
-
-@compiled
-def _clip(value: float, low: float, high: float) -> float:
-    """``np.clip`` of one float: ``min(max(value, low), high)``, with numpy's comparisons."""
-    v = value if value > low else low
-    return v if v < high else high
-
-
-@compiled
-def move(
-    x: float,
-    y: float,
-    action: int,
-    u0: float,
-    u1: float,
-    u2: float,
-    step_size: float,
-    noise_prob: float,
-    noise_scale: float,
-    low_x: float,
-    low_y: float,
-    high_x: float,
-    high_y: float,
-) -> tuple[float, float]:
-    """One move: the action's step (0 N +y, 1 S -y, 2 E +x, 3 W -x), perturbed if u0 < noise_prob.
-
-    The perturbation is ``noise_scale * (2 u - 1)`` in x (u1) and y (u2), uniform on
-    [-noise_scale, noise_scale]; the walls stop the agent (the position is clipped).
-    """
-    dx = 0.0
-    dy = 0.0
-    if action == 0:
-        dy = step_size
-    elif action == 1:
-        dy = -step_size
-    elif action == 2:
-        dx = step_size
-    else:
-        dx = -step_size
-    if u0 < noise_prob:
-        dx = dx + noise_scale * (2.0 * u1 - 1.0)
-        dy = dy + noise_scale * (2.0 * u2 - 1.0)
-    return _clip(x + dx, low_x, high_x), _clip(y + dy, low_y, high_y)
-
-
-@compiled
-def _in_disc(x: float, y: float, cx: float, cy: float, radius: float) -> bool:
-    """Whether (x, y) lies in the disc: ``(x - cx)^2 + (y - cy)^2 <= radius^2``."""
-    ox = x - cx
-    oy = y - cy
-    return ox * ox + oy * oy <= radius * radius
-
-
-@compiled
-def _navigation_move(params: FloatArray, state: FloatArray, row: int, action: int, u: Any) -> None:
-    """Move copy ``row`` by ``action`` with the noise of ``u[0:3]``, in place."""
-    x, y = move(
-        state[row, X], state[row, Y], action, u[0], u[1], u[2],
-        params[STEP_SIZE], params[NOISE_PROB], params[NOISE_SCALE],
-        params[LOW_X], params[LOW_Y], params[HIGH_X], params[HIGH_Y],
-    )  # fmt: skip
-    state[row, X] = x
-    state[row, Y] = y
-
-
-@compiled
-def _navigation_reset(params: FloatArray, state: FloatArray, row: int, u: Any) -> None:
-    """Copy ``row`` at the start plus jitter ``start_noise * (2 u - 1)`` (clipped); no goal."""
-    noise = params[START_NOISE]
-    jitter_x = noise * (2.0 * u[0] - 1.0)
-    jitter_y = noise * (2.0 * u[1] - 1.0)
-    state[row, X] = _clip(params[START_X] + jitter_x, params[LOW_X], params[HIGH_X])
-    state[row, Y] = _clip(params[START_Y] + jitter_y, params[LOW_Y], params[HIGH_Y])
-    state[row, GOAL] = 0.0
-
-
-@compiled
-def _flashing_goal_step(
-    params: FloatArray, state: FloatArray, row: int, action: int, u: Any
-) -> tuple[float, bool]:
-    """FlashingGoal: move; the small goal pays its reward, the flashing goal a random one.
-
-    The flashing reward is ``flashing_rewards[floor(u[3] K)]``, uniform over the K values;
-    the small goal wins if a position were in both (they are disjoint).
-    """
-    _navigation_move(params, state, row, action, u)
-    x, y = state[row, X], state[row, Y]
-    small = _in_disc(x, y, params[SMALL_X], params[SMALL_Y], params[SMALL_RADIUS])
-    flashing = _in_disc(x, y, params[FLASH_X], params[FLASH_Y], params[FLASH_RADIUS])
-    k = int(params[N_FLASH_REWARDS])
-    pick = min(int(u[3] * params[N_FLASH_REWARDS]), k - 1)
-    if small:
-        state[row, GOAL] = 1.0
-        return params[SMALL_REWARD], True
-    if flashing:
-        state[row, GOAL] = 2.0
-        return params[FLASH_REWARDS + pick], True
-    state[row, GOAL] = 0.0
-    return params[FG_STEP_REWARD], False
-
-
-@compiled
-def _moving_goal_reset(
-    params: FloatArray, state: FloatArray, row: int, u: Any, restarted: bool
-) -> None:
-    """MovingGoal: episode ``episode + 1`` (1 after a seeded reset), at the start."""
-    if restarted:
-        state[row, EPISODE] = 0.0
-    state[row, EPISODE] += 1.0
-    _navigation_reset(params, state, row, u)
-
-
-@compiled
-def _moving_goal_step(
-    params: FloatArray, state: FloatArray, row: int, action: int, u: Any
-) -> tuple[float, bool]:
-    """MovingGoal: move; before the move only the old region ends (goal_reward), after it
-    the new region pays goal_reward and the old one ends the episode with old_goal_reward."""
-    _navigation_move(params, state, row, action, u)
-    x, y = state[row, X], state[row, Y]
-    radius = params[GOAL_RADIUS]
-    moved = state[row, EPISODE] > params[MOVE_AFTER]
-    in_old = _in_disc(x, y, params[OLD_X], params[OLD_Y], radius)
-    in_new = moved and _in_disc(x, y, params[NEW_X], params[NEW_Y], radius)
-    if in_new:
-        state[row, GOAL] = 2.0
-        return params[GOAL_REWARD], True
-    if in_old:
-        state[row, GOAL] = 1.0
-        return (params[OLD_GOAL_REWARD] if moved else params[GOAL_REWARD]), True
-    state[row, GOAL] = 0.0
-    return params[MG_STEP_REWARD], False
-
-
-# ----------------------------------------------------------------------------- cart-pole
-
-
-@compiled
-def cart_pole_euler(
-    params: FloatArray, x: float, x_dot: float, theta: float, theta_dot: float, push: float
-) -> tuple[float, float, float, float]:
-    """One Euler step of the frictionless cart-pole under force ``push`` (N).
-
-    With M the cart mass, m the pole mass, l the half-length and g gravity (Barto, Sutton
-    and Anderson 1983, as corrected by Florian 2007)::
-
-        temp      = (F + m l theta_dot^2 sin(theta)) / (M + m)
-        theta_acc = (g sin(theta) - cos(theta) temp) / (l (4/3 - m cos(theta)^2 / (M + m)))
-        x_acc     = temp - m l theta_acc cos(theta) / (M + m)
-
-    then explicit Euler with step tau: positions move with the *old* velocities.
-    """
-    pole_mass = params[POLE_MASS]
-    half_length = params[HALF_LENGTH]
-    tau = params[TAU]
-    total_mass = params[CART_MASS] + pole_mass
-    pole_moment = pole_mass * half_length
-    cos_theta = math.cos(theta)
-    sin_theta = math.sin(theta)
-    temp = (push + pole_moment * (theta_dot * theta_dot) * sin_theta) / total_mass
-    theta_acc = (params[GRAVITY] * sin_theta - cos_theta * temp) / (
-        half_length * (4.0 / 3.0 - pole_mass * (cos_theta * cos_theta) / total_mass)
-    )
-    x_acc = temp - pole_moment * theta_acc * cos_theta / total_mass
-    return (
-        x + tau * x_dot,
-        x_dot + tau * x_acc,
-        theta + tau * theta_dot,
-        theta_dot + tau * theta_acc,
-    )
-
-
-@compiled
-def _pole_failed(params: FloatArray, state: FloatArray, row: int) -> bool:
-    """The cart left the track (|x| > x_threshold) or the pole fell (|theta| > limit)."""
-    off_track: bool = abs(state[row, 0]) > params[X_THRESHOLD]
-    fallen: bool = abs(state[row, 2]) > params[THETA_THRESHOLD]
-    return off_track or fallen
-
-
-@compiled
-def _pole_balancing_step(
-    params: FloatArray, state: FloatArray, row: int, action: int
-) -> tuple[float, bool]:
-    """Push left (action 0) or right (1) with ``force``; +1 every step, the failing one too."""
-    push = params[FORCE] if action == 1 else -params[FORCE]
-    x, x_dot, theta, theta_dot = cart_pole_euler(
-        params, state[row, 0], state[row, 1], state[row, 2], state[row, 3], push
-    )
-    state[row, 0] = x
-    state[row, 1] = x_dot
-    state[row, 2] = theta
-    state[row, 3] = theta_dot
-    return 1.0, _pole_failed(params, state, row)
-
-
-@compiled
-def _pole_balancing_reset(params: FloatArray, state: FloatArray, row: int, u: Any) -> None:
-    """At rest at the origin plus ``start_noise * (2 u - 1)`` per component.
-
-    The validated ``start_noise`` is inside the failure limits, so a reset never fails.
-    """
-    for j in range(4):
-        state[row, j] = params[PB_START_NOISE] * (2.0 * u[j] - 1.0)
 
 
 # ----------------------------------------------------------------------------- dispatch
@@ -543,7 +329,7 @@ class CompiledEnv:
 def compiled_form(env: object) -> CompiledEnv | None:
     """The arrays of an rlci env for the kernels; None for any other env (or a wrapped one).
 
-    A :class:`rlci.envs._core.TaskVectorEnv` (what ``gymnasium.make_vec(id,
+    A :class:`rlci.envs._vector_env.TaskVectorEnv` (what ``gymnasium.make_vec(id,
     vectorization_mode="vector_entry_point")`` returns, unwrapped) gives its copies, time
     limit and autoreset flags. A single :class:`rlci.envs._core.TaskEnv` gives one copy and
     no time limit (that is ``gymnasium.make``'s ``TimeLimit`` wrapper, so ``gymnasium.make``
@@ -552,44 +338,13 @@ def compiled_form(env: object) -> CompiledEnv | None:
     The env must have been reset; build the form again after a seeded reset (which gives
     the copies new Generators).
     """
-    # _core imports this module (its envs step through the kernels), so import it here.
-    from rlci.envs._core import TaskEnv, TaskVectorEnv
+    # The envs step through this module's kernels, so their modules are imported here.
+    from rlci.envs._core import TaskEnv
+    from rlci.envs._vector_env import TaskVectorEnv
 
     if isinstance(env, (TaskEnv, TaskVectorEnv)):
         return env._compiled_form()
     return None
-
-
-@compiled
-def move_rows(
-    position: FloatArray,
-    actions: IntArray,
-    u: FloatArray,
-    step_size: float,
-    noise_prob: float,
-    noise_scale: float,
-    low: FloatArray,
-    high: FloatArray,
-) -> FloatArray:
-    """:func:`move` of every row of ``position`` (B, 2) with ``actions`` (B,) and ``u`` (B, 3)."""
-    out = np.empty_like(position)
-    for row in range(position.shape[0]):
-        out[row, 0], out[row, 1] = move(
-            position[row, 0], position[row, 1], actions[row], u[row, 0], u[row, 1], u[row, 2],
-            step_size, noise_prob, noise_scale, low[0], low[1], high[0], high[1],
-        )  # fmt: skip
-    return out
-
-
-@compiled
-def cart_pole_euler_rows(params: FloatArray, state: FloatArray, push: FloatArray) -> FloatArray:
-    """:func:`cart_pole_euler` of every row of ``state`` (B, 4) under ``push`` (B,)."""
-    out = np.empty_like(state)
-    for row in range(state.shape[0]):
-        out[row, 0], out[row, 1], out[row, 2], out[row, 3] = cart_pole_euler(
-            params, state[row, 0], state[row, 1], state[row, 2], state[row, 3], push[row]
-        )
-    return out
 
 
 @compiled

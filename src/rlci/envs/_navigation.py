@@ -1,7 +1,8 @@
 """Shared pieces of the two navigation tasks: the room, the moves, the goal regions.
 
-Validation and layout helpers shared by :mod:`rlci.envs.flashing_goal` and
-:mod:`rlci.envs.moving_goal`; their dynamics are kernels in :mod:`rlci.envs._kernels`.
+Validation (on :mod:`rlci._validation`'s checks) and layout helpers shared by
+:mod:`rlci.envs.flashing_goal` and :mod:`rlci.envs.moving_goal`; their dynamics are kernels
+in :mod:`rlci.envs._navigation_kernels`.
 """
 
 from __future__ import annotations
@@ -15,7 +16,8 @@ import numpy as np
 from gymnasium import spaces
 
 from rlci._typing import FloatArray, IntArray
-from rlci.envs import _kernels
+from rlci._validation import check_real, show
+from rlci.envs import _navigation_kernels
 from rlci.envs._core import BatchTask
 
 ACTION_NAMES: tuple[str, ...] = ("N", "S", "E", "W")
@@ -81,9 +83,9 @@ def move(
     perturbed when ``u[:, 0] < noise_prob``, by ``noise_scale * (2 u[:, 1:3] - 1)`` (uniform
     on [-noise_scale, noise_scale] in x and y). The walls stop the agent: positions are
     clipped to the room [low, high]. This is the envs' own kernel,
-    :func:`rlci.envs._kernels.move`, on a batch.
+    :func:`rlci.envs._navigation_kernels.move`, on a batch.
     """
-    result: FloatArray = _kernels.move_rows(
+    result: FloatArray = _navigation_kernels.move_rows(
         np.ascontiguousarray(position, dtype=np.float64),
         np.asarray(actions, dtype=np.int64),
         np.ascontiguousarray(u, dtype=np.float64),
@@ -98,38 +100,22 @@ def point_iv(value: object, name: str) -> tuple[float, float]:
     try:
         point = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError):
-        raise TypeError(f"{name} must be a pair of floats (x, y); got {value!r}") from None
+        raise TypeError(f"{name} must be a pair of floats (x, y); got {show(value)}") from None
     if point.shape != (2,):
-        raise ValueError(f"{name} must be a pair of floats (x, y); got {value!r}")
+        raise ValueError(f"{name} must be a pair of floats (x, y); got {show(value)}")
     if not np.all(np.isfinite(point)):
-        raise ValueError(f"{name} must be finite; got {value!r}")
+        raise ValueError(f"{name} must be finite; got {show(value)}")
     return (float(point[0]), float(point[1]))
 
 
-def real_iv(value: object, name: str) -> float:
-    """Validate a finite real number."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise TypeError(f"{name} must be a real number; got {value!r}")
-    result = float(value)
-    if not math.isfinite(result):
-        raise ValueError(f"{name} must be finite; got {value!r}")
-    return result
+def positive(value: object, name: str) -> float:
+    """``value`` as a finite float > 0 (:func:`rlci._validation.check_real`)."""
+    return check_real(value, name, low=0.0, low_open=True)
 
 
-def positive_iv(value: object, name: str) -> float:
-    """Validate a finite real number > 0."""
-    result = real_iv(value, name)
-    if result <= 0:
-        raise ValueError(f"{name} must be > 0; got {value!r}")
-    return result
-
-
-def probability_iv(value: object, name: str) -> float:
-    """Validate a probability in [0, 1]."""
-    result = real_iv(value, name)
-    if not 0.0 <= result <= 1.0:
-        raise ValueError(f"{name} must be in [0, 1]; got {value!r}")
-    return result
+def non_negative(value: object, name: str) -> float:
+    """``value`` as a finite float >= 0 (:func:`rlci._validation.check_real`)."""
+    return check_real(value, name, low=0.0)
 
 
 def room_iv(
@@ -140,7 +126,7 @@ def room_iv(
     high = point_iv(room_high, "room_high")
     if not (low[0] < high[0] and low[1] < high[1]):
         raise ValueError(f"room_high must exceed room_low in x and y; got {low!r} and {high!r}")
-    step = positive_iv(step_size, "step_size")
+    step = positive(step_size, "step_size")
     if step >= min(high[0] - low[0], high[1] - low[1]):
         raise ValueError(f"step_size must be smaller than the room; got {step_size!r}")
     return low, high, step
@@ -202,9 +188,9 @@ class RoomTask(BatchTask):
     @property
     def position(self) -> FloatArray:
         """The positions (B, 2), a view of ``state``."""
-        return self.state[:, _kernels.X : _kernels.Y + 1]
+        return self.state[:, _navigation_kernels.X : _navigation_kernels.Y + 1]
 
     @property
     def goal(self) -> IntArray:
         """The goal code of each copy's last step (0 at reset), an index into its names."""
-        return self.state[:, _kernels.GOAL].astype(np.intp)
+        return self.state[:, _navigation_kernels.GOAL].astype(np.intp)

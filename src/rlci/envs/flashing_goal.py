@@ -9,10 +9,13 @@ from typing import Any, ClassVar
 import numpy as np
 import numpy.typing as npt
 
+from rlci import _registration
 from rlci._typing import FloatArray, IntArray
+from rlci._validation import check_probability, check_real
 from rlci.envs import _kernels
 from rlci.envs import _navigation as nav
-from rlci.envs._core import TaskEnv, TaskVectorEnv, UInt8Array
+from rlci.envs._core import TaskEnv, UInt8Array
+from rlci.envs._vector_env import TaskVectorEnv
 from rlci.envs.rendering import trajectory_rgb
 
 GOAL_NAMES: tuple[str, ...] = ("none", "small", "flashing")
@@ -20,7 +23,7 @@ GOAL_NAMES: tuple[str, ...] = ("none", "small", "flashing")
 
 _GOAL_NAMES = np.array(GOAL_NAMES, dtype=object)
 
-MAX_EPISODE_STEPS = 200
+MAX_EPISODE_STEPS = _registration.MAX_EPISODE_STEPS["rlci/FlashingGoal-v0"]
 """Registered time limit (``max_episode_steps``) of ``rlci/FlashingGoal-v0``."""
 
 
@@ -66,9 +69,7 @@ def _flashing_goal_iv(
     low, high, step = nav.room_iv(room_low, room_high, step_size)
     start_point = nav.point_iv(start, "start")
     nav.inside_iv(start_point, "start", low, high)
-    jitter = nav.real_iv(start_noise, "start_noise")
-    if jitter < 0:
-        raise ValueError(f"start_noise must be >= 0; got {start_noise!r}")
+    jitter = nav.non_negative(start_noise, "start_noise")
     regions = []
     for label, center, radius in (
         ("small goal", small_goal_center, small_goal_radius),
@@ -77,33 +78,31 @@ def _flashing_goal_iv(
         name = label.replace(" ", "_")
         point = nav.point_iv(center, f"{name}_center")
         nav.inside_iv(point, f"{name}_center", low, high)
-        regions.append((label, point, nav.positive_iv(radius, f"{name}_radius")))
+        regions.append((label, point, nav.positive(radius, f"{name}_radius")))
     nav.disjoint_iv(regions)
     nav.start_outside_iv(start_point, jitter, regions)
     if isinstance(flashing_rewards, (str, bytes)) or not isinstance(flashing_rewards, Sequence):
         raise TypeError(f"flashing_rewards must be a sequence of floats; got {flashing_rewards!r}")
     if len(flashing_rewards) == 0:
         raise ValueError(f"flashing_rewards must not be empty; got {flashing_rewards!r}")
-    rewards = tuple(nav.real_iv(r, "flashing_rewards") for r in flashing_rewards)
-    discount = nav.probability_iv(gamma, "gamma")
-    noise = nav.real_iv(noise_scale, "noise_scale")
-    if noise < 0:
-        raise ValueError(f"noise_scale must be >= 0; got {noise_scale!r}")
+    rewards = tuple(check_real(r, "flashing_rewards") for r in flashing_rewards)
+    discount = check_probability(gamma, "gamma")
+    noise = nav.non_negative(noise_scale, "noise_scale")
     return FlashingGoalParams(
         room_low=low,
         room_high=high,
         step_size=step,
-        noise_prob=nav.probability_iv(noise_prob, "noise_prob"),
+        noise_prob=check_probability(noise_prob, "noise_prob"),
         noise_scale=noise,
         start=start_point,
         start_noise=jitter,
         small_goal_center=regions[0][1],
         small_goal_radius=regions[0][2],
-        small_goal_reward=nav.real_iv(small_goal_reward, "small_goal_reward"),
+        small_goal_reward=check_real(small_goal_reward, "small_goal_reward"),
         flashing_goal_center=regions[1][1],
         flashing_goal_radius=regions[1][2],
         flashing_rewards=rewards,
-        step_reward=nav.real_iv(step_reward, "step_reward"),
+        step_reward=check_real(step_reward, "step_reward"),
         gamma=discount,
     )
 
@@ -113,7 +112,7 @@ def flashing_goal_step(
 ) -> tuple[FloatArray, FloatArray, IntArray]:
     """One step of B agents: new positions, rewards and goal codes (index into GOAL_NAMES).
 
-    ``u`` (B, 4): ``u[:, :3]`` drive the move (:func:`rlci.envs._kernels.move`),
+    ``u`` (B, 4): ``u[:, :3]`` drive the move (:func:`rlci.envs._navigation_kernels.move`),
     ``u[:, 3]`` picks the flashing reward, ``flashing_rewards[floor(u * K)]``, uniform over
     the K values. The small goal wins if a position were in both (they are disjoint). This
     runs the env's own kernel (:func:`rlci.envs._kernels.step_row`) on a batch of copies.

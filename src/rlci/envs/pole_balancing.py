@@ -10,12 +10,15 @@ import numpy as np
 import numpy.typing as npt
 from gymnasium import spaces
 
+from rlci import _registration
 from rlci._typing import BoolArray, FloatArray
-from rlci.envs import _kernels
+from rlci._validation import check_probability, check_real
+from rlci.envs import _kernels, _pole_kernels
 from rlci.envs import _navigation as nav
-from rlci.envs._core import BatchTask, TaskEnv, TaskVectorEnv
+from rlci.envs._core import BatchTask, TaskEnv
+from rlci.envs._vector_env import TaskVectorEnv
 
-MAX_EPISODE_STEPS = 1000
+MAX_EPISODE_STEPS = _registration.MAX_EPISODE_STEPS["rlci/PoleBalancing-v0"]
 """Registered time limit (``max_episode_steps``) of ``rlci/PoleBalancing-v0``: 20 s."""
 
 
@@ -58,7 +61,7 @@ def _pole_balancing_iv(
 ) -> PoleBalancingParams:
     """Validate the constructor arguments of PoleBalancing."""
     positives = {
-        name: nav.positive_iv(value, name)
+        name: nav.positive(value, name)
         for name, value in (
             ("gravity", gravity),
             ("cart_mass", cart_mass),
@@ -67,24 +70,26 @@ def _pole_balancing_iv(
             ("force", force),
             ("tau", tau),
             ("x_threshold", x_threshold),
-            ("theta_threshold_degrees", theta_threshold_degrees),
             ("x_dot_bound", x_dot_bound),
             ("theta_dot_bound", theta_dot_bound),
         )
     }
-    if positives["theta_threshold_degrees"] >= 90.0:
-        raise ValueError(
-            f"theta_threshold_degrees must be in (0, 90); got {theta_threshold_degrees!r}"
-        )
-    noise = nav.real_iv(start_noise, "start_noise")
-    limit = min(positives["x_threshold"], math.radians(positives["theta_threshold_degrees"]))
+    degrees = check_real(
+        theta_threshold_degrees, "theta_threshold_degrees",
+        low=0.0, high=90.0, low_open=True, high_open=True,
+    )  # fmt: skip
+    noise = check_real(start_noise, "start_noise")
+    limit = min(positives["x_threshold"], math.radians(degrees))
     if not 0.0 <= noise < limit:
         raise ValueError(
             f"start_noise must be in [0, {limit:.4g}) (inside the failure limits); "
             f"got {start_noise!r}"
         )
     return PoleBalancingParams(
-        **positives, start_noise=noise, gamma=nav.probability_iv(gamma, "gamma")
+        **positives,
+        theta_threshold_degrees=degrees,
+        start_noise=noise,
+        gamma=check_probability(gamma, "gamma"),
     )
 
 
@@ -94,7 +99,7 @@ def cart_pole_step(state: FloatArray, push: FloatArray, params: PoleBalancingPar
     ``push`` (B,) is the force on the cart in N. The equations of motion (frictionless
     cart and pole; Barto, Sutton and Anderson 1983, as corrected by Florian 2007 and coded
     in Sutton's pole-balancing and RL-Library's CartPole) are the env's own kernel,
-    :func:`rlci.envs._kernels.cart_pole_euler`: with M the cart mass, m the pole mass, l the
+    :func:`rlci.envs._pole_kernels.cart_pole_euler`: with M the cart mass, m the pole mass, l the
     half-length and g gravity::
 
         temp        = (F + m l theta_dot**2 sin(theta)) / (M + m)
@@ -104,7 +109,7 @@ def cart_pole_step(state: FloatArray, push: FloatArray, params: PoleBalancingPar
     then explicit Euler with step tau: positions move with the *old* velocities,
     ``x += tau x_dot``, ``x_dot += tau x_acc`` (and the same for theta).
     """
-    result: FloatArray = _kernels.cart_pole_euler_rows(
+    result: FloatArray = _pole_kernels.cart_pole_euler_rows(
         _kernels.pole_balancing_params(params),
         np.ascontiguousarray(state, dtype=np.float64),
         np.ascontiguousarray(push, dtype=np.float64),

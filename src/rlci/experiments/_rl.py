@@ -220,7 +220,6 @@ def train_job(job: Job, env_id: str, *, record_episodes: tuple[int, ...] = ()) -
     """Train the job's runs on ``env_id`` and return their per-episode records."""
     import gymnasium as gym
 
-    import rlci  # noqa: F401 - registers the environments in a fresh worker
     from rlci.agents import train
 
     env = gym.make_vec(env_id, num_envs=len(job.runs), vectorization_mode="vector_entry_point")
@@ -286,8 +285,6 @@ def check_agent_setting(setting: Setting) -> None:
             check_int(params[key], key, minimum=1)
     if "env" in params:
         import gymnasium as gym
-
-        import rlci  # noqa: F401 - registers the environments
 
         if params["env"] not in gym.registry:
             raise ValueError(f"env must be a registered environment id; got {params['env']!r}")

@@ -37,211 +37,49 @@ Observations outside ``[low, high]`` are clipped onto the boundary (a clipped di
 ``-inf``/``+inf`` clip to ``low``/``high``) and wrapped into the period (a wrapped dimension,
 which must be finite); NaN observations raise.
 
-The encoder is one compiled kernel, :func:`encode_rows` (numba), which :meth:`TileCoder.encode`
-calls after validating the observations in Python, and which compiled agents call directly
-with the coder's constants, :meth:`TileCoder.kernel_args` (:func:`encode_row` for one row).
+The encoder is one compiled kernel, :func:`encode_rows` (numba, in
+:mod:`rlci.features._tile_kernels`), which :meth:`TileCoder.encode` calls after validating the
+observations in Python, and which compiled agents call directly with the coder's constants,
+:meth:`TileCoder.kernel_args` (:func:`encode_row` for one row). A coder is saved as its
+constructor's arguments (:func:`tile_coder_to_json`, :func:`tile_coder_from_json`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any, Literal, TypeAlias
+from typing import Any, Literal
 
 import numpy as np
-import numpy.typing as npt
 
-from rlci._jit import compiled
 from rlci._typing import BoolArray, FloatArray, IntArray
+from rlci._validation import check_int, is_int, show
+from rlci.features._tile_kernels import TileKernelArgs, _coordinate_rows, encode_row, encode_rows
 
 __all__ = [
     "TileCoder",
     "TileKernelArgs",
     "encode_row",
     "encode_rows",
-    "tile_coder_for",
-    "tiling_bounds",
+    "tile_coder_from_json",
+    "tile_coder_to_json",
 ]
-
-Int64Array: TypeAlias = npt.NDArray[np.int64]
-
-TileKernelArgs: TypeAlias = tuple[
-    FloatArray,
-    FloatArray,
-    Int64Array,
-    BoolArray,
-    Int64Array,
-    Int64Array,
-    Int64Array,
-    bool,
-    np.uint64,
-]
-"""What :meth:`TileCoder.kernel_args` returns, the leading arguments of :func:`encode_rows`:
-``(low, scale, tiles, wrap, offset_rem, strides, tiling_base, hashed, modulus)``."""
-
-_MIX_1 = np.uint64(0xBF58476D1CE4E5B9)
-_MIX_2 = np.uint64(0x94D049BB133111EB)
-_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
-_NAN_AS_INT64 = np.iinfo(np.int64).min
-
-
-@compiled
-def _splitmix64(z: np.uint64) -> np.uint64:
-    """SplitMix64's finaliser (Steele, Lea and Flood 2014) on one uint64."""
-    z = (z ^ (z >> np.uint64(30))) * _MIX_1
-    z = (z ^ (z >> np.uint64(27))) * _MIX_2
-    return z ^ (z >> np.uint64(31))
-
-
-@compiled
-def _tile_units(
-    value: float, low: float, scale: float, tiles: int, wrap: bool, num_tilings: int
-) -> int:
-    """q = floor(x T), x = (value - low) scale clipped onto [0, tiles] or taken mod tiles."""
-    x = (value - low) * scale
-    if wrap:
-        x = x % np.float64(tiles)  # Python's (and numpy's) mod: the sign of the divisor
-        if np.isnan(x):
-            # A finite value whose tile units overflow has no place in the period; numpy's
-            # cast of NaN on x86-64 (0.2.0's coder) gave INT64_MIN, kept as a defined value.
-            return _NAN_AS_INT64
-    else:
-        x = min(max(x, 0.0), np.float64(tiles))
-    return int(np.floor(x * num_tilings))
-
-
-@compiled
-def _split_units(q: int, num_tilings: int, tiles: int, wrap: bool) -> tuple[int, int]:
-    """(q // T, q % T), the first taken mod ``tiles`` when wrapped: :func:`_coordinate`'s parts."""
-    whole = q // num_tilings
-    part = q - whole * num_tilings
-    return (whole % tiles if wrap else whole), part
-
-
-@compiled
-def _coordinate(
-    whole: int, part: int, offset_rem: int, num_tilings: int, tiles: int, wrap: bool
-) -> int:
-    """tileswrap's (q + t(2k+1) % T) // T (mod ``tiles`` when wrapped), from q's two parts.
-
-    With q = whole T + part, 0 <= part < T and 0 <= offset_rem < T, the quotient is whole + 1
-    exactly when part + offset_rem >= T: one division per dimension, not one per tiling.
-    """
-    c = whole + 1 if part + offset_rem >= num_tilings else whole
-    return 0 if wrap and c == tiles else c
-
-
-@compiled
-def encode_rows(
-    low: FloatArray,
-    scale: FloatArray,
-    tiles: Int64Array,
-    wrap: BoolArray,
-    offset_rem: Int64Array,
-    strides: Int64Array,
-    tiling_base: Int64Array,
-    hashed: bool,
-    modulus: np.uint64,
-    obs: FloatArray,
-    out: Int64Array,
-) -> None:
-    """Write the T tile indices of each row of ``obs`` (R, D) into ``out`` (R, T) (njit).
-
-    The leading nine arguments are :meth:`TileCoder.kernel_args` (``encode_rows(*args, obs,
-    out)``); ``obs`` float64 must be validated (no NaN; finite where wrapped), ``out`` is int64.
-    With ``c_rtk`` tiling t's coordinate of row r in dimension k
-    (:meth:`TileCoder.coordinates`), exact mode gives
-    ``out[r, t] = tiling_base[t] + sum_k c_rtk strides[k]`` and hashed mode
-    ``h = mix(t + G)``, then ``h = mix(h ^ (c_rtk + G))`` for k = 0, ..., D - 1, and
-    ``out[r, t] = h % modulus`` (uint64 arithmetic; ``mix`` is SplitMix64's finaliser, ``G``
-    the golden-ratio constant 0x9E3779B97F4A7C15).
-    """
-    num_tilings = offset_rem.shape[0]
-    mask = modulus - np.uint64(1)
-    power_of_two = (modulus & mask) == 0  # h % 2^b is h & (2^b - 1): no division
-    for r in range(obs.shape[0]):
-        for t in range(num_tilings):
-            if hashed:  # the hash state is kept in out, as the int64 with the same bits
-                out[r, t] = np.int64(_splitmix64(np.uint64(tiling_base[t]) + _GOLDEN))
-            else:
-                out[r, t] = tiling_base[t]
-        for k in range(low.shape[0]):
-            q = _tile_units(obs[r, k], low[k], scale[k], tiles[k], wrap[k], num_tilings)
-            whole, part = _split_units(q, num_tilings, tiles[k], wrap[k])
-            for t in range(num_tilings):
-                c = _coordinate(whole, part, offset_rem[t, k], num_tilings, tiles[k], wrap[k])
-                if hashed:
-                    h = _splitmix64(np.uint64(out[r, t]) ^ (np.uint64(c) + _GOLDEN))
-                    out[r, t] = np.int64(h)
-                else:
-                    out[r, t] += c * strides[k]
-        if hashed:
-            for t in range(num_tilings):
-                h = np.uint64(out[r, t])
-                out[r, t] = np.int64(h & mask if power_of_two else h % modulus)
-
-
-@compiled
-def encode_row(
-    low: FloatArray,
-    scale: FloatArray,
-    tiles: Int64Array,
-    wrap: BoolArray,
-    offset_rem: Int64Array,
-    strides: Int64Array,
-    tiling_base: Int64Array,
-    hashed: bool,
-    modulus: np.uint64,
-    obs_row: FloatArray,
-    out: Int64Array,
-) -> None:
-    """:func:`encode_rows` for one observation: ``obs_row`` (D,) -> ``out`` (T,), both
-    C-contiguous (``encode_row(*coder.kernel_args(), obs_row, out)``, njit).
-
-    Each call costs about as much as encoding one row again (its arrays are passed one by
-    one), so compiled code with a batch of observations calls :func:`encode_rows` once.
-    """
-    encode_rows(
-        low, scale, tiles, wrap, offset_rem, strides, tiling_base, hashed, modulus,
-        obs_row.reshape((1, obs_row.shape[0])), out.reshape((1, out.shape[0])),
-    )  # fmt: skip
-
-
-@compiled
-def _coordinate_rows(
-    low: FloatArray,
-    scale: FloatArray,
-    tiles: Int64Array,
-    wrap: BoolArray,
-    offset_rem: Int64Array,
-    obs: FloatArray,
-) -> Int64Array:
-    """Tile coordinates of validated observations (R, D) -> (R, T, D)."""
-    num_tilings = offset_rem.shape[0]
-    out = np.empty((obs.shape[0], num_tilings, low.shape[0]), dtype=np.int64)
-    for r in range(obs.shape[0]):
-        for k in range(low.shape[0]):
-            q = _tile_units(obs[r, k], low[k], scale[k], tiles[k], wrap[k], num_tilings)
-            whole, part = _split_units(q, num_tilings, tiles[k], wrap[k])
-            for t in range(num_tilings):
-                out[r, t, k] = _coordinate(
-                    whole, part, offset_rem[t, k], num_tilings, tiles[k], wrap[k]
-                )
-    return out
 
 
 def _per_dim_iv(value: int | Sequence[int], n_dims: int, name: str) -> tuple[int, ...]:
     """An int or one int per dimension, each >= 1."""
-    values = [value] * n_dims if isinstance(value, (int, np.integer)) else list(value)
+    if is_int(value):
+        return (check_int(value, name, minimum=1),) * n_dims
+    try:
+        values = list(value)  # type: ignore[arg-type]
+    except TypeError:
+        raise TypeError(
+            f"{name} must be an int or a sequence of ints; got {type(value).__name__} {show(value)}"
+        ) from None
     if len(values) != n_dims:
         raise ValueError(
-            f"{name} must be an int or have one entry per dimension ({n_dims}); got {value!r}"
+            f"{name} must be an int or have one entry per dimension ({n_dims}); got {show(value)}"
         )
-    for v in values:
-        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
-            raise TypeError(f"{name} must hold integers; got {value!r}")
-        if v < 1:
-            raise ValueError(f"{name} must be >= 1; got {value!r}")
-    return tuple(int(v) for v in values)
+    return tuple(check_int(v, f"{name}[{k}]", minimum=1) for k, v in enumerate(values))
 
 
 def _tile_coder_iv(
@@ -252,26 +90,25 @@ def _tile_coder_iv(
     high_a = np.atleast_1d(np.asarray(high, dtype=np.float64))
     if low_a.ndim != 1 or low_a.shape != high_a.shape:
         raise ValueError(
-            f"low and high must be 1-D of equal length; got low={low!r}, high={high!r}"
+            f"low and high must be 1-D of equal length; got low={show(low)}, high={show(high)}"
         )
     if not (np.all(np.isfinite(low_a)) and np.all(np.isfinite(high_a))):
-        raise ValueError(f"low and high must be finite; got low={low!r}, high={high!r}")
+        raise ValueError(f"low and high must be finite; got low={show(low)}, high={show(high)}")
     if not np.all(high_a > low_a):
-        raise ValueError(f"high must exceed low in every dimension; got low={low!r}, high={high!r}")
+        raise ValueError(
+            f"high must exceed low in every dimension; got low={show(low)}, high={show(high)}"
+        )
     n_dims = low_a.size
-    for name, v in (("num_tilings", num_tilings), ("table_size", table_size)):
-        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
-            raise TypeError(f"{name} must be an int; got {v!r}")
-        if v < 1:
-            raise ValueError(f"{name} must be >= 1; got {v!r}")
+    tilings = check_int(num_tilings, "num_tilings", minimum=1)
+    size = check_int(table_size, "table_size", minimum=1)
     tiles = _per_dim_iv(tiles_per_dim, n_dims, "tiles_per_dim")
     if wrap is None:
         wrap_t = (False,) * n_dims
     else:
         wrap_t = tuple(bool(w) for w in wrap)
         if len(wrap_t) != n_dims:
-            raise ValueError(f"wrap must have one entry per dimension ({n_dims}); got {wrap!r}")
-    return low_a, high_a, int(num_tilings), tiles, int(table_size), wrap_t
+            raise ValueError(f"wrap must have one entry per dimension ({n_dims}); got {show(wrap)}")
+    return low_a, high_a, tilings, tiles, size, wrap_t
 
 
 class TileCoder:
@@ -453,69 +290,49 @@ class TileCoder:
         return indices.astype(np.intp, copy=False)  # the same dtype on 64-bit platforms
 
 
-def tiling_bounds(env: Any) -> tuple[FloatArray, FloatArray]:
-    """The box a tile coder should cover for ``env`` (an Env, a VectorEnv or a Box space).
+def tile_coder_to_json(coder: TileCoder) -> dict[str, Any]:
+    """A tile coder as JSON-able data: its type and its constructor's arguments.
 
-    ``env.metadata["tiling_bounds"]`` when present (rlci's tasks set it), otherwise the
-    (single-)observation space's ``low`` and ``high``, which must then be finite: a Box
-    unbounded in some dimension (CartPole's velocities) raises a ValueError that names
-    those dimensions; give the box yourself (``bounds=(low, high)``).
+    Parameters
+    ----------
+    coder : TileCoder
+        The coder to describe.
+
+    Returns
+    -------
+    dict
+        ``{"type": "TileCoder", "low": [...], "high": [...], "num_tilings": T,
+        "tiles_per_dim": [...], "table_size": n, "wrap": [...]}``, what
+        :func:`tile_coder_from_json` rebuilds the same coder from (the features of a
+        saved :class:`rlci.agents.SarsaLambda`).
     """
-    metadata = getattr(env, "metadata", None) or {}
-    if "tiling_bounds" in metadata:
-        low, high = metadata["tiling_bounds"]
-        return np.asarray(low, dtype=np.float64), np.asarray(high, dtype=np.float64)
-    space = getattr(env, "single_observation_space", None) or getattr(env, "observation_space", env)
-    if not (hasattr(space, "low") and hasattr(space, "high")):
-        raise TypeError(
-            f"env must be a Gymnasium env or Box space with an observation Box; got {env!r}"
-        )
-    low_a = np.asarray(space.low, dtype=np.float64).ravel()
-    high_a = np.asarray(space.high, dtype=np.float64).ravel()
-    unbounded = np.flatnonzero(~(np.isfinite(low_a) & np.isfinite(high_a)))
-    if unbounded.size:
-        raise ValueError(
-            f"env's observation space is unbounded in dimension(s) {unbounded.tolist()} "
-            f"(low={low_a.tolist()}, high={high_a.tolist()}) and it has no "
-            f"metadata['tiling_bounds']; pass bounds=(low, high), the box to tile "
-            f"(observations outside it are clipped onto it)"
-        )
-    return low_a, high_a
+    return {
+        "type": "TileCoder",
+        "low": coder.low.tolist(),
+        "high": coder.high.tolist(),
+        "num_tilings": coder.num_tilings,
+        "tiles_per_dim": list(coder.tiles_per_dim),
+        "table_size": coder.table_size,
+        "wrap": list(coder.wrap),
+    }
 
 
-def tile_coder_for(
-    env: Any,
-    *,
-    num_tilings: int = 8,
-    tiles_per_dim: int | Sequence[int] = 8,
-    table_size: int = 4096,
-    wrap: Sequence[bool] | None = None,
-    bounds: tuple[Any, Any] | None = None,
-) -> TileCoder:
-    """A :class:`TileCoder` over ``bounds`` (low, high), or :func:`tiling_bounds` of ``env``
-    when None; other arguments as TileCoder."""
-    if bounds is None:
-        low, high = tiling_bounds(env)
-    else:
-        try:
-            low, high = bounds
-        except (TypeError, ValueError):
-            raise TypeError(f"bounds must be a pair (low, high); got {bounds!r}") from None
-    coder = TileCoder(
-        low,
-        high,
-        num_tilings=num_tilings,
-        tiles_per_dim=tiles_per_dim,
-        table_size=table_size,
-        wrap=wrap,
-    )
-    space = getattr(env, "single_observation_space", None) or getattr(
-        env, "observation_space", None
-    )
-    shape = getattr(space, "shape", None)
-    if bounds is not None and shape is not None and int(np.prod(shape)) != coder.low.size:
-        raise ValueError(
-            f"bounds must have one value per observation dimension ({int(np.prod(shape))}); "
-            f"got {coder.low.size}"
-        )
-    return coder
+def tile_coder_from_json(data: dict[str, Any]) -> TileCoder:
+    """The :class:`TileCoder` that :func:`tile_coder_to_json` described as ``data``.
+
+    Parameters
+    ----------
+    data : dict
+        The description; its arguments are validated as the constructor's are.
+
+    Returns
+    -------
+    TileCoder
+        A coder equal in every constant (and so in every index) to the one described.
+    """
+    if data.get("type", "TileCoder") != "TileCoder":
+        raise ValueError(f"data must describe a TileCoder; got type {show(data['type'])}")
+    return TileCoder(
+        data["low"], data["high"], num_tilings=data["num_tilings"],
+        tiles_per_dim=data["tiles_per_dim"], table_size=data["table_size"], wrap=data["wrap"],
+    )  # fmt: skip

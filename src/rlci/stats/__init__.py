@@ -19,11 +19,12 @@
   bootstrap intervals;
 - HAC intervals (:func:`hac_interval`, :func:`fixed_b_interval`, :func:`long_run_variance`,
   :func:`fixed_b_critical_value`, from :mod:`rlci.stats._hac` and :mod:`rlci.stats._fixed_b`,
-  the coverage study's modules),
-  imported on first use because they need scipy.
+  the coverage study's modules), which need scipy.
 
-The modules of :mod:`rlci.stats` import numpy only, scipy on first use of the HAC names
-(the package's own ``rlci/__init__`` registers the environments with Gymnasium).
+Every public name is imported from its module on first use, so ``import rlci.stats``
+imports neither numba (the kernels' compiler) nor scipy; the modules of
+:mod:`rlci.stats` import numpy and numba, scipy only for the HAC names, and never
+Gymnasium or the other layers of rlci.
 """
 
 from __future__ import annotations
@@ -31,54 +32,89 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
-from rlci.stats._aggregate import (
-    AggregateInterval,
-    PerformanceProfile,
-    aggregate_iqm,
-    aggregate_mean,
-    aggregate_median,
-    aggregate_optimality_gap,
-    performance_profile,
-    probability_of_improvement,
-)
-from rlci.stats._block_length import (
-    auto_block_lengths,
-    optimal_block_length,
-    paper_block_length,
-)
-from rlci.stats._change import LevelShift, level_shift_test
-from rlci.stats._global_window import GlobalWindowEstimator
-from rlci.stats._interval import (
-    BOOTSTRAP_METHODS,
-    Interval,
-    bootstrap_interval,
-    normal_interval,
-)
-from rlci.stats._online import ESTIMATOR_METHODS
-from rlci.stats._plan import ResamplingPlan, draw_plan
-from rlci.stats._quantile import min_resamples
-from rlci.stats._sparse_weights import SparseWeightEstimator
-from rlci.stats._stratified import AGGREGATE_METHODS, PROFILE_KINDS
-from rlci.stats._value_trace import TRACE_METHODS, ValueTrace
-
 if TYPE_CHECKING:
+    from rlci.stats._aggregate import (
+        AggregateInterval,
+        PerformanceProfile,
+        aggregate_iqm,
+        aggregate_mean,
+        aggregate_median,
+        aggregate_optimality_gap,
+        performance_profile,
+        probability_of_improvement,
+    )
+    from rlci.stats._block_length import (
+        auto_block_lengths,
+        optimal_block_length,
+        paper_block_length,
+    )
+    from rlci.stats._change import LevelShift, level_shift_test
     from rlci.stats._fixed_b import fixed_b_critical_value, fixed_b_interval
+    from rlci.stats._global_window import GlobalWindowEstimator
     from rlci.stats._hac import hac_interval, long_run_variance
+    from rlci.stats._interval import (
+        BOOTSTRAP_METHODS,
+        Interval,
+        bootstrap_interval,
+        normal_interval,
+    )
+    from rlci.stats._online import ESTIMATOR_METHODS
+    from rlci.stats._plan import ResamplingPlan, draw_plan
+    from rlci.stats._quantile import min_resamples
+    from rlci.stats._sparse_weights import SparseWeightEstimator
+    from rlci.stats._stratified import AGGREGATE_METHODS, PROFILE_KINDS
+    from rlci.stats._value_trace import TRACE_METHODS, ValueTrace
 
-_LAZY = {
-    "fixed_b_critical_value": "rlci.stats._fixed_b",
-    "fixed_b_interval": "rlci.stats._fixed_b",
-    "hac_interval": "rlci.stats._hac",
-    "long_run_variance": "rlci.stats._hac",
+_MODULES: dict[str, tuple[str, ...]] = {
+    "rlci.stats._aggregate": (
+        "AggregateInterval",
+        "PerformanceProfile",
+        "aggregate_iqm",
+        "aggregate_mean",
+        "aggregate_median",
+        "aggregate_optimality_gap",
+        "performance_profile",
+        "probability_of_improvement",
+    ),
+    "rlci.stats._block_length": (
+        "auto_block_lengths",
+        "optimal_block_length",
+        "paper_block_length",
+    ),
+    "rlci.stats._change": ("LevelShift", "level_shift_test"),
+    "rlci.stats._global_window": ("GlobalWindowEstimator",),
+    "rlci.stats._interval": (
+        "BOOTSTRAP_METHODS",
+        "Interval",
+        "bootstrap_interval",
+        "normal_interval",
+    ),
+    "rlci.stats._online": ("ESTIMATOR_METHODS",),
+    "rlci.stats._plan": ("ResamplingPlan", "draw_plan"),
+    "rlci.stats._quantile": ("min_resamples",),
+    "rlci.stats._sparse_weights": ("SparseWeightEstimator",),
+    "rlci.stats._stratified": ("AGGREGATE_METHODS", "PROFILE_KINDS"),
+    "rlci.stats._value_trace": ("TRACE_METHODS", "ValueTrace"),
+    "rlci.stats._fixed_b": ("fixed_b_critical_value", "fixed_b_interval"),
+    "rlci.stats._hac": ("hac_interval", "long_run_variance"),
 }
-"""Public names imported on first access (their module imports scipy)."""
+"""Each public name's module, imported on the first access to one of its names (PEP 562):
+``import rlci.stats`` itself imports neither numba nor scipy."""
+
+_LAZY = {name: module for module, names in _MODULES.items() for name in names}
 
 
 def __getattr__(name: str) -> Any:
-    """The lazily imported HAC names (PEP 562)."""
+    """A public name, imported from its module on first access (PEP 562)."""
     if name in _LAZY:
-        return getattr(importlib.import_module(_LAZY[name]), name)
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value
+        return value
     raise AttributeError(f"module 'rlci.stats' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})
 
 
 __all__ = [

@@ -27,7 +27,6 @@ from collections.abc import Sequence
 import gymnasium as gym
 import numpy as np
 
-import rlci  # noqa: F401  (registers the environments)
 from rlci._typing import FloatArray
 from rlci.agents import SarsaLambda, Uniform
 

@@ -81,7 +81,6 @@ def trajectories(best: dict[str, SettingData], out_dir: Path, env_id: str) -> st
     """Before-move and last-episode paths of one run per policy, on the moved room."""
     import gymnasium as gym
 
-    import rlci  # noqa: F401 - registers the environments
     from rlci.envs import plot_trajectory
 
     layout = gym.make(env_id).unwrapped.layout_for(True)  # type: ignore[attr-defined]
