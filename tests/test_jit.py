@@ -106,3 +106,22 @@ def _read_only(path: Path) -> bool:
     except OSError:
         return True
     return False
+
+
+def test_every_module_that_defines_kernels_is_in_the_cache_digest(tmp_path: Path) -> None:
+    package = Path(_jit.__file__).resolve().parent
+    with_kernels = sorted(
+        path.relative_to(package)
+        for path in package.rglob("*.py")
+        if "@compiled" in path.read_text()
+    )
+    assert len(with_kernels) > 10
+    copy = tmp_path / "rlci"
+    shutil.copytree(package, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    before = _jit._kernel_digest(copy)
+    for relative in with_kernels:
+        path = copy / relative
+        source = path.read_text()
+        path.write_text(source + "\n")
+        assert _jit._kernel_digest(copy) != before, relative
+        path.write_text(source)

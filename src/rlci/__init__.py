@@ -4,14 +4,14 @@ After White & White, "Interval Estimation for Reinforcement-Learning Algorithms 
 Continuous-State Domains". The layers, each importing only those below it:
 
 - :mod:`rlci.stats`: block-bootstrap and normal intervals, and the online estimators
-  (global windows of weights, sparse per-weight histories); pure numpy.
+  (global windows of weights, sparse per-weight histories); numpy and numba kernels.
 - :mod:`rlci.envs`: the paper's tasks as Gymnasium environments.
 - :mod:`rlci.features`: tile coding.
 - :mod:`rlci.agents`: batched Sarsa(lambda), exploration policies, confidence-tuned lambda.
 - :mod:`rlci.experiments`: the paper's experiments, the runner, the results store, the report.
 
 Importing :mod:`rlci` imports no layer: ``import rlci.stats`` loads neither Gymnasium nor
-the environments (nor numba before a kernel is needed). It does register the
+the environments (nor numba, until one of its names is used). It does register the
 environments with Gymnasium, by string entry points that import no environment module:
 at once if Gymnasium is already imported, else as soon as it is (a one-shot import hook,
 :mod:`rlci._registration`). So ``import rlci`` then ``gymnasium.make("rlci/FlashingGoal-v0")``

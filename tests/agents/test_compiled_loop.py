@@ -22,6 +22,7 @@ from rlci.agents import (
     NormalUCB,
     SarsaLambda,
     Softmax,
+    TrainableAgent,
     Uniform,
     _compiled_train,
     train,
@@ -132,3 +133,60 @@ def test_compiled_loop_leaves_the_env_where_the_python_loop_does() -> None:
         a, b = envs[0].step(actions), envs[1].step(actions)
         np.testing.assert_array_equal(a[0], b[0])
         np.testing.assert_array_equal(a[1], b[1])
+
+
+class _ProtocolOnly:
+    """A SarsaLambda seen only through the members of TrainableAgent (none of its arrays)."""
+
+    def __init__(self, agent: SarsaLambda) -> None:
+        self._agent = agent
+
+    n_runs = property(lambda self: self._agent.n_runs)
+    n_actions = property(lambda self: self._agent.n_actions)
+    run_ids = property(lambda self: self._agent.run_ids)
+    diverged = property(lambda self: self._agent.diverged)
+    restarts = property(lambda self: self._agent.restarts)
+
+    def env_seeds(self) -> list[int]:
+        return self._agent.env_seeds()
+
+    def encode(self, obs: Any) -> Any:
+        return self._agent.encode(obs)
+
+    def begin_episode(self, runs: Any = None) -> None:
+        self._agent.begin_episode(runs)
+
+    def act(self, obs: Any) -> Any:
+        return self._agent.act(obs)
+
+    def step(self, *args: Any, **kwargs: Any) -> Any:
+        return self._agent.step(*args, **kwargs)
+
+    def q_values(self, obs: Any) -> Any:
+        return self._agent.q_values(obs)
+
+
+def test_an_agent_with_the_protocol_only_trains_in_the_python_loop(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    calls: list[int] = []
+    compiled_train = _compiled_train.train_compiled
+    monkeypatch.setattr(
+        train_module, "train_compiled", lambda *a, **k: calls.append(1) or compiled_train(*a, **k)
+    )
+    results = []
+    for wrap in (False, True):
+        env = gym.make_vec(
+            "rlci/FlashingGoal-v0", num_envs=3, vectorization_mode="vector_entry_point"
+        )
+        agent = SarsaLambda.for_env(env, policy=EpsilonGreedy(0.2), seed=3)
+        assert isinstance(_ProtocolOnly(agent), TrainableAgent)
+        results.append(train(_ProtocolOnly(agent) if wrap else agent, env, 5))
+    assert calls == [1]  # the SarsaLambda itself ran compiled, the protocol-only one did not
+    _assert_same(results[0], results[1])
+
+
+def test_train_names_the_members_an_agent_lacks() -> None:
+    env = gym.make_vec("rlci/FlashingGoal-v0", num_envs=1, vectorization_mode="vector_entry_point")
+    with pytest.raises(TypeError, match=r"it lacks n_runs, n_actions, .*, q_values\); got"):
+        train(object(), env, 1)  # type: ignore[arg-type]

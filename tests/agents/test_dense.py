@@ -107,7 +107,7 @@ def test_dense_validation() -> None:
         DenseSarsaLambda(TileCoder([0.0], [1.0]), 2)  # type: ignore[arg-type]
     with pytest.raises(TypeError, match="function must be callable"):
         DenseFeatures(3, 1)  # type: ignore[arg-type]
-    with pytest.raises(ValueError, match="num_features must be >= 1"):
+    with pytest.raises(ValueError, match=r"num_features must be an integer in \[1, inf\); got 0"):
         DenseFeatures(lambda x: x, 0)
     with pytest.raises(ValueError, match=r"function must return shape \(1, 2\)"):
         DenseFeatures(lambda x: x, 2).features([[0.5]])

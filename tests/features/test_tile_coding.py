@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from itertools import zip_longest
 from math import floor
 from typing import Any, ClassVar
@@ -12,7 +13,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rlci.features import TileCoder, tile_coder_for, tiling_bounds
+from rlci.features import (
+    TileCoder,
+    tile_coder_for,
+    tile_coder_from_json,
+    tile_coder_to_json,
+    tiling_bounds,
+)
 
 # ---------------------------------------------------------------------------------------------
 # Oracle: tiles3.py (R. Sutton, http://incompleteideas.net/tiles/tiles3-source.html), transcribed
@@ -304,3 +311,18 @@ def test_validation() -> None:
     wrapped = TileCoder([0.0, 0.0], [1.0, 1.0], wrap=[True, False])
     with pytest.raises(ValueError, match="obs must be finite in wrapped dimensions"):
         wrapped.indices([[np.inf, 0.0]])
+
+
+def test_a_coder_rebuilt_from_its_json_gives_the_same_indices() -> None:
+    coder = TileCoder(
+        [0.0, -1.0], [1.0, 1.0], num_tilings=4, tiles_per_dim=[3, 5], wrap=[False, True]
+    )
+    data = json.loads(json.dumps(tile_coder_to_json(coder)))
+    rebuilt = tile_coder_from_json(data)
+    assert repr(rebuilt) == repr(coder)
+    obs = np.random.default_rng(0).uniform(-1.5, 1.5, size=(50, 2))
+    np.testing.assert_array_equal(rebuilt.indices(obs), coder.indices(obs))
+    with pytest.raises(
+        ValueError, match="data must describe a TileCoder; got type 'DenseFeatures'"
+    ):
+        tile_coder_from_json({**data, "type": "DenseFeatures"})

@@ -8,6 +8,7 @@ from typing import Any, Literal
 import numpy as np
 
 from rlci._typing import FloatArray
+from rlci._validation import check_int, show
 
 __all__ = ["DenseFeatures"]
 
@@ -28,13 +29,9 @@ class DenseFeatures:
 
     def __init__(self, function: Callable[[FloatArray], Any], num_features: int) -> None:
         if not callable(function):
-            raise TypeError(f"function must be callable; got {function!r}")
-        if isinstance(num_features, bool) or not isinstance(num_features, (int, np.integer)):
-            raise TypeError(f"num_features must be an int; got {num_features!r}")
-        if num_features < 1:
-            raise ValueError(f"num_features must be >= 1; got {num_features!r}")
+            raise TypeError(f"function must be callable; got {show(function)}")
         self.function = function
-        self.num_features = int(num_features)
+        self.num_features = check_int(num_features, "num_features", minimum=1)
 
     def __repr__(self) -> str:
         return f"DenseFeatures({self.function!r}, num_features={self.num_features})"
