@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from itertools import zip_longest
 from math import floor
 from typing import Any, ClassVar
@@ -12,7 +13,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rlci.features import TileCoder, tile_coder_for, tiling_bounds
+from rlci.features import (
+    TileCoder,
+    tile_coder_for,
+    tile_coder_from_json,
+    tile_coder_to_json,
+    tiling_bounds,
+)
 
 # ---------------------------------------------------------------------------------------------
 # Oracle: tiles3.py (R. Sutton, http://incompleteideas.net/tiles/tiles3-source.html), transcribed
@@ -282,17 +289,17 @@ def test_validation() -> None:
         TileCoder([0.0], [np.inf])
     with pytest.raises(ValueError, match="high must exceed low"):
         TileCoder([1.0], [1.0])
-    with pytest.raises(ValueError, match="num_tilings must be >= 1; got 0"):
+    with pytest.raises(ValueError, match=r"num_tilings must be an integer in \[1, inf\); got 0"):
         TileCoder([0.0], [1.0], num_tilings=0)
-    with pytest.raises(TypeError, match=r"num_tilings must be an int; got 2\.5"):
+    with pytest.raises(TypeError, match=r"num_tilings must be an integer; got float 2\.5"):
         TileCoder([0.0], [1.0], num_tilings=2.5)  # type: ignore[arg-type]
-    with pytest.raises(ValueError, match="table_size must be >= 1"):
+    with pytest.raises(ValueError, match=r"table_size must be an integer in \[1, inf\); got 0"):
         TileCoder([0.0], [1.0], table_size=0)
     with pytest.raises(ValueError, match="tiles_per_dim must be an int or have one entry"):
         TileCoder([0.0, 0.0], [1.0, 1.0], tiles_per_dim=[2, 3, 4])
-    with pytest.raises(ValueError, match="tiles_per_dim must be >= 1"):
+    with pytest.raises(ValueError, match=r"tiles_per_dim must be an integer in \[1, inf\); got 0"):
         TileCoder([0.0], [1.0], tiles_per_dim=0)
-    with pytest.raises(TypeError, match="tiles_per_dim must hold integers"):
+    with pytest.raises(TypeError, match=r"tiles_per_dim\[0\] must be an integer; got float 1\.5"):
         TileCoder([0.0], [1.0], tiles_per_dim=[1.5])  # type: ignore[list-item]
     with pytest.raises(ValueError, match="wrap must have one entry"):
         TileCoder([0.0], [1.0], wrap=[True, False])
@@ -304,3 +311,18 @@ def test_validation() -> None:
     wrapped = TileCoder([0.0, 0.0], [1.0, 1.0], wrap=[True, False])
     with pytest.raises(ValueError, match="obs must be finite in wrapped dimensions"):
         wrapped.indices([[np.inf, 0.0]])
+
+
+def test_a_coder_rebuilt_from_its_json_gives_the_same_indices() -> None:
+    coder = TileCoder(
+        [0.0, -1.0], [1.0, 1.0], num_tilings=4, tiles_per_dim=[3, 5], wrap=[False, True]
+    )
+    data = json.loads(json.dumps(tile_coder_to_json(coder)))
+    rebuilt = tile_coder_from_json(data)
+    assert repr(rebuilt) == repr(coder)
+    obs = np.random.default_rng(0).uniform(-1.5, 1.5, size=(50, 2))
+    np.testing.assert_array_equal(rebuilt.indices(obs), coder.indices(obs))
+    with pytest.raises(
+        ValueError, match="data must describe a TileCoder; got type 'DenseFeatures'"
+    ):
+        tile_coder_from_json({**data, "type": "DenseFeatures"})

@@ -62,6 +62,9 @@ progress=False)``
     (R, n_episodes), ``records`` (a property: flat columns, one row per run and episode);
     ``on_episode`` gets an :class:`EpisodeSummary` (run, episode, steps, return, outcome);
     ``progress=True`` shows a tqdm bar of the R x n_episodes episodes on stderr.
+    ``agent`` is a ``SarsaLambda`` or any object with the members of :class:`TrainableAgent`
+    (``n_runs``, ``n_actions``, ``run_ids``, ``diverged``, ``restarts``, ``env_seeds()``,
+    ``encode``, ``begin_episode``, ``act``, ``step``, ``q_values``).
 Policies (frozen dataclasses, :mod:`rlci.agents.policies`):
     ``Greedy()``, ``EpsilonGreedy(epsilon=0.1)``, ``Softmax(temperature=1.0)``, ``Uniform()``,
     ``NormalUCB(window=100, alpha=0.05, min_history=10, unvisited="inf", history="visits",
@@ -110,6 +113,7 @@ from rlci.agents.tabular_ucb import TabularUCB
 from rlci.agents.train import (
     EpisodeSummary,
     EpisodeTrajectory,
+    TrainableAgent,
     TrainResult,
     episode_outcomes,
     train,
@@ -133,6 +137,7 @@ __all__ = [
     "Softmax",
     "TabularUCB",
     "TrainResult",
+    "TrainableAgent",
     "Uniform",
     "episode_outcomes",
     "normalized_lambda",
