@@ -76,7 +76,7 @@ _MODULES: dict[str, tuple[str, ...]] = {
     "rlci.stats._aggregate": (
         "AggregateInterval",
         "aggregate",
-    "aggregate_iqm",
+        "aggregate_iqm",
         "aggregate_mean",
         "aggregate_median",
         "aggregate_optimality_gap",
@@ -92,7 +92,7 @@ _MODULES: dict[str, tuple[str, ...]] = {
     "rlci.stats._block_length": (
         "auto_block_lengths",
         "optimal_block_length",
-    "pairwise_improvement",
+        "pairwise_improvement",
         "paper_block_length",
     ),
     "rlci.stats._change": ("LevelShift", "level_shift_test"),
