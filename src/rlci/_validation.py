@@ -11,6 +11,7 @@ from __future__ import annotations
 import numbers
 import operator
 from collections.abc import Iterable
+from decimal import Decimal
 from typing import TypeVar
 
 import numpy as np
@@ -98,6 +99,85 @@ def check_real(
 def check_probability(value: object, name: str, *, open_ends: bool = False) -> float:
     """``value`` as a float in [0, 1], or in (0, 1) with ``open_ends``."""
     return check_real(value, name, low=0.0, high=1.0, low_open=open_ends, high_open=open_ends)
+
+
+def check_level(alpha: object, confidence_level: object, *, default_alpha: float = 0.05) -> float:
+    """The two-sided ``alpha`` of an interval, given as ``alpha`` or as ``confidence_level``.
+
+    At most one of the two may be given; neither gives ``default_alpha``. ``alpha`` is
+    the probability outside the interval (alpha/2 in each tail), in (0, 0.5];
+    ``confidence_level`` is scipy's name for 1 - alpha, in [0.5, 1). Its complement is
+    taken in decimal, so ``confidence_level=0.95`` is ``alpha=0.05`` exactly (the float
+    1 - 0.95 is 0.050000000000000044). An alpha above 0.5 is refused: an interval that
+    misses more often than it covers is almost always a confidence level passed as alpha.
+    """
+    if alpha is not None and confidence_level is not None:
+        raise ValueError(
+            "give alpha or confidence_level, not both; got "
+            f"alpha={show(alpha)} and confidence_level={show(confidence_level)}"
+        )
+    if confidence_level is not None:
+        return _alpha_of_confidence_level(confidence_level)
+    if alpha is None:
+        return default_alpha
+    try:
+        value = check_real(alpha, "alpha")
+    except ValueError:  # NaN, infinities and huge integers get the range message
+        raise ValueError(f"alpha must be in (0, 0.5]; got {show(alpha)}") from None
+    if 0.5 < value < 1.0:
+        raise ValueError(
+            f"alpha is the two-sided probability outside the interval, in (0, 0.5]; got "
+            f"alpha={show(alpha)}, a {100 * (1.0 - value):g}% interval. For a "
+            f"{100 * value:g}% interval pass confidence_level={show(alpha)}"
+        )
+    if not 0.0 < value <= 0.5:
+        raise ValueError(f"alpha must be in (0, 0.5]; got {show(alpha)}")
+    return value
+
+
+def _alpha_of_confidence_level(confidence_level: object) -> float:
+    """1 - ``confidence_level`` (in [0.5, 1)), the difference taken in decimal."""
+    try:
+        level = check_real(confidence_level, "confidence_level")
+    except ValueError:
+        raise ValueError(
+            f"confidence_level must be in [0.5, 1); got {show(confidence_level)}"
+        ) from None
+    if not 0.5 <= level < 1.0:
+        hint = f" (a fraction: {level / 100!r}, not a percentage)" if 50 <= level < 100 else ""
+        raise ValueError(
+            f"confidence_level must be in [0.5, 1){hint}; got {show(confidence_level)}"
+        )
+    return float(1 - Decimal(repr(level)))
+
+
+def check_axis(axis: object, ndim: int, name: str = "samples") -> int:
+    """``axis`` as a non-negative axis of an array of ``ndim`` dimensions (numpy's range)."""
+    position = check_int(axis, "axis")
+    if not -ndim <= position < ndim:
+        raise ValueError(
+            f"axis must be in [{-ndim}, {ndim}) for {name} with {ndim} dimension(s); got {position}"
+        )
+    return position % ndim
+
+
+def time_axis_last(samples: npt.ArrayLike, axis: object, name: str = "samples") -> npt.ArrayLike:
+    """``samples`` with its time ``axis`` moved to the end, as scipy's ``axis=`` (C order).
+
+    The default ``axis=-1`` returns ``samples`` itself; any other axis gives a C-contiguous
+    copy, so that a batch laid out with time first gives results bitwise equal to its
+    transpose with time last. Input that is not an array of numbers is returned as it is,
+    for :func:`check_samples` to refuse.
+    """
+    if is_int(axis) and operator.index(axis) == -1:  # type: ignore[arg-type]
+        return samples
+    try:
+        array = np.asarray(samples)
+    except (TypeError, ValueError):
+        check_int(axis, "axis")
+        return samples
+    position = check_axis(axis, array.ndim, name)
+    return np.ascontiguousarray(np.moveaxis(array, position, -1))
 
 
 def check_bool(value: object, name: str) -> bool:

@@ -71,6 +71,7 @@ def _check(call) -> None:
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("error")
+            warnings.filterwarnings("ignore", "samples:.*constant", RuntimeWarning)
             result = call()
     except ValueError as err:
         assert re.search(r"alpha|n_resamples|block_length|samples|scores", str(err)), err

@@ -66,6 +66,7 @@ def test_endpoints_beyond_the_float_range_are_clamped():
     _assert_sound(normal_interval(y))
 
 
+@pytest.mark.filterwarnings("ignore:samples.*constant:RuntimeWarning")
 @settings(max_examples=40, deadline=None)
 @given(
     values=st.lists(

@@ -63,7 +63,7 @@ def _exact_gaussian_ar1_coverage(
         (
             lambda: fixed_b_interval(np.ones(5), alpha=1.5),
             ValueError,
-            r"alpha must be in \(0, 1\); got 1.5",
+            r"alpha must be in \(0, 0.5\]; got 1.5",
         ),
         (lambda: fixed_b_interval(np.ones(5), alpha=math.nan), ValueError, "alpha must be in"),
         (lambda: fixed_b_interval(np.ones(5), alpha="0.05"), TypeError, "alpha"),  # type: ignore[arg-type]
@@ -184,10 +184,12 @@ def test_critical_value_is_exact_for_gaussian_white_noise() -> None:
 
 
 def test_constant_window_has_zero_width_and_exact_centre() -> None:
-    interval = fixed_b_interval(np.full((2, 30), 0.1))
+    with pytest.warns(RuntimeWarning, match=r"2 of 2 window\(s\) are constant"):
+        interval = fixed_b_interval(np.full((2, 30), 0.1))
     np.testing.assert_array_equal(interval.low, 0.1)
     np.testing.assert_array_equal(interval.high, 0.1)
-    assert float(hac_interval(np.full(30, -2.0)).high) == -2.0
+    with pytest.warns(RuntimeWarning, match=r"1 of 1 window\(s\) are constant"):
+        assert float(hac_interval(np.full(30, -2.0)).high) == -2.0
 
 
 def test_one_window_gives_0d_arrays() -> None:
@@ -400,7 +402,8 @@ def test_critical_value_for_a_tiny_level_attains_it() -> None:
 def test_levels_beyond_the_accurate_range_are_refused(alpha: float) -> None:
     with pytest.raises(ValueError, match=r"alpha must be in \[1e-12, 1 - 1e-12\].*got"):
         fixed_b_critical_value(20, alpha=alpha)
-    with pytest.raises(ValueError, match=r"alpha must be in \[1e-12"):
+    refusal = r"alpha must be in \[1e-12" if alpha < 0.5 else r"got alpha=0.99.*confidence_level"
+    with pytest.raises(ValueError, match=refusal):
         fixed_b_interval(np.arange(5.0), alpha=alpha)
 
 
@@ -506,7 +509,8 @@ def test_sieve_calibration_is_white_noise_value_on_white_noise_and_constant_wind
     widths = fixed_b_interval(x, calibration="sieve").width
     crit = widths / (2.0 * np.sqrt(long_run_variance(x, bandwidth=100) / 100))
     assert np.median(crit) == pytest.approx(c, rel=0.01)
-    flat = fixed_b_interval(np.full((2, 40), 3.0), calibration="sieve")
+    with pytest.warns(RuntimeWarning, match="constant"):
+        flat = fixed_b_interval(np.full((2, 40), 3.0), calibration="sieve")
     np.testing.assert_array_equal(flat.low, 3.0)
 
 

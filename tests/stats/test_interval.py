@@ -90,10 +90,12 @@ def test_normal_interval_closed_form():
 @pytest.mark.parametrize("method", BOOTSTRAP_METHODS)
 @pytest.mark.parametrize("value", [0.1, -3.7, 1e6])
 def test_constant_window_gives_zero_width(method, value):
-    ci = bootstrap_interval(np.full((2, 100), value), method=method, rng=0)
+    with pytest.warns(RuntimeWarning, match=r"2 of 2 window\(s\) are constant"):
+        ci = bootstrap_interval(np.full((2, 100), value), method=method, rng=0)
     assert np.array_equal(ci.low, ci.high)
     assert np.array_equal(ci.center, np.full(2, value))
-    ci = normal_interval(np.full(100, value))
+    with pytest.warns(RuntimeWarning, match=r"1 of 1 window\(s\) are constant"):
+        ci = normal_interval(np.full(100, value))
     assert float(ci.low) == float(ci.high) == value
 
 
@@ -216,10 +218,10 @@ def test_studentized_degenerate_resamples_are_refused_never_infinite_nor_nan():
         ({"samples": [1.0]}, r"at least 2 samples .* got shape \(1,\)"),
         ({"samples": 3.0}, r"at least 2 samples .* got shape \(\)"),
         ({"samples": np.zeros((3, 0))}, r"at least 2 samples .* got shape \(3, 0\)"),
-        ({"alpha": 0.0}, r"alpha must be in \(0, 1\); got 0.0"),
-        ({"alpha": 1.0}, r"alpha must be in \(0, 1\); got 1.0"),
-        ({"alpha": float("nan")}, r"alpha must be in \(0, 1\); got nan"),
-        ({"alpha": -0.5}, r"alpha must be in \(0, 1\); got -0.5"),
+        ({"alpha": 0.0}, r"alpha must be in \(0, 0.5\]; got 0.0"),
+        ({"alpha": 1.0}, r"alpha must be in \(0, 0.5\]; got 1.0"),
+        ({"alpha": float("nan")}, r"alpha must be in \(0, 0.5\]; got nan"),
+        ({"alpha": -0.5}, r"alpha must be in \(0, 0.5\]; got -0.5"),
         ({"block_length": 0}, r"block_length must be in \[1, n=10\]; got 0"),
         ({"block_length": 11}, r"block_length must be in \[1, n=10\]; got 11"),
         ({"block_length": 2.5}, r"block_length must be an integer, 'auto' or None; got float 2.5"),
@@ -268,8 +270,8 @@ def test_plan_leading_axis_must_match_samples():
     [
         ({"samples": [1.0, np.nan]}, ValueError, r"samples must be finite"),
         ({"samples": [1.0]}, ValueError, r"at least 2 samples"),
-        ({"alpha": 1.5}, ValueError, r"alpha must be in \(0, 1\); got 1.5"),
-        ({"alpha": None}, TypeError, r"alpha must be a real number; got NoneType None"),
+        ({"alpha": 1.5}, ValueError, r"alpha must be in \(0, 0.5\]; got 1.5"),
+        ({"alpha": "0.05"}, TypeError, r"alpha must be a real number; got str '0.05'"),
     ],
 )
 def test_normal_validation(kwargs, error, match):

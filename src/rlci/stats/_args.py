@@ -7,8 +7,12 @@ range and its message once.
 
 from __future__ import annotations
 
+import warnings
 from typing import Literal
 
+import numpy as np
+
+from rlci._typing import FloatArray
 from rlci._validation import check_int, check_real, is_int, show
 from rlci.stats._block_length import paper_block_length
 from rlci.stats._quantile import min_resamples
@@ -21,6 +25,26 @@ def alpha_iv(alpha: object) -> float:
         return check_real(alpha, "alpha", low=0, high=1, low_open=True, high_open=True)
     except ValueError:  # NaN, huge integers and out-of-range values get one message
         raise ValueError(f"alpha must be in (0, 1); got {show(alpha)}") from None
+
+
+def warn_constant_windows(windows: FloatArray) -> None:
+    """One RuntimeWarning if any window (time last) holds a single value throughout.
+
+    Such a window gets a zero-width interval from every method: nothing in it measures
+    its uncertainty, which is not the same as its mean being known. Points at the caller
+    of the public interval function.
+    """
+    constant = (windows == windows[..., :1]).all(axis=-1)
+    count = int(np.count_nonzero(constant))
+    if count:
+        where = f", the first at batch index {tuple(np.argwhere(constant)[0].tolist())}"
+        warnings.warn(
+            f"samples: {count} of {constant.size} window(s) are constant (all values "
+            f"equal{where if constant.ndim else ''}); their intervals have zero width, "
+            "which shows no spread in the window, not a known mean",
+            RuntimeWarning,
+            stacklevel=3,
+        )
 
 
 MAX_RESAMPLES = 2**63 - 1

@@ -55,8 +55,8 @@ import numpy as np
 import numpy.typing as npt
 
 from rlci._typing import FloatArray
-from rlci._validation import check_samples
-from rlci.stats._args import alpha_iv
+from rlci._validation import check_level, check_samples, time_axis_last
+from rlci.stats._args import alpha_iv, warn_constant_windows
 from rlci.stats._fixed_b_calibration import _ar1_critical, _sieve_critical
 from rlci.stats._hac import _autocovariances, _b_iv, _bartlett_omega, _centre, _rescaled_half
 from rlci.stats._interval import Interval
@@ -100,16 +100,28 @@ def _calibration_iv(calibration: object) -> Calibration:
 
 
 def _fixed_b_interval_iv(
-    samples: npt.ArrayLike, alpha: float, b: object, calibration: object
+    samples: npt.ArrayLike,
+    alpha: object,
+    confidence_level: object,
+    axis: object,
+    b: object,
+    calibration: object,
 ) -> tuple[FloatArray, float, float, Calibration]:
-    """Validate the arguments of :func:`fixed_b_interval`."""
-    return check_samples(samples), _critical_alpha_iv(alpha), _b_iv(b), _calibration_iv(calibration)
+    """Validate the arguments of :func:`fixed_b_interval` (time moved to the last axis)."""
+    return (
+        check_samples(time_axis_last(samples, axis)),
+        _critical_alpha_iv(check_level(alpha, confidence_level)),
+        _b_iv(b),
+        _calibration_iv(calibration),
+    )
 
 
 def fixed_b_interval(
     samples: npt.ArrayLike,
     *,
-    alpha: float = 0.05,
+    alpha: float | None = None,
+    confidence_level: float | None = None,
+    axis: int = -1,
     b: float = 1.0,
     calibration: Calibration = "ar1",
 ) -> Interval:
@@ -164,11 +176,14 @@ def fixed_b_interval(
 
     Parameters
     ----------
-    samples : array_like, shape (..., n)
-        Time on the last axis, n >= 2; every leading index is its own series, all are
-        computed in one vectorised pass (one FFT per series, O(n log n)).
-    alpha : float
-        One minus the confidence level, in [1e-12, 1 - 1e-12] (:data:`ALPHA_RANGE`).
+    samples : array_like
+        Time along ``axis``, n >= 2; every index of the other axes is its own series, all
+        are computed in one vectorised pass (one FFT per series, O(n log n)).
+    alpha, confidence_level : float, optional
+        As in :func:`rlci.stats.bootstrap_interval`: alpha in [1e-12, 0.5] (0.05 by
+        default) or confidence_level = 1 - alpha in [0.5, 1 - 1e-12], not both.
+    axis : int
+        The time axis (-1 by default, scipy's convention); the other axes are the batch.
     b : float
         Bandwidth as a fraction of the window, in (0, 1].
     calibration : {"ar1", "sieve", "none"}
@@ -179,8 +194,13 @@ def fixed_b_interval(
     Returns
     -------
     Interval
-        ``low``, ``high`` and ``center`` (the window mean), float64 of shape
-        samples.shape[:-1]; a constant window has zero width.
+        ``low``, ``high`` and ``center`` (the window mean), float64 of the shape of
+        ``samples`` without its time axis; a constant window has zero width.
+
+    Warns
+    -----
+    RuntimeWarning
+        Once per call if some windows are constant (zero-width intervals), naming how many.
 
     Notes
     -----
@@ -200,7 +220,9 @@ def fixed_b_interval(
     >>> fixed_b_interval(q).high.shape
     (3,)
     """
-    x, level, fraction, rule = _fixed_b_interval_iv(samples, alpha, b, calibration)
+    x, level, fraction, rule = _fixed_b_interval_iv(
+        samples, alpha, confidence_level, axis, b, calibration
+    )
     n = x.shape[-1]
     center, centred, exponent = _centre(x)
     gammas = _autocovariances(centred)
@@ -211,6 +233,7 @@ def fixed_b_interval(
         critical = _sieve_critical(gammas, fraction, level)
     else:
         critical = np.full(center.shape, _fixed_b_critical(n, fraction, level))
+    warn_constant_windows(x)
     return _rescaled_half(critical * np.sqrt(omega / n), exponent, center)
 
 

@@ -29,8 +29,8 @@ import numpy as np
 import numpy.typing as npt
 
 from rlci._typing import FloatArray, IntArray
-from rlci._validation import check_samples
-from rlci.stats._args import alpha_iv
+from rlci._validation import check_level, check_samples, time_axis_last
+from rlci.stats._args import alpha_iv, warn_constant_windows
 from rlci.stats._interval import Interval
 from rlci.stats._quantile import normal_critical_value
 
@@ -231,16 +231,22 @@ def long_run_variance(
 
 
 def _hac_interval_iv(
-    samples: npt.ArrayLike, alpha: float, bandwidth: object
+    samples: npt.ArrayLike, alpha: object, confidence_level: object, axis: object, bandwidth: object
 ) -> tuple[FloatArray, float, BandwidthRule | float]:
-    """Validate the arguments of :func:`hac_interval`."""
-    return check_samples(samples), alpha_iv(alpha), _bandwidth_iv(bandwidth)
+    """Validate the arguments of :func:`hac_interval` (time moved to the last axis)."""
+    return (
+        check_samples(time_axis_last(samples, axis)),
+        alpha_iv(check_level(alpha, confidence_level)),
+        _bandwidth_iv(bandwidth),
+    )
 
 
 def hac_interval(
     samples: npt.ArrayLike,
     *,
-    alpha: float = 0.05,
+    alpha: float | None = None,
+    confidence_level: float | None = None,
+    axis: int = -1,
     bandwidth: BandwidthRule | float = "andrews",
 ) -> Interval:
     """Normal interval with a HAC (Bartlett / Newey-West) variance for each series' mean.
@@ -251,23 +257,32 @@ def hac_interval(
 
     Parameters
     ----------
-    samples : array_like, shape (..., n)
-        Time on the last axis, n >= 2.
-    alpha : float
-        One minus the confidence level, in (0, 1).
+    samples : array_like
+        Series with time along ``axis``, n >= 2.
+    alpha, confidence_level : float, optional
+        As in :func:`rlci.stats.bootstrap_interval`: alpha in (0, 0.5] (0.05 by default)
+        or confidence_level = 1 - alpha in [0.5, 1), not both.
+    axis : int
+        The time axis (-1 by default, scipy's convention); the other axes are the batch.
     bandwidth : {"andrews", "newey-west"} or float
         See :func:`long_run_variance`; "andrews" by default.
 
     Returns
     -------
     Interval
-        ``low``, ``high`` and ``center`` (the window mean), float64 of shape
-        samples.shape[:-1].
+        ``low``, ``high`` and ``center`` (the window mean), float64 of the shape of
+        ``samples`` without its time axis.
+
+    Warns
+    -----
+    RuntimeWarning
+        Once per call if some windows are constant (zero-width intervals), naming how many.
     """
-    x, level, rule = _hac_interval_iv(samples, alpha, bandwidth)
+    x, level, rule = _hac_interval_iv(samples, alpha, confidence_level, axis, bandwidth)
     n = x.shape[-1]
     center, centred, exponent = _centre(x)
     gammas = _autocovariances(centred)
     omega = _bartlett_omega(gammas, _bandwidths(centred, gammas, rule))
     half = normal_critical_value(level, route="scipy") * np.sqrt(omega / n)
+    warn_constant_windows(x)
     return _rescaled_half(half, exponent, center)

@@ -15,11 +15,16 @@ import numpy.typing as npt
 
 from rlci._rng import as_generator
 from rlci._typing import FloatArray, IntArray, RNGLike
-from rlci._validation import check_choice, check_samples
-from rlci.stats._args import alpha_iv, block_length_iv, n_resamples_iv, resamples_or_ideal_iv
+from rlci._validation import check_choice, check_level, check_samples, time_axis_last
+from rlci.stats._args import (
+    alpha_iv,
+    block_length_iv,
+    resamples_or_ideal_iv,
+    warn_constant_windows,
+)
 from rlci.stats._block_length import _auto_block_lengths_rows
 from rlci.stats._core import interval_rows, normal_endpoints
-from rlci.stats._plan import ResamplingPlan, draw_plan_unchecked
+from rlci.stats._plan import ResamplingPlan, draw_plan_unchecked, plan_iv
 from rlci.stats._resample import interval_with_plan
 from rlci.stats._saddlepoint import IdealBootstrap
 
@@ -36,7 +41,7 @@ class Interval:
 
     Attributes
     ----------
-    low, high : ndarray of float64, shape samples.shape[:-1]
+    low, high : ndarray of float64, the shape of samples without its time axis
         Lower and upper endpoints (0-d arrays for one window, so ``float(high)`` works).
         Algorithm 1's GetUpperConfidence is ``high`` of the basic interval.
     center : ndarray of float64, same shape
@@ -59,34 +64,6 @@ class Interval:
 
 
 # --------------------------------------------------------------------------- validation
-
-
-def _plan_iv(
-    plan: object, shape: tuple[int, ...], block_length: object, alpha: float
-) -> ResamplingPlan:
-    """A plan matching the samples' window length, block length and leading axis."""
-    if not isinstance(plan, ResamplingPlan):
-        raise TypeError(f"plan must be a ResamplingPlan; got {type(plan).__name__}")
-    n = shape[-1]
-    if plan.n != n:
-        raise ValueError(f"plan is for windows of n={plan.n}; samples have n={n}")
-    if block_length is not None and block_length != plan.block_length:
-        raise ValueError(
-            f"block_length must be None or the plan's {plan.block_length} when a plan is "
-            f"given; got {block_length!r}"
-        )
-    if plan.starts.ndim == 3 and (len(shape) < 2 or shape[0] != plan.starts.shape[0]):
-        raise ValueError(
-            f"a plan with a leading axis of {plan.starts.shape[0]} needs samples of shape "
-            f"({plan.starts.shape[0]}, ..., n); got {shape}"
-        )
-    if plan.n_blocks < 2:
-        raise ValueError(
-            f"plan must concatenate at least two blocks per resample; got {plan.n_blocks} "
-            f"(block_length={plan.block_length}, n={plan.n})"
-        )
-    n_resamples_iv(plan.n_resamples, alpha)
-    return plan
 
 
 @dataclass(frozen=True, eq=False)
@@ -121,7 +98,7 @@ def _bootstrap_interval_iv(
                 "n_resamples=None (the ideal bootstrap) uses no resampling plan; got a plan "
                 "as well: pass one or the other"
             )
-        checked = _plan_iv(plan, array.shape, block_length, level)
+        checked = plan_iv(plan, array.shape, block_length, level)
         return _BootstrapArgs(
             array, level, checked.block_length, checked.n_resamples, chosen, None, checked
         )
@@ -170,7 +147,9 @@ def _rows_interval(
 def bootstrap_interval(
     samples: npt.ArrayLike,
     *,
-    alpha: float = 0.05,
+    alpha: float | None = None,
+    confidence_level: float | None = None,
+    axis: int = -1,
     block_length: BlockLength = None,
     n_resamples: int | None = 1000,
     method: BootstrapMethod = "basic",
@@ -181,12 +160,22 @@ def bootstrap_interval(
 
     Parameters
     ----------
-    samples : array_like, shape (..., n)
-        Windows of dependent samples, time on the last axis (a window of Q_t(s, a) values, or
-        of one weight). Every leading index is an independent query; all are computed in one
-        vectorised pass. Values must be finite and n >= 2.
-    alpha : float
-        1 - confidence level, in (0, 1). The interval is two-sided, alpha/2 in each tail.
+    samples : array_like
+        Windows of dependent samples, time along ``axis`` (a window of Q_t(s, a) values, or
+        of one weight). Every index of the other axes is an independent query; all are
+        computed in one vectorised pass. Values must be finite and n >= 2.
+    alpha : float, optional
+        1 - confidence level, in (0, 0.5]; 0.05 if neither it nor ``confidence_level`` is
+        given. The interval is two-sided, alpha/2 in each tail. A value above 0.5 (say 0.9,
+        meaning a 90% interval) is refused: pass ``confidence_level=0.9``.
+    confidence_level : float, optional
+        scipy's name for 1 - alpha, in [0.5, 1); give it or ``alpha``, not both.
+        ``confidence_level=0.95`` is ``alpha=0.05`` exactly.
+    axis : int
+        The time axis of ``samples`` (scipy's convention): -1, the last, by default; the
+        other axes are the batch, in their order. ``bootstrap_interval(x, axis=0)`` of a
+        (n, K) array of K series with time first, as pandas lays a data frame out, equals
+        ``bootstrap_interval(x.T)`` bit for bit.
     block_length : int, "auto" or None
         None: the paper's rule round(n^(1/3)), at least 1 (section 3.2.1). An int in
         [1, n // 2]: as given (a longer block would leave fewer than two blocks per
@@ -211,23 +200,32 @@ def bootstrap_interval(
     plan : ResamplingPlan, optional
         An explicit plan (from :func:`draw_plan`) instead of drawing one from ``rng``; it fixes
         l and B (``block_length`` must then be None or equal to the plan's, ``n_resamples`` is
-        not used). A plan with starts (R, B, M) resamples ``samples[r]`` with ``starts[r]``.
+        not used). A plan with starts (R, B, M) resamples ``samples[r]`` with ``starts[r]``
+        (``r`` indexing the first batch axis).
 
     Returns
     -------
     Interval
-        ``low``, ``high`` and ``center`` (the window mean), float64 of shape samples.shape[:-1].
+        ``low``, ``high`` and ``center`` (the window mean), float64 of the shape of
+        ``samples`` without its time axis.
 
     Raises
     ------
     ValueError
         A studentized bound that is infinite (a degenerate window: more than alpha/2 of
-        its resamples have zero spread), non-finite samples, n < 2, alpha outside (0, 1)
-        or NaN, a block length that is not an
-        integer in [1, n // 2], too few resamples, an unknown method, a plan that does not fit;
-        ``n_resamples=None`` with method "studentized" or with a plan.
+        its resamples have zero spread), non-finite samples, n < 2, alpha outside (0, 0.5]
+        or NaN, both alpha and confidence_level, an axis that ``samples`` lacks, a block
+        length that is not an integer in [1, n // 2], too few resamples, an unknown
+        method, a plan that does not fit; ``n_resamples=None`` with method "studentized"
+        or with a plan.
     TypeError
         Arguments of the wrong type.
+
+    Warns
+    -----
+    RuntimeWarning
+        Once per call if some windows are constant (all values equal), naming how many:
+        their intervals have zero width, which shows no spread, not a known mean.
 
     Notes
     -----
@@ -284,10 +282,19 @@ def bootstrap_interval(
     >>> bool((ideal.low < ideal.center).all())
     True
     """
-    args = _bootstrap_interval_iv(samples, alpha, block_length, n_resamples, method, rng, plan)
+    args = _bootstrap_interval_iv(
+        time_axis_last(samples, axis),
+        check_level(alpha, confidence_level),
+        block_length,
+        n_resamples,
+        method,
+        rng,
+        plan,
+    )
     interval = _bootstrap(args)
     if args.method == "studentized":
         _studentized_finite(interval.low, interval.high)
+    warn_constant_windows(args.samples)
     return interval
 
 
@@ -303,7 +310,9 @@ def bootstrap_interval_unbounded(
 ) -> Interval:
     """:func:`bootstrap_interval`, but a degenerate studentized window keeps its infinite
     bound instead of being refused: for studies that count such an interval as covering
-    (the coverage experiment), where one window must not stop the others."""
+    (the coverage experiment), where one window must not stop the others. Time is last,
+    ``alpha`` in (0, 1) and constant windows pass without a warning (an online estimator
+    meets them at every step)."""
     args = _bootstrap_interval_iv(samples, alpha, block_length, n_resamples, method, rng, plan)
     return _bootstrap(args)
 
@@ -341,22 +350,38 @@ def _studentized_finite(low: FloatArray, high: FloatArray) -> None:
 # --------------------------------------------------------------------------- normal
 
 
-def normal_interval(samples: npt.ArrayLike, *, alpha: float = 0.05) -> Interval:
+def normal_interval(
+    samples: npt.ArrayLike,
+    *,
+    alpha: float | None = None,
+    confidence_level: float | None = None,
+    axis: int = -1,
+) -> Interval:
     """The iid normal interval, the paper's baseline: mean +- z_{1-alpha/2} s / sqrt(n).
 
     Parameters
     ----------
-    samples : array_like, shape (..., n)
-        Windows, time on the last axis; finite, n >= 2.
-    alpha : float
-        1 - confidence level, in (0, 1).
+    samples : array_like
+        Windows, time along ``axis``; finite, n >= 2.
+    alpha, confidence_level : float, optional
+        As in :func:`bootstrap_interval`: alpha in (0, 0.5] (0.05 by default) or
+        confidence_level = 1 - alpha in [0.5, 1), not both.
+    axis : int
+        The time axis (-1 by default); the other axes are the batch.
 
     Returns
     -------
     Interval
-        Of shape samples.shape[:-1]; s is the sample standard deviation (ddof = 1). It
-        ignores dependence (section 6.1's "normal interval" exploration baseline).
+        Of the shape of ``samples`` without its time axis; s is the sample standard
+        deviation (ddof = 1). It ignores dependence (section 6.1's "normal interval"
+        exploration baseline).
+
+    Warns
+    -----
+    RuntimeWarning
+        Once per call if some windows are constant (zero-width intervals), naming how many.
     """
-    rows = check_samples(samples)
-    low, high, center = normal_endpoints(rows, alpha_iv(alpha))
+    rows = check_samples(time_axis_last(samples, axis))
+    low, high, center = normal_endpoints(rows, alpha_iv(check_level(alpha, confidence_level)))
+    warn_constant_windows(rows)
     return Interval(np.asarray(low), np.asarray(high), np.asarray(center))

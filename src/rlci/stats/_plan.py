@@ -18,7 +18,7 @@ import numpy.typing as npt
 
 from rlci._typing import FloatArray
 from rlci._validation import check_int, show
-from rlci.stats._args import two_blocks_iv
+from rlci.stats._args import n_resamples_iv, two_blocks_iv
 
 
 @dataclass(frozen=True, eq=False)
@@ -145,3 +145,31 @@ def draw_plan_unchecked(
     high = n - block_length + 1
     starts = rng.integers(0, high, size=shape, dtype=_integer_dtype(high))
     return ResamplingPlan(n=n, block_length=block_length, starts=starts.swapaxes(-1, -2))
+
+
+def plan_iv(
+    plan: object, shape: tuple[int, ...], block_length: object, alpha: float
+) -> ResamplingPlan:
+    """A plan matching the samples' window length, block length and leading axis."""
+    if not isinstance(plan, ResamplingPlan):
+        raise TypeError(f"plan must be a ResamplingPlan; got {type(plan).__name__}")
+    n = shape[-1]
+    if plan.n != n:
+        raise ValueError(f"plan is for windows of n={plan.n}; samples have n={n}")
+    if block_length is not None and block_length != plan.block_length:
+        raise ValueError(
+            f"block_length must be None or the plan's {plan.block_length} when a plan is "
+            f"given; got {block_length!r}"
+        )
+    if plan.starts.ndim == 3 and (len(shape) < 2 or shape[0] != plan.starts.shape[0]):
+        raise ValueError(
+            f"a plan with a leading axis of {plan.starts.shape[0]} needs samples of shape "
+            f"({plan.starts.shape[0]}, ..., n); got {shape}"
+        )
+    if plan.n_blocks < 2:
+        raise ValueError(
+            f"plan must concatenate at least two blocks per resample; got {plan.n_blocks} "
+            f"(block_length={plan.block_length}, n={plan.n})"
+        )
+    n_resamples_iv(plan.n_resamples, alpha)
+    return plan

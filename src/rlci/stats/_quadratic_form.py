@@ -20,8 +20,6 @@ import math
 from collections.abc import Callable
 
 import numpy as np
-from scipy import optimize
-from scipy import stats as _sps
 
 from rlci._typing import FloatArray
 
@@ -33,8 +31,12 @@ def _solve_critical(
 
     The bracket starts at ``[z_{1-alpha/2} / 2, z_{1-alpha/2}]`` and its upper end doubles
     until ``excess`` is no longer positive; Brent's method then solves to ``xtol``/``rtol``.
+    scipy is imported here, on the first solve: the stored critical values of the default
+    level need none, and importing scipy.stats and scipy.optimize takes about a second.
     """
-    low = float(_sps.norm.ppf(1.0 - alpha / 2.0)) * 0.5
+    from scipy import optimize, stats
+
+    low = float(stats.norm.ppf(1.0 - alpha / 2.0)) * 0.5
     high = 2.0 * low
     while excess(high) > 0.0:
         high *= 2.0
