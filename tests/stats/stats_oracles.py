@@ -71,8 +71,9 @@ def studentized_interval(q: np.ndarray, starts: np.ndarray, block_length: int, a
     )
 
 
-def politis_white(x: np.ndarray) -> float:
-    """Politis-White (2004) b_opt for the circular/moving block bootstrap, PPW (2009) D_CB."""
+def politis_white(x: np.ndarray, d_factor: float = 4.0 / 3.0) -> float:
+    """Politis-White (2004) b_opt, PPW (2009) D = d_factor sigma^4: 4/3 for the
+    circular/moving block bootstrap (D_CB), 2 for the stationary bootstrap (D_SB)."""
     n = len(x)
     e = x - x.mean()
     kn = max(5, int(math.log10(n)))
@@ -92,7 +93,7 @@ def politis_white(x: np.ndarray) -> float:
 
     g = sum(2 * flat_top(k / big_m) * k * gamma[k] for k in range(1, big_m + 1))
     sigma2 = gamma[0] + sum(2 * flat_top(k / big_m) * gamma[k] for k in range(1, big_m + 1))
-    b = (2 * g * g / (4.0 / 3.0 * sigma2 * sigma2)) ** (1 / 3) * n ** (1 / 3)
+    b = (2 * g * g / (d_factor * sigma2 * sigma2)) ** (1 / 3) * n ** (1 / 3)
     return min(b, math.ceil(min(3 * math.sqrt(n), n / 3)))
 
 

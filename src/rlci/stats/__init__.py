@@ -5,7 +5,8 @@
 - :func:`normal_interval`: the iid normal baseline;
 - :class:`ResamplingPlan` and :func:`draw_plan`: explicit resampling plans;
 - block lengths: :func:`paper_block_length`, the paper's round(n^(1/3)) (the default);
-  :func:`optimal_block_length`, Politis-White (2004/2009) selection; and
+  :func:`optimal_block_length`, Politis-White (2004/2009) selection for the circular
+  (and moving) block bootstrap or the stationary one (:data:`BLOCK_LENGTH_BOOTSTRAPS`); and
   :func:`auto_block_lengths`, its integer lengths, the ones ``block_length="auto"`` uses;
 - the online estimators of section 4: :class:`GlobalWindowEstimator` (4.1) and
   :class:`SparseWeightEstimator` (4.2);
@@ -21,6 +22,11 @@
   :func:`fixed_b_critical_value`, from :mod:`rlci.stats._hac` and :mod:`rlci.stats._fixed_b`,
   the coverage study's modules),
   imported on first use because they need scipy.
+
+The interval functions follow scipy's conventions: ``confidence_level=0.95`` or
+``alpha=0.05`` (two-sided, at most 0.5), and ``axis=`` for the time axis (the last by
+default; the other axes are the batch). A constant window gets a zero-width interval and
+a RuntimeWarning.
 
 The modules of :mod:`rlci.stats` import numpy only, scipy on first use of the HAC names
 (the package's own ``rlci/__init__`` registers the environments with Gymnasium).
@@ -42,6 +48,7 @@ from rlci.stats._aggregate import (
     probability_of_improvement,
 )
 from rlci.stats._block_length import (
+    BLOCK_LENGTH_BOOTSTRAPS,
     auto_block_lengths,
     optimal_block_length,
     paper_block_length,
@@ -83,6 +90,7 @@ def __getattr__(name: str) -> Any:
 
 __all__ = [
     "AGGREGATE_METHODS",
+    "BLOCK_LENGTH_BOOTSTRAPS",
     "BOOTSTRAP_METHODS",
     "ESTIMATOR_METHODS",
     "PROFILE_KINDS",

@@ -1,5 +1,24 @@
 """Block-length rules: the paper's n^(1/3) and Politis-White's automatic selection.
 
+Agreement with arch. :func:`optimal_block_length` and arch's
+``arch.bootstrap.optimal_block_length`` (9.0) share every constant (K_n, m_max, the band
+2 sqrt(log10(n) / n), b_max, the flat-top window, D_CB = (4/3) sigma^4 and D_SB = 2 sigma^4)
+and the autocovariances that enter G and D; they differ only in the autocorrelations
+that pick M. [PW04] (section 3.2, after Politis 2003) uses rho_k = R(k) / R(0) with
+R(k) = n^-1 sum_{t=1}^{n-k} (x_t - mean)(x_{t+k} - mean), and so does rlci. arch divides
+|sum_t e_t e_{t+k}| (n - k terms) by the root of two sums of squares over n - k - 1 terms,
+which inflates |rho_k| by roughly n / (n - k - 1): lags that are inside the band for [PW04]
+can be outside it for arch, which then picks a later m-hat and another M. Patton's MATLAB
+code, the authors' reference, uses a third variant (Pearson correlations on a sample
+shortened by m_max). On 20,000 Gaussian AR(1) and ARMA(1,1) series (500 per setting;
+n = 30, 100, 400, 1000; phi from -0.5 to 0.95) the two b_opt agree to 1e-9 on 90.8% of the
+series (n = 30: 48-94% per setting; n = 100: 83-99%; n = 400: 94-99.8%; n = 1000:
+95-100%), the rounded lengths on 93.5%. In a plain transcription of the rule, arch's
+rho_k reproduces arch and [PW04]'s reproduces rlci on every one of 3,600 further series
+(n = 30, 100, 400): the difference is arch's normalisation, and rlci keeps the paper's.
+Both take m-hat as the first lag of a quiet run of K_n lags and let the runs end at lag
+m_max - 1 (Patton's code lets them end at m_max), so that is no source of difference.
+
 References
 ----------
 .. [PW04] D. N. Politis and H. White (2004), "Automatic block-length selection for the
@@ -12,16 +31,25 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import TypeVar
+from typing import Literal, TypeAlias, TypeVar
 
 import numpy as np
 import numpy.typing as npt
 
 from rlci._typing import FloatArray, IntArray
-from rlci._validation import check_samples
+from rlci._validation import check_choice, check_samples, time_axis_last
 from rlci.stats._core import power_of_two_scale, window_mean
 
 _ArrayT = TypeVar("_ArrayT", FloatArray, IntArray)
+
+BlockLengthBootstrap: TypeAlias = Literal["circular", "stationary"]
+
+BLOCK_LENGTH_BOOTSTRAPS: tuple[str, ...] = ("circular", "stationary")
+"""Bootstraps :func:`optimal_block_length` has a length for (arch's column names)."""
+
+_D_FACTOR: dict[str, float] = {"circular": 4.0 / 3.0, "stationary": 2.0}
+"""D = factor * sigma^4 of [PPW09]: D_CB for the circular (and moving) block bootstrap,
+D_SB for the stationary bootstrap."""
 
 
 def paper_block_length(n: int) -> int:
@@ -83,7 +111,7 @@ def _unit_scale(samples: FloatArray) -> FloatArray:
     return centred
 
 
-def _optimal_block_length_rows(samples: FloatArray) -> FloatArray:
+def _optimal_block_length_rows(samples: FloatArray, d_factor: float = 4.0 / 3.0) -> FloatArray:
     """Politis-White (2004) optimal block length of the circular/moving block bootstrap.
 
     With the Patton-Politis-White (2009) correction, per row of ``samples`` (K, n):
@@ -97,11 +125,13 @@ def _optimal_block_length_rows(samples: FloatArray) -> FloatArray:
     with lambda the flat-top window, M = min(2 max(m-hat, 1), m_max) where m-hat is the first
     lag after which K_n = max(5, floor(log10 n)) consecutive autocorrelations lie inside
     +-2 sqrt(log10(n)/n), m_max = ceil(sqrt(n)) + K_n (m_max itself when there is no such
-    lag), and b_opt capped at ceil(min(3 sqrt(n), n/3)). D = (4/3) sigma^4 is the corrected
-    constant of [PPW09] for the circular bootstrap, which the moving block bootstrap shares.
-    The tuning constants follow Patton's code as arch does; autocorrelations are
-    gamma_k / gamma_0 (arch normalises slightly differently, so the two can pick a different
-    M on rare series). Returns the real-valued b_opt (K,); a constant series gives 0.
+    lag), and b_opt capped at ceil(min(3 sqrt(n), n/3)). D = (4/3) sigma^4 (``d_factor``
+    4/3) is the corrected constant of [PPW09] for the circular bootstrap, which the moving
+    block bootstrap shares; D = 2 sigma^4 gives the stationary bootstrap's mean block
+    length. The tuning constants follow Patton's code as arch does; autocorrelations are
+    gamma_k / gamma_0 as in [PW04] (arch normalises them otherwise and can pick another M:
+    see the module docstring). Returns the real-valued b_opt (K,); a constant series
+    gives 0.
     """
     n = samples.shape[-1]
     centred = _unit_scale(samples)
@@ -118,16 +148,18 @@ def _optimal_block_length_rows(samples: FloatArray) -> FloatArray:
     weights = _flat_top(lags[None, :] / bandwidth[:, None])
     g = 2.0 * np.sum(weights * lags * gammas[:, 1:], axis=-1)
     long_run = gammas[:, 0] + 2.0 * np.sum(weights * gammas[:, 1:], axis=-1)
-    d = 4.0 / 3.0 * long_run**2
+    d = d_factor * long_run**2
     safe_d = np.where(d > 0.0, d, 1.0)
     b_opt = np.where(d > 0.0, (2.0 * g**2 / safe_d) ** (1.0 / 3.0) * n ** (1.0 / 3.0), 0.0)
     capped: FloatArray = np.minimum(b_opt, math.ceil(min(3.0 * math.sqrt(n), n / 3.0)))
     return capped
 
 
-def _per_series(samples: npt.ArrayLike, rule: Callable[[FloatArray], _ArrayT]) -> _ArrayT:
-    """Validate ``samples`` (..., n) and apply the (K, n) -> (K,) ``rule`` per series."""
-    array = check_samples(samples)
+def _per_series(
+    samples: npt.ArrayLike, axis: object, rule: Callable[[FloatArray], _ArrayT]
+) -> _ArrayT:
+    """Validate ``samples`` (time along ``axis``) and apply the (K, n) -> (K,) ``rule``."""
+    array = check_samples(time_axis_last(samples, axis))
     per_row = rule(array.reshape(-1, array.shape[-1]))
     return per_row.reshape(array.shape[:-1])
 
@@ -139,7 +171,7 @@ def _auto_block_lengths_rows(rows: FloatArray) -> IntArray:
     return np.clip(np.rint(_optimal_block_length_rows(rows)), 1, n // 2).astype(np.intp)
 
 
-def auto_block_lengths(samples: npt.ArrayLike) -> IntArray:
+def auto_block_lengths(samples: npt.ArrayLike, *, axis: int = -1) -> IntArray:
     """The integer block lengths ``bootstrap_interval(..., block_length="auto")`` uses.
 
     ``clip(round(b_opt), 1, n // 2)`` per series (so that every resample has at least
@@ -149,12 +181,14 @@ def auto_block_lengths(samples: npt.ArrayLike) -> IntArray:
 
     Parameters
     ----------
-    samples : array_like, shape (..., n)
-        Series with time on the last axis; finite, n >= 2.
+    samples : array_like
+        Series with time along ``axis``; finite, n >= 2.
+    axis : int
+        The time axis (-1 by default, scipy's convention); the other axes are the batch.
 
     Returns
     -------
-    ndarray of intp, shape samples.shape[:-1]
+    ndarray of intp, the shape of samples without its time axis
         Block lengths in [1, n // 2].
 
     Examples
@@ -164,24 +198,34 @@ def auto_block_lengths(samples: npt.ArrayLike) -> IntArray:
     >>> auto_block_lengths(np.ones((2, 50))).tolist()
     [1, 1]
     """
-    return _per_series(samples, _auto_block_lengths_rows)
+    return _per_series(samples, axis, _auto_block_lengths_rows)
 
 
-def optimal_block_length(samples: npt.ArrayLike) -> FloatArray:
+def optimal_block_length(
+    samples: npt.ArrayLike, *, bootstrap: BlockLengthBootstrap = "circular", axis: int = -1
+) -> FloatArray:
     """Politis-White (2004) block length, Patton-Politis-White (2009) corrected, per series.
 
     Parameters
     ----------
-    samples : array_like, shape (..., n)
-        Series with time on the last axis; finite, n >= 2.
+    samples : array_like
+        Series with time along ``axis``; finite, n >= 2.
+    bootstrap : {"circular", "stationary"}
+        The bootstrap the length is for (arch's two columns): "circular", the block
+        length of the circular and of the moving block bootstrap (D_CB = (4/3) sigma^4),
+        the one ``block_length="auto"`` uses; "stationary", the mean block length of
+        Politis & Romano's stationary bootstrap (D_SB = 2 sigma^4), (2/3)^(1/3) = 0.874
+        times the circular one below the cap.
+    axis : int
+        The time axis (-1 by default, scipy's convention); the other axes are the batch.
 
     Returns
     -------
-    ndarray of float64, shape samples.shape[:-1]
-        The real-valued b_opt of the circular/moving block bootstrap (see
-        :func:`_optimal_block_length_rows` for the formula and the tuning constants);
-        ``bootstrap_interval(..., block_length="auto")`` uses it rounded, clipped to
-        [1, n // 2]
-        (:func:`auto_block_lengths`).
+    ndarray of float64, the shape of samples without its time axis
+        The real-valued b_opt (see :func:`_optimal_block_length_rows` for the formula and
+        the tuning constants, and the module docstring for how it compares with arch's);
+        ``bootstrap_interval(..., block_length="auto")`` uses the circular one rounded,
+        clipped to [1, n // 2] (:func:`auto_block_lengths`).
     """
-    return _per_series(samples, _optimal_block_length_rows)
+    factor = _D_FACTOR[check_choice(bootstrap, "bootstrap", BLOCK_LENGTH_BOOTSTRAPS)]
+    return _per_series(samples, axis, lambda rows: _optimal_block_length_rows(rows, factor))

@@ -205,8 +205,10 @@ def fixed_b_interval(
     Notes
     -----
     Cost: one FFT per series (O(n log n)), vectorised over all leading axes; about
-    4 microseconds per window of 100 in a batch. The critical values are computed once
-    per (n, b, alpha) and cached (milliseconds for white noise; for ``"ar1"`` one to
+    4 microseconds per window of 100 in a batch. At the defaults (alpha = 0.05, b = 1,
+    ``"ar1"`` or ``"sieve"``, n >= 10) the critical values come from a stored table and
+    the first call takes milliseconds (scipy is not even imported). Otherwise they are
+    computed once per (n, b, alpha) and cached (milliseconds for white noise; for ``"ar1"`` one to
     five CPU seconds for a new (n, alpha), n up to 400, once per process; longer
     windows share the n = 400 grid). The calibration is dense linear algebra: on a
     loaded machine a multi-threaded BLAS can make that first call ten times slower in
