@@ -101,7 +101,7 @@ def test_bundled_example_runs(capsys):
     [
         (None, [], r"cannot read"),
         ("a,b\n1,2\n3,x\n", [], r"column 'b' has a non-numeric cell 'x'"),
-        ("a\n1\n2\n", ["--alpha", "1.5"], r"alpha must be in \(0, 1\); got 1.5"),
+        ("a\n1\n2\n", ["--alpha", "1.5"], r"alpha must be in \(0, 0.5\]; got 1.5"),
         ("a\n1\n2\n", ["--alpha", "abc"], r"argument --alpha: invalid float value"),
         ("a\n1\n2\n3\n", ["--block-length", "9"], r"block_length must be in \[1, n=3\]; got 9"),
         ("a\n1\n2\n3\n", ["--block-length", "x"], r"must be a positive integer or 'auto'"),

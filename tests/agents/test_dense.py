@@ -60,6 +60,7 @@ def test_dense_equals_tile_sarsa_on_one_hot_features() -> None:
     np.testing.assert_allclose(dense.q_values(o), sparse.q_values(o), rtol=1e-12)
 
 
+@pytest.mark.filterwarnings("ignore:samples.*constant:RuntimeWarning")  # unvisited actions
 def test_global_window_bounds_are_normal_intervals_of_q_windows(make_chain_vec: MakeVec) -> None:
     features = DenseFeatures(lambda x: np.column_stack([np.ones(len(x)), x[:, 0]]), 2)
     agent = DenseSarsaLambda(

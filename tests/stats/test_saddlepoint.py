@@ -350,7 +350,8 @@ def test_ideal_interval_uses_no_random_numbers():
 
 def test_ideal_interval_of_constant_and_huge_windows():
     x = np.array([[2.5] * 30, [1e300] * 30])
-    ci = bootstrap_interval(x, n_resamples=None)
+    with pytest.warns(RuntimeWarning, match=r"2 of 2 window\(s\) are constant"):
+        ci = bootstrap_interval(x, n_resamples=None)
     assert np.array_equal(ci.low, x[:, 0]) and np.array_equal(ci.high, x[:, 0])
     y = np.random.default_rng(9).standard_normal(30)
     small = bootstrap_interval(y, n_resamples=None)
