@@ -28,6 +28,10 @@ from rlci.experiments.coverage import (
 )
 from rlci.experiments.coverage.processes import drift_mean
 
+# The study's discrete processes give constant windows, whose zero-width intervals it
+# counts as misses; the public interval functions warn about them.
+pytestmark = pytest.mark.filterwarnings("ignore:samples.*constant:RuntimeWarning")
+
 
 def _job(process: str, n: int, runs: tuple[int, ...], **changes: object) -> Job:
     setting = next(
