@@ -5,7 +5,8 @@
 - :func:`normal_interval`: the iid normal baseline;
 - :class:`ResamplingPlan` and :func:`draw_plan`: explicit resampling plans;
 - block lengths: :func:`paper_block_length`, the paper's round(n^(1/3)) (the default);
-  :func:`optimal_block_length`, Politis-White (2004/2009) selection; and
+  :func:`optimal_block_length`, Politis-White (2004/2009) selection for the circular
+  (and moving) block bootstrap or the stationary one (:data:`BLOCK_LENGTH_BOOTSTRAPS`); and
   :func:`auto_block_lengths`, its integer lengths, the ones ``block_length="auto"`` uses;
 - the online estimators of section 4: :class:`GlobalWindowEstimator` (4.1) and
   :class:`SparseWeightEstimator` (4.2);
@@ -22,6 +23,11 @@
 - HAC intervals (:func:`hac_interval`, :func:`fixed_b_interval`, :func:`long_run_variance`,
   :func:`fixed_b_critical_value`, from :mod:`rlci.stats._hac` and :mod:`rlci.stats._fixed_b`,
   the coverage study's modules), which need scipy.
+
+The interval functions follow scipy's conventions: ``confidence_level=0.95`` or
+``alpha=0.05`` (two-sided, at most 0.5), and ``axis=`` for the time axis (the last by
+default; the other axes are the batch). A constant window gets a zero-width interval and
+a RuntimeWarning.
 
 Every public name is imported from its module on first use, so ``import rlci.stats``
 imports neither numba (the kernels' compiler) nor scipy; the modules of
@@ -44,6 +50,7 @@ if TYPE_CHECKING:
         probability_of_improvement,
     )
     from rlci.stats._block_length import (
+        BLOCK_LENGTH_BOOTSTRAPS,
         auto_block_lengths,
         optimal_block_length,
         paper_block_length,
@@ -90,6 +97,7 @@ _MODULES: dict[str, tuple[str, ...]] = {
     ),
     "rlci.stats._profile": ("PerformanceProfile", "performance_profile"),
     "rlci.stats._block_length": (
+        "BLOCK_LENGTH_BOOTSTRAPS",
         "auto_block_lengths",
         "optimal_block_length",
         "pairwise_improvement",
@@ -134,6 +142,7 @@ def __dir__() -> list[str]:
 __all__ = [
     "AGGREGATE_METHODS",
     "AGGREGATE_METRICS",
+    "BLOCK_LENGTH_BOOTSTRAPS",
     "BOOTSTRAP_METHODS",
     "ESTIMATOR_METHODS",
     "PROFILE_KINDS",
