@@ -43,7 +43,7 @@ def _resampling_flags(args: argparse.Namespace) -> None:
     """Refuse resampling options with a method that does not resample."""
     from rlci import stats
 
-    if args.method in stats.BOOTSTRAP_METHODS:
+    if stats.INTERVAL_METHODS[args.method].bootstrap:
         return
     given = [
         flag
@@ -82,31 +82,53 @@ def _check_memory(samples: FloatArray, args: argparse.Namespace) -> None:
         )
 
 
+def _level(args: argparse.Namespace) -> float:
+    """alpha from ``--alpha`` or ``--confidence-level`` (argparse allows one of them)."""
+    from rlci.stats._settings import level_iv
+
+    try:
+        return level_iv(args.alpha, args.confidence_level, option=True)
+    except (ValueError, TypeError) as err:
+        raise UsageError(str(err)) from None
+
+
 def _interval_of(samples: FloatArray, args: argparse.Namespace) -> Interval:
     """The interval ``args.method`` asks for, over one series."""
     from rlci import stats
 
-    if args.method in stats.BOOTSTRAP_METHODS:
+    method = stats.INTERVAL_METHODS[args.method]
+    compute: Callable[..., Interval] = method.compute
+    if method.bootstrap:
         _check_memory(samples, args)
-        return stats.bootstrap_interval(
+        return compute(
             samples,
             alpha=args.alpha,
             block_length=args.block_length,
             n_resamples=args.resamples,
-            method=args.method,
+            method=method.name,
             rng=args.seed,
         )
-    closed_form: dict[str, Callable[..., Interval]] = {
-        "normal": stats.normal_interval,
-        "hac": stats.hac_interval,
-        "fixed_b": stats.fixed_b_interval,
-    }
-    return closed_form[args.method](samples, alpha=args.alpha)
+    return compute(samples, alpha=args.alpha)
+
+
+def _heading(args: argparse.Namespace) -> str:
+    """The line above the table: the method and the level."""
+    from rlci.stats import INTERVAL_METHODS
+    from rlci.stats._settings import one_minus
+
+    return (
+        f"method {args.method} ({INTERVAL_METHODS[args.method].summary}); confidence level "
+        f"{one_minus(args.alpha)!r} (alpha {args.alpha!r})"
+    )
 
 
 def _cmd_interval(args: argparse.Namespace) -> int:
-    """``rlci interval``: one interval per CSV column, as a table or JSON."""
+    """``rlci interval``: one interval per CSV column, as a table under a line naming the
+    method and level, or JSON (each column's object holds them too)."""
+    from rlci.stats._settings import one_minus
+
     _resampling_flags(args)
+    args.alpha = _level(args)
     if args.resamples is _NOT_GIVEN:
         args.resamples = DEFAULT_RESAMPLES
     if args.block_length is _NOT_GIVEN:
@@ -130,12 +152,16 @@ def _cmd_interval(args: argparse.Namespace) -> int:
                 "mean": float(interval.center),
                 "low": float(interval.low),
                 "high": float(interval.high),
+                "method": args.method,
+                "alpha": args.alpha,
+                "confidence_level": one_minus(args.alpha),
             }
         )
     if args.json:
         print(strict_json.dumps(results, indent=2))
         return 0
     width = max(len(r["name"]) for r in results)
+    print(_heading(args))
     print(f"{'name':<{width}}  {'n':>6}  {'mean':>12}  {'low':>12}  {'high':>12}")
     for r in results:
         print(
@@ -146,8 +172,10 @@ def _cmd_interval(args: argparse.Namespace) -> int:
 
 
 def add_interval(commands: argparse._SubParsersAction[Any]) -> None:
-    """Add the ``interval`` sub-command."""
-    from rlci.stats import BOOTSTRAP_METHODS
+    """Add the ``interval`` sub-command (its ``--method`` choices are
+    :data:`rlci.stats.INTERVAL_METHODS`)."""
+    from rlci.stats import INTERVAL_METHODS
+    from rlci.stats._methods import PAPER_METHOD
 
     parser = commands.add_parser(
         "interval",
@@ -158,7 +186,20 @@ def add_interval(commands: argparse._SubParsersAction[Any]) -> None:
         ),
     )
     parser.add_argument("file", metavar="FILE.csv", help="CSV file, one series per column")
-    parser.add_argument("--alpha", type=real_arg, default=0.05, help="1 - confidence level")
+    level = parser.add_mutually_exclusive_group()
+    level.add_argument(
+        "--alpha",
+        type=real_arg,
+        default=None,
+        help="1 - confidence level, two-sided, in (0, 0.5] (default 0.05)",
+    )
+    level.add_argument(
+        "--confidence-level",
+        type=real_arg,
+        default=None,
+        metavar="C",
+        help="confidence level C = 1 - alpha, in [0.5, 1) (instead of --alpha; default 0.95)",
+    )
     parser.add_argument(
         "--block-length",
         type=block_length_arg,
@@ -179,12 +220,11 @@ def add_interval(commands: argparse._SubParsersAction[Any]) -> None:
     )
     parser.add_argument(
         "--method",
-        choices=[*BOOTSTRAP_METHODS, "normal", "hac", "fixed_b"],
-        default="basic",
-        help=(
-            "interval method (default: basic, the paper's Algorithm 1; fixed_b is the "
-            "method rlci recommends for coverage, see the README)"
-        ),
+        choices=list(INTERVAL_METHODS),
+        default=PAPER_METHOD,
+        help="interval method: "
+        + "; ".join(f"{m.name}: {m.summary}" for m in INTERVAL_METHODS.values())
+        + f" (default: {PAPER_METHOD}; see the README)",
     )
     parser.add_argument("--seed", type=seed_arg, default=None, help="seed of the resampling plan")
     parser.add_argument(

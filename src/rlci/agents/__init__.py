@@ -70,9 +70,14 @@ Policies (frozen dataclasses, :mod:`rlci.agents.policies`):
     ("visits", the default) or every change ("changes", the paper's literal words); it
     matters a great deal for exploration. ``restart=RestartOnChange(alpha=1e-4, recent=5,
     min_history=30)`` adds a change detector that forgets a run's histories when the
-    values it relies on fall (beyond the paper).
+    values it relies on fall (beyond the paper). The UCB policies take
+    ``confidence_level=`` instead of ``alpha`` and carry their validated
+    :class:`rlci.stats.IntervalSettings` as ``policy.interval``;
+    ``ucb_policy(IntervalSettings(...), restart=None)`` is the UCB policy of given
+    interval settings (``BootstrapUCB`` for a bootstrap method, ``NormalUCB`` for "normal").
 ``ConfidenceLambda(interval=BootstrapUCB(), smoothing=0.1)``: lambda from confidence (6.2),
-    see :mod:`rlci.agents.lambda_tuning` for the definition of "normalized".
+    see :mod:`rlci.agents.lambda_tuning` for the definition of "normalized";
+    ``ConfidenceLambda.from_settings(IntervalSettings(...))`` from interval settings.
 ``DenseSarsaLambda(DenseFeatures(function, d), n_actions, *, ...)``: ``SarsaLambda`` on
     dense features with their defaults (``alpha=0.01``, accumulating traces).
 
@@ -97,6 +102,7 @@ from rlci.agents.policies import (
     RestartOnChange,
     Softmax,
     Uniform,
+    ucb_policy,
 )
 from rlci.agents.sarsa import AgentStep, Encoded, RunStreams, SarsaLambda, run_streams
 from rlci.agents.train import (
@@ -129,5 +135,6 @@ __all__ = [
     "normalized_lambda",
     "run_streams",
     "train",
+    "ucb_policy",
     "warm_up",
 ]

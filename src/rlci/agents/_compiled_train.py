@@ -21,8 +21,9 @@ import numpy.typing as npt
 from rlci._rng import UniformBlocks
 from rlci._typing import FloatArray, IntArray
 from rlci.agents import _loop
+from rlci.agents._bounds import PerWeightBounds
 from rlci.agents._kernels import RECORD_CHANGES, RECORD_NONE, RECORD_VISITS
-from rlci.agents._linear import PerWeightBounds, SparseValues
+from rlci.agents._linear import SparseValues
 from rlci.agents._results import Bookkeeping, EpisodeSummary, EpisodeTrajectory, observations_iv
 from rlci.agents.lambda_tuning import ConfidenceLambda
 from rlci.agents.sarsa import SarsaLambda

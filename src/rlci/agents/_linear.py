@@ -1,16 +1,15 @@
 """The two linear value functions behind :class:`rlci.agents.SarsaLambda`, one per
-:class:`rlci.features.Representation` kind, and their interval estimators.
+:class:`rlci.features.Representation` kind (their interval estimators are in
+:mod:`rlci.agents._bounds`).
 
 A value function owns the weights theta (R, A, d) and the eligibility traces of R runs and
 does the representation-specific arithmetic: Q from an encoding, the trace update of the
-visited pair, the weight step and the decay. Its bounds object owns the interval estimator
-that fits the representation (section 4.2 per weight for sparse binary features, section 4.1
-global window for dense ones) and tells it what the agent learned.
+visited pair, the weight step and the decay.
 
-- :class:`SparseValues` / :class:`PerWeightBounds`: tile coding. Weights live in one flat
-  array with a "sink" slot at the end (always 0), indexed like the sparse traces
-  (:mod:`rlci.agents._traces`), so a step touches only the traced weights.
-- :class:`DenseValues` / :class:`GlobalWindowBounds`: dense features, dense traces (R, A d).
+- :class:`SparseValues`: tile coding. Weights live in one flat array with a "sink" slot at
+  the end (always 0), indexed like the sparse traces (:mod:`rlci.agents._traces`), so a
+  step touches only the traced weights.
+- :class:`DenseValues`: dense features, dense traces (R, A d).
 """
 
 from __future__ import annotations
@@ -29,20 +28,15 @@ from rlci.agents._kernels import (
     q_rows,
 )
 from rlci.agents._traces import SparseTraces
-from rlci.agents.policies import BootstrapUCB, UCBPolicy
 from rlci.agents.rules import accumulating_trace, decay_traces
 from rlci.features import Representation
-from rlci.stats import GlobalWindowEstimator, SparseWeightEstimator
 
 __all__ = [
-    "Bounds",
     "DenseValues",
-    "GlobalWindowBounds",
     "Learned",
     "LinearValues",
-    "PerWeightBounds",
+    "SparseLearned",
     "SparseValues",
-    "new_bounds",
     "new_values",
 ]
 
@@ -317,192 +311,3 @@ def new_values(
             traces=traces, clear_other_traces=clear_other_traces, trace_cutoff=trace_cutoff,
         )  # fmt: skip
     return DenseValues(features, n_runs, n_actions, alpha=alpha, initial_value=initial_value)
-
-
-class Bounds(Protocol):
-    """An interval estimator over a value function's weights, as the agent queries it."""
-
-    estimator: Any
-    history: str
-
-    def upper_all(self, encoded: Any, rows: IntArray | None) -> FloatArray:
-        """ucb(s, a) (R, A); with ``rows`` only those runs need be computed (0 elsewhere)."""
-        ...
-
-    def chosen(self, encoded: Any, actions: IntArray) -> tuple[FloatArray, FloatArray]:
-        """Upper bound and centre (R,) of Q(s, a) of each run's pair."""
-        ...
-
-    def record(self, learned: SparseLearned) -> None:
-        """Tell the estimator the weights a learning step changed (per-weight estimators)."""
-        ...
-
-    def restart_on_change(self, rows: IntArray, visited: IntArray) -> IntArray:
-        """Test the histories of the weights ``visited`` (n, T) of (s_t, a_t) of ``rows``;
-        forget the runs whose test fired; return them."""
-        ...
-
-    def short(self, encoded: Any, actions: IntArray, min_history: int) -> BoolArray:
-        """(R,): whether each run's pair has too little history for a bound."""
-        ...
-
-    def push(self, theta: FloatArray) -> None:
-        """Tell the estimator the weight vectors (R, A d) after a batch step (global window)."""
-        ...
-
-
-def _interval_kwargs(settings: UCBPolicy) -> dict[str, Any]:
-    """The estimator keywords of a UCB policy's interval settings."""
-    kwargs: dict[str, Any] = {"window": settings.window, "alpha": settings.alpha}
-    if isinstance(settings, BootstrapUCB):
-        kwargs.update(
-            block_length=settings.block_length,
-            n_resamples=settings.n_resamples,
-            method=settings.method,
-        )
-    else:
-        kwargs.update(method="normal")
-    kwargs.update(min_history=settings.min_history, unvisited=settings.unvisited)
-    return kwargs
-
-
-class PerWeightBounds:
-    """Section 4.2: ucb(s, a) = sum over the active tiles of each weight's own bound."""
-
-    def __init__(
-        self, values: SparseValues, settings: UCBPolicy, generators: list[np.random.Generator]
-    ) -> None:
-        kwargs = _interval_kwargs(settings)
-        if isinstance(settings, BootstrapUCB) and settings.precision != "float64":
-            kwargs.update(precision=settings.precision)  # the estimator validates it
-        self.values = values
-        self.history = settings.history
-        self.restart = settings.restart
-        self.estimator = SparseWeightEstimator(
-            values.n_runs, values.n_weights, initial=values.initial_weight, rng=generators,
-            **kwargs,
-        )  # fmt: skip
-        self._all_rows: IntArray = np.arange(values.n_runs, dtype=np.intp)
-
-    def upper_all(self, encoded: IntArray, rows: IntArray | None) -> FloatArray:
-        """All R x A x T per-weight bounds of a step in one estimator call (the agent's own
-        index arrays are valid: the estimator's unchecked entry point)."""
-        tiles = np.asarray(encoded, dtype=np.intp)
-        if rows is None:
-            idx = self.values.all_actions(tiles)
-            ucb: FloatArray = self.estimator._upper_unchecked(idx, self._all_rows).sum(axis=-1)
-            return ucb
-        ucb = np.zeros((self.values.n_runs, self.values.n_actions))
-        if rows.size:
-            idx = self.values.all_actions(tiles[rows])
-            ucb[rows] = self.estimator._upper_unchecked(idx, rows).sum(axis=-1)
-        return ucb
-
-    def chosen(self, encoded: IntArray, actions: IntArray) -> tuple[FloatArray, FloatArray]:
-        """Sums over the tiles of the per-weight upper bounds and centres."""
-        idx = actions[:, None] * self.values.num_features + np.asarray(encoded, dtype=np.intp)
-        interval = self.estimator._interval_unchecked(idx, self._all_rows)
-        ucb: FloatArray = interval.high.sum(axis=1)
-        center: FloatArray = interval.center.sum(axis=1)
-        return ucb, center
-
-    def record(self, learned: SparseLearned) -> None:
-        """Every changed weight's new value (``history="visits"``: those of (s_t, a_t) only)."""
-        record, values = learned.record, learned.values
-        if self.history == "visits":
-            visited = record[:, 2] == 1
-            record, values = record[visited], values[visited]
-        if record.shape[0]:
-            self.estimator._record_unchecked(record[:, 0], record[:, 1], values)
-
-    def restart_on_change(self, rows: IntArray, visited: IntArray) -> IntArray:
-        """:class:`rlci.agents.RestartOnChange`: the runs whose detector fired on a weight of
-        the pair just used, ``visited`` (n, T); their histories are forgotten."""
-        rule = self.restart
-        if rule is None or not rows.size:
-            return np.empty(0, dtype=np.intp)
-        run_idx = np.broadcast_to(rows[:, None], visited.shape)
-        alarm = self.estimator.level_shift(
-            run_idx.ravel(), visited.ravel(), recent=rule.recent, alpha=rule.alpha,
-            min_length=rule.min_history,
-        ).reshape(visited.shape)  # fmt: skip
-        fired: IntArray = rows[alarm.any(axis=1)]
-        if fired.size:
-            self.estimator.forget(fired)
-        return fired
-
-    def short(self, encoded: IntArray, actions: IntArray, min_history: int) -> BoolArray:
-        """Any of the pair's T tiles holds fewer than ``min_history`` values."""
-        weights = actions[:, None] * self.values.num_features + encoded
-        runs = np.broadcast_to(np.arange(weights.shape[0])[:, None], weights.shape)
-        n = self.estimator.history_length(runs.ravel(), weights.ravel()).reshape(weights.shape)
-        short: BoolArray = np.any(n < min_history, axis=1)
-        return short
-
-    def push(self, theta: FloatArray) -> None:
-        """Nothing: per-weight histories are recorded by :meth:`record`."""
-
-
-class GlobalWindowBounds:
-    """Section 4.1: the interval of Q(s, a) from the window of the last w weight vectors."""
-
-    def __init__(
-        self, values: DenseValues, settings: UCBPolicy, generators: list[np.random.Generator]
-    ) -> None:
-        # ``history`` says which updates enter a per-weight history; dense features push
-        # whole weight vectors (section 4.1), so it does not apply and is not consulted.
-        if settings.restart is not None:
-            raise ValueError(
-                "restart applies to per-weight (tile coding) estimators; dense features "
-                f"push whole weight vectors; got restart={settings.restart!r}"
-            )
-        self.values = values
-        self.history = settings.history
-        self.restart = None
-        self._eye = np.eye(values.n_actions)
-        self.estimator = GlobalWindowEstimator(
-            values.n_runs, values.n_weights, rng=generators, **_interval_kwargs(settings)
-        )
-
-    def _blocks(self, phi: FloatArray, actions: IntArray | None = None) -> FloatArray:
-        """phi(s, a) in the (A d) weight layout: (R, A, A d), or (R, 1, A d) for ``actions``."""
-        if actions is None:
-            blocks = np.einsum("ab,rd->rabd", self._eye, phi)
-        else:
-            blocks = np.einsum("rkb,rd->rkbd", self._eye[actions][:, None, :], phi)
-        out: FloatArray = blocks.reshape(phi.shape[0], -1, self.values.n_weights)
-        return out
-
-    def upper_all(self, encoded: FloatArray, rows: IntArray | None) -> FloatArray:
-        """Every run's bounds: one matrix product serves all runs, so ``rows`` saves nothing."""
-        ucb: FloatArray = self.estimator.upper(self._blocks(encoded))
-        return ucb
-
-    def chosen(self, encoded: FloatArray, actions: IntArray) -> tuple[FloatArray, FloatArray]:
-        """Interval of theta . phi(s, a) over the window."""
-        interval = self.estimator.interval(self._blocks(encoded, actions))
-        return interval.high[:, 0], interval.center[:, 0]
-
-    def record(self, learned: SparseLearned) -> None:
-        """Nothing: whole weight vectors are pushed by :meth:`push`."""
-
-    def restart_on_change(self, rows: IntArray, visited: IntArray) -> IntArray:
-        """Nothing: a restart rule is refused for dense features at construction."""
-        return np.empty(0, dtype=np.intp)
-
-    def short(self, encoded: FloatArray, actions: IntArray, min_history: int) -> BoolArray:
-        """The window holds fewer than ``min_history`` weight vectors (the same for all runs)."""
-        return np.full(encoded.shape[0], self.estimator.n_samples < min_history)
-
-    def push(self, theta: FloatArray) -> None:
-        """One weight vector per run."""
-        self.estimator.push(theta)
-
-
-def new_bounds(
-    values: SparseValues | DenseValues, settings: UCBPolicy, generators: list[np.random.Generator]
-) -> PerWeightBounds | GlobalWindowBounds:
-    """The interval estimator that fits the value function's representation."""
-    if isinstance(values, SparseValues):
-        return PerWeightBounds(values, settings, generators)
-    return GlobalWindowBounds(values, settings, generators)

@@ -53,7 +53,8 @@ import numpy.typing as npt
 from rlci._jit import compiled
 from rlci._typing import FloatArray
 from rlci._validation import check_choice, check_real, show
-from rlci.agents.policies import BootstrapUCB, NormalUCB
+from rlci.agents.policies import BootstrapUCB, NormalUCB, ucb_policy
+from rlci.stats import IntervalSettings
 
 __all__ = [
     "ConfidenceLambda",
@@ -75,7 +76,9 @@ class ConfidenceLambda:
     interval : BootstrapUCB or NormalUCB, default BootstrapUCB()
         The interval settings (window, alpha, block length, resamples, method, unvisited
         bound): ``BootstrapUCB`` for the paper's bootstrap-tuned lambda, ``NormalUCB`` for its
-        normal-interval comparison. Only the interval is used; the policy is the agent's.
+        normal-interval comparison. Only the interval is used (its
+        :class:`rlci.stats.IntervalSettings`, :attr:`settings`); the policy is the agent's.
+        :meth:`from_settings` takes the interval settings themselves.
     smoothing : float, default 0.1
         beta of ``ucb <- (1 - beta) ucb + beta GetUpperConfidence(...)`` (the paper's 0.1).
     rule : {"normalized", "history"}, default "normalized"
@@ -99,6 +102,22 @@ class ConfidenceLambda:
             )
         check_real(self.smoothing, "smoothing", low=0.0, high=1.0, low_open=True)
         check_choice(self.rule, "rule", ("normalized", "history"))
+
+    @classmethod
+    def from_settings(
+        cls,
+        settings: IntervalSettings,
+        smoothing: float = 0.1,
+        rule: Literal["normalized", "history"] = "normalized",
+    ) -> ConfidenceLambda:
+        """Confidence-tuned lambda over the intervals of ``settings`` (an
+        :class:`rlci.stats.IntervalSettings`): held as the UCB policy of their method."""
+        return cls(ucb_policy(settings), smoothing, rule)
+
+    @property
+    def settings(self) -> IntervalSettings:
+        """The validated interval settings lambda is tuned from (``interval.interval``)."""
+        return self.interval.interval
 
 
 @compiled

@@ -57,16 +57,9 @@ from rlci._validation import (
     show,
 )
 from rlci.agents import persistence
+from rlci.agents._bounds import GlobalWindowBounds, PerWeightBounds, new_bounds
 from rlci.agents._kernels import RECORD_CHANGES, RECORD_NONE, RECORD_VISITS, choose
-from rlci.agents._linear import (
-    DenseValues,
-    GlobalWindowBounds,
-    PerWeightBounds,
-    SparseLearned,
-    SparseValues,
-    new_bounds,
-    new_values,
-)
+from rlci.agents._linear import DenseValues, SparseLearned, SparseValues, new_values
 from rlci.agents._streams import RunStreams, RunUniforms, run_streams
 from rlci.agents.lambda_tuning import ConfidenceLambda, tuned_lambda
 from rlci.agents.policies import (

@@ -14,11 +14,12 @@ takes the default of the agent, policy or lambda rule it configures):
 
 - agent: ``alpha`` (step size per state), ``lam`` (fixed lambda), ``initial_value``
   (Q_0, optimistic when high), ``num_tilings``, ``tiles_per_dim``, ``table_size``;
-- policy: ``policy`` in :data:`POLICY_BUILDERS`; ``epsilon``; ``temperature``;
-  ``window``, ``interval_alpha``, ``n_resamples`` (``"ideal"`` for the ideal bootstrap),
-  ``history``, ``unvisited``, ``min_history`` (UCB policies); ``restart_alpha``,
-  ``restart_recent``, ``restart_min_history`` (the ``*_restart`` policies,
-  :class:`rlci.agents.RestartOnChange`);
+- policy: ``policy`` in :data:`POLICY_BUILDERS` (a policy class's ``name``); its fields
+  by their own names (``epsilon``; ``temperature``; ``window``, ``n_resamples``
+  (``"ideal"`` for the ideal bootstrap), ``history``, ``unvisited``, ``min_history`` of
+  the UCB policies, ...) except ``interval_alpha``, the UCB policies' ``alpha``;
+  ``restart_alpha``, ``restart_recent``, ``restart_min_history`` (the ``*_restart``
+  policies, :class:`rlci.agents.RestartOnChange`);
 - lambda rule: ``lambda_rule`` in :data:`LAMBDA_BUILDERS`, ``fixed`` / ``bootstrap`` /
   ``normal`` (confidence-tuned lambda, section 6.2, with the interval parameters above) /
   ``control`` (the no-interval control: lambda = 1 while a tile of the next pair has
@@ -28,14 +29,26 @@ takes the default of the agent, policy or lambda rule it configures):
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Mapping
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
 from rlci._validation import check_int, check_probability, check_real
+from rlci.agents.lambda_tuning import ConfidenceLambda
+from rlci.agents.policies import (
+    POLICY_CLASSES,
+    UCB_CLASSES,
+    Greedy,
+    NormalUCB,
+    Policy,
+    RestartOnChange,
+    UCBPolicy,
+)
 from rlci.experiments.jobs import Job, JobResult, Trajectory
 from rlci.experiments.setting import Scalar, Setting
+from rlci.stats import IntervalSettings
 
 Params = Mapping[str, Scalar]
 
@@ -49,100 +62,68 @@ def _given(params: Params, **names: str) -> dict[str, Any]:
     return {argument: params[key] for argument, key in names.items() if key in params}
 
 
-def _interval_kwargs(params: Params) -> dict[str, Any]:
-    """Window, level, history rule and unvisited bound of a UCB interval (the policy
-    validates them)."""
-    return _given(
-        params,
-        window="window",
-        alpha="interval_alpha",
-        history="history",
-        unvisited="unvisited",
-        min_history="min_history",
-    )
+POLICIES: dict[str, type[Policy]] = {cls.name: cls for cls in POLICY_CLASSES}
+"""Policy class by its ``name``, the value of a setting's ``policy``."""
+
+SETTING_KEYS = {"alpha": "interval_alpha"}
+"""Policy fields whose setting parameter has another name ("alpha" is the agent's step
+size); every other field is its own parameter."""
+
+RESTART = "_restart"
+"""Suffix of a UCB policy's name with the change detector and restart rule, whose fields
+are the parameters ``restart_<field>``."""
+
+OPTIMISTIC = "optimistic"
+"""Optimistic initialisation: greedy with a high ``initial_value`` (a name of its own)."""
+
+OPTIMISTIC_COST = 4.0
+"""Relative cost of an optimistic run-episode: optimistic agents wander long episodes."""
 
 
-def _restart(params: Params) -> dict[str, Any]:
-    """The change detector and restart rule of a ``*_restart`` policy."""
-    from rlci.agents import RestartOnChange
-
-    rule = _given(
-        params, alpha="restart_alpha", recent="restart_recent", min_history="restart_min_history"
-    )
-    return {"restart": RestartOnChange(**rule)}
-
-
-def _greedy(params: Params) -> Any:
-    """Greedy policy (optimistic initialisation sets ``initial_value`` instead)."""
-    from rlci.agents import Greedy
-
-    return Greedy()
+def _fields(cls: type, params: Params, prefix: str = "") -> dict[str, Any]:
+    """Keyword arguments of the dataclass ``cls`` for the fields the setting names: a field
+    is the parameter ``prefix + field`` (or its :data:`SETTING_KEYS` name without a prefix);
+    ``n_resamples="ideal"`` is None, the ideal bootstrap."""
+    kwargs: dict[str, Any] = {}
+    for field in dataclasses.fields(cls):
+        key = prefix + field.name if prefix else SETTING_KEYS.get(field.name, field.name)
+        if field.name != "restart" and key in params:
+            kwargs[field.name] = params[key]
+    if kwargs.get("n_resamples") == "ideal":
+        kwargs["n_resamples"] = None
+    return kwargs
 
 
-def _epsilon_greedy(params: Params) -> Any:
-    """Epsilon-greedy policy from ``epsilon``."""
-    from rlci.agents import EpsilonGreedy
+def _policy_builder(cls: type[Any], restart: bool = False) -> Callable[[Params], Any]:
+    """A builder of ``cls`` from a setting's parameters (with the restart rule)."""
 
-    return EpsilonGreedy(**_given(params, epsilon="epsilon"))
+    def build(params: Params) -> Any:
+        """The policy of ``cls`` with the fields the setting names."""
+        if restart:
+            rule = RestartOnChange(**_fields(RestartOnChange, params, prefix="restart_"))
+            return cls(**_fields(cls, params), restart=rule)
+        return cls(**_fields(cls, params))
 
-
-def _softmax(params: Params) -> Any:
-    """Softmax (Boltzmann) policy from ``temperature``."""
-    from rlci.agents import Softmax
-
-    return Softmax(**_given(params, temperature="temperature"))
-
-
-def _normal_ucb(params: Params) -> Any:
-    """Greedy on the upper normal-interval bound (``window``, ``interval_alpha``)."""
-    from rlci.agents import NormalUCB
-
-    return NormalUCB(**_interval_kwargs(params))
-
-
-def _bootstrap_ucb(params: Params) -> Any:
-    """Greedy on the upper bootstrap bound (``window``, ``interval_alpha``, ``n_resamples``).
-
-    ``n_resamples="ideal"`` is the ideal bootstrap (``n_resamples=None`` of the policy).
-    """
-    from rlci.agents import BootstrapUCB
-
-    return BootstrapUCB(**_interval_kwargs(params), **_resamples(params))
-
-
-def _resamples(params: Params) -> dict[str, Any]:
-    """``n_resamples`` of a bootstrap policy (``"ideal"``: None, the ideal bootstrap)."""
-    resamples = _given(params, n_resamples="n_resamples")
-    if resamples.get("n_resamples") == "ideal":
-        resamples["n_resamples"] = None
-    return resamples
-
-
-def _normal_ucb_restart(params: Params) -> Any:
-    """Normal UCB with the change detector and restart rule (``restart_*`` parameters)."""
-    from rlci.agents import NormalUCB
-
-    return NormalUCB(**_interval_kwargs(params), **_restart(params))
-
-
-def _bootstrap_ucb_restart(params: Params) -> Any:
-    """Bootstrap UCB with the change detector and restart rule (``restart_*`` parameters)."""
-    from rlci.agents import BootstrapUCB
-
-    return BootstrapUCB(**_interval_kwargs(params), **_resamples(params), **_restart(params))
+    return build
 
 
 POLICY_BUILDERS: dict[str, Callable[[Params], Any]] = {
-    "greedy": _greedy,
-    "optimistic": _greedy,  # optimistic initialisation = greedy with a high initial_value
-    "epsilon_greedy": _epsilon_greedy,
-    "softmax": _softmax,
-    "normal_ucb": _normal_ucb,
-    "bootstrap_ucb": _bootstrap_ucb,
-    "normal_ucb_restart": _normal_ucb_restart,
-    "bootstrap_ucb_restart": _bootstrap_ucb_restart,
+    **{name: _policy_builder(cls) for name, cls in POLICIES.items()},
+    OPTIMISTIC: _policy_builder(Greedy),
+    **{cls.name + RESTART: _policy_builder(cls, restart=True) for cls in UCB_CLASSES},
 }
-"""Policy name -> builder from a setting's parameters."""
+"""Policy name -> builder from a setting's parameters: every class of
+:data:`rlci.agents.policies.POLICY_CLASSES` by its ``name``, ``optimistic``, and each UCB
+policy with the restart rule (``<name>_restart``)."""
+
+TUNED_BY: dict[str, type[UCBPolicy]] = {
+    **{cls.name.removesuffix("_ucb"): cls for cls in UCB_CLASSES},
+    "control": NormalUCB,
+}
+"""Lambda rule -> the UCB policy whose interval sets lambda (section 6.2): ``bootstrap``
+and ``normal`` by their policies' names, and the no-interval ``control`` (lambda = 1 while
+a tile of the next pair has fewer than ``min_history`` values, else 0), which reads only
+the history of the cheapest interval."""
 
 
 def _fixed_lambda(params: Params) -> dict[str, Any]:
@@ -150,30 +131,24 @@ def _fixed_lambda(params: Params) -> dict[str, Any]:
     return _given(params, lam="lam")
 
 
-def _confidence_lambda(interval: Callable[[Params], Any]) -> Callable[[Params], Any]:
-    """A builder of a ConfidenceLambda (section 6.2) over the intervals of ``interval``."""
+def _confidence_lambda(
+    cls: type[UCBPolicy], rule: Literal["normalized", "history"] = "normalized"
+) -> Callable[[Params], Any]:
+    """A builder of a ConfidenceLambda (section 6.2) over the intervals of policy ``cls``."""
 
     def build(params: Params) -> dict[str, Any]:
         """ConfidenceLambda over the setting's interval policy."""
-        from rlci.agents import ConfidenceLambda
-
-        return {"lam": ConfidenceLambda(interval=interval(params))}
+        return {"lam": ConfidenceLambda(interval=_policy_builder(cls)(params), rule=rule)}
 
     return build
 
 
-def _control_lambda(params: Params) -> dict[str, Any]:
-    """The no-interval control: lambda = 1 while a tile of the next pair is short of history."""
-    from rlci.agents import ConfidenceLambda
-
-    return {"lam": ConfidenceLambda(interval=_normal_ucb(params), rule="history")}
-
-
 LAMBDA_BUILDERS: dict[str, Callable[[Params], dict[str, Any]]] = {
     "fixed": _fixed_lambda,
-    "bootstrap": _confidence_lambda(_bootstrap_ucb),
-    "normal": _confidence_lambda(_normal_ucb),
-    "control": _control_lambda,
+    **{
+        rule: _confidence_lambda(cls, "history" if rule == "control" else "normalized")
+        for rule, cls in TUNED_BY.items()
+    },
 }
 """Lambda rule name -> builder of the agent's ``lam`` keyword argument (if any)."""
 
@@ -291,31 +266,7 @@ def check_agent_setting(setting: Setting) -> None:
 
         if params["env"] not in gym.registry:
             raise ValueError(f"env must be a registered environment id; got {params['env']!r}")
-    _check_interval(params)
     _check_sizes(params)
-
-
-def _check_interval(params: Params) -> None:
-    """Refuse an interval level the bootstrap cannot resample at (what the job would hit).
-
-    With B resamples the alpha/2 quantile exists only for B >= min_resamples(alpha); the
-    ideal bootstrap takes alpha in [1e-12, 1 - 1e-12]. The checks are the library's own
-    (:mod:`rlci.stats._args`), made before any job runs rather than inside one.
-    """
-    from rlci.agents import BootstrapUCB
-    from rlci.stats._args import n_resamples_iv, resamples_or_ideal_iv
-
-    policy = str(params.get("policy", "")).removesuffix("_restart")
-    if policy != "bootstrap_ucb" and params.get("lambda_rule") != "bootstrap":
-        return
-    alpha = params.get("interval_alpha", _default(BootstrapUCB, "alpha"))
-    resamples = params.get("n_resamples", _default(BootstrapUCB, "n_resamples"))
-    if not isinstance(alpha, float):
-        return  # the policy's own validator has named it
-    if resamples == "ideal" or resamples is None:
-        resamples_or_ideal_iv(None, alpha, "basic")
-    elif isinstance(resamples, int):
-        n_resamples_iv(resamples, alpha)
 
 
 MAX_TILES_PER_DIM = 2**16
@@ -348,7 +299,7 @@ def _check_sizes(params: Params) -> None:
     confidence-tuned lambda (window values per weight) and one batch of bootstrap
     resamples (n_resamples x window). Defaults are the agent's and policy's own.
     """
-    from rlci.agents import BootstrapUCB, SarsaLambda
+    from rlci.agents import SarsaLambda
 
     def size(key: str, owner: Any) -> int:
         value = params.get(key, _default(owner, key))
@@ -364,15 +315,12 @@ def _check_sizes(params: Params) -> None:
     tiles = params.get("tiles_per_dim")
     if isinstance(tiles, int) and tiles > MAX_TILES_PER_DIM:
         raise ValueError(f"tiles_per_dim must be at most {MAX_TILES_PER_DIM}; got {tiles}")
-    policy = str(params.get("policy", "")).removesuffix("_restart")
-    interval = policy in ("normal_ucb", "bootstrap_ucb") or params.get("lambda_rule") in (
-        "bootstrap",
-        "normal",
-        "control",
+    intervals = _intervals(params)
+    window = max((interval.window for interval in intervals), default=0)
+    resamples = max(
+        (interval.n_resamples or 0 for interval in intervals if interval.record.bootstrap),
+        default=0,
     )
-    resampled = policy == "bootstrap_ucb" or params.get("lambda_rule") == "bootstrap"
-    window = size("window", BootstrapUCB) if interval else 0
-    resamples = size("n_resamples", BootstrapUCB) if resampled else 0
     weights = table_size * _MAX_ACTIONS
     estimate = 8 * (weights * (2 + window) + resamples * window)
     if estimate > MAX_RUN_BYTES:
@@ -383,19 +331,25 @@ def _check_sizes(params: Params) -> None:
         )
 
 
-_COSTS = {"bootstrap": 20.0, "normal": 4.0, "optimistic": 4.0, "control": 4.0}
-"""Relative cost of a run-episode (``benchmarks/bench_agents.py`` gives the per-step
-costs): bootstrap intervals are the slowest per step, normal intervals next; optimistic
-agents wander long episodes."""
+def _intervals(params: Params) -> list[IntervalSettings]:
+    """The interval settings a setting's agent estimates: its UCB policy's and its
+    confidence-tuned lambda's."""
+    policy = POLICY_BUILDERS[str(params["policy"])](params)
+    lam = _lambda(params).get("lam")
+    held = [policy, lam.interval if isinstance(lam, ConfidenceLambda) else None]
+    return [p.interval for p in held if isinstance(p, UCB_CLASSES)]
 
 
 def rl_cost(setting: Setting) -> float:
-    """Relative cost of one run-episode of an RL setting (for job ordering and the ETA)."""
+    """Relative cost of one run-episode of an RL setting (for job ordering and the ETA):
+    that of its policy's step (``step_cost``, ``benchmarks/bench_agents.py``), or of its
+    tuned lambda's interval, whichever is larger."""
     params = setting.as_dict()
     policy = str(params.get("policy", ""))
-    rule = str(params.get("lambda_rule", "fixed"))
-    kind = policy.removesuffix("_restart").removesuffix("_ucb")
-    costs = [_COSTS.get(kind, 1.0), _COSTS.get(rule, 1.0)]
+    cls = POLICIES.get(policy.removesuffix(RESTART))
+    costs = [OPTIMISTIC_COST if policy == OPTIMISTIC else cls.step_cost if cls else 1.0]
+    tuned = TUNED_BY.get(str(params.get("lambda_rule", "fixed")))
+    costs.append(tuned.step_cost if tuned else 1.0)
     return max(costs)
 
 

@@ -13,6 +13,12 @@
   A one-step AR(1) forecast test with a stated false-alarm rate, for change detection;
 - :class:`ValueTrace`: section 4.1's interval on any stream of value estimates (an agent
   rlci did not build pushes its Q_t at K query points);
+- :class:`IntervalSettings`: the validated settings of an online interval (method, window,
+  resamples, block length, short-history rule, level as ``alpha`` or
+  ``confidence_level``), taken by the estimators and carried by the UCB policies;
+- :data:`INTERVAL_METHODS`: every interval method by name (:class:`IntervalMethod`: its
+  function and what it supports), the one table the CLI, the coverage study and the
+  policies read; :data:`BOOTSTRAP_METHODS` and :data:`ONLINE_METHODS` are views of it;
 - aggregate metrics across runs and tasks after Agarwal et al. (2021): :func:`aggregate_mean`,
   :func:`aggregate_median`, :func:`aggregate_iqm`, :func:`aggregate_optimality_gap`,
   :func:`probability_of_improvement` and :func:`performance_profile`, with stratified
@@ -48,15 +54,12 @@ from rlci.stats._block_length import (
 )
 from rlci.stats._change import LevelShift, level_shift_test
 from rlci.stats._global_window import GlobalWindowEstimator
-from rlci.stats._interval import (
-    BOOTSTRAP_METHODS,
-    Interval,
-    bootstrap_interval,
-    normal_interval,
-)
+from rlci.stats._interval import Interval, bootstrap_interval, normal_interval
+from rlci.stats._methods import BOOTSTRAP_METHODS, INTERVAL_METHODS, ONLINE_METHODS, IntervalMethod
 from rlci.stats._online import ESTIMATOR_METHODS
 from rlci.stats._plan import ResamplingPlan, draw_plan
 from rlci.stats._quantile import min_resamples
+from rlci.stats._settings import IntervalSettings
 from rlci.stats._sparse_weights import SparseWeightEstimator
 from rlci.stats._stratified import AGGREGATE_METHODS, PROFILE_KINDS
 from rlci.stats._value_trace import TRACE_METHODS, ValueTrace
@@ -85,11 +88,15 @@ __all__ = [
     "AGGREGATE_METHODS",
     "BOOTSTRAP_METHODS",
     "ESTIMATOR_METHODS",
+    "INTERVAL_METHODS",
+    "ONLINE_METHODS",
     "PROFILE_KINDS",
     "TRACE_METHODS",
     "AggregateInterval",
     "GlobalWindowEstimator",
     "Interval",
+    "IntervalMethod",
+    "IntervalSettings",
     "LevelShift",
     "PerformanceProfile",
     "ResamplingPlan",

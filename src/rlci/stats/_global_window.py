@@ -15,15 +15,15 @@ from rlci._typing import FloatArray
 from rlci._validation import check_bool, check_samples, show
 from rlci.stats._core import plus_offset, power_of_two_scale, times_scale, window_mean
 from rlci.stats._interval import Interval
+from rlci.stats._methods import OnlineMethod
 from rlci.stats._online import (
-    EstimatorMethod,
     PlanCache,
     RunRNGs,
-    Unvisited,
+    estimator_settings,
     run_generators,
-    settings_iv,
     windows_intervals,
 )
+from rlci.stats._settings import DEFAULT_ALPHA, IntervalSettings, Unvisited
 from rlci.stats._value_function import ValueFunction, queries_iv, value_windows
 
 
@@ -44,8 +44,9 @@ class GlobalWindowEstimator:
         R independent runs and d weights per run.
     window : int
         w, the number of most recent weight vectors kept (the paper's window, 100).
-    alpha, block_length, n_resamples, method
-        As in :func:`rlci.stats.bootstrap_interval`; ``method`` may also be "normal" (the
+    alpha, confidence_level, block_length, n_resamples, method
+        As in :func:`rlci.stats.bootstrap_interval` (``confidence_level``: instead of
+        ``alpha``, see :class:`IntervalSettings`); ``method`` may also be "normal" (the
         iid normal interval); ``n_resamples=None`` is the ideal bootstrap (no plans).
         ``block_length`` None applies the paper's rule to the current window length
         n = min(pushes, w); an int must be in [1, min_history // 2].
@@ -74,19 +75,49 @@ class GlobalWindowEstimator:
         n_weights: int,
         *,
         window: int = 100,
-        alpha: float = 0.05,
+        alpha: float = DEFAULT_ALPHA,
+        confidence_level: float | None = None,
         block_length: int | Literal["auto"] | None = None,
-        n_resamples: int = 1000,
-        method: EstimatorMethod = "basic",
+        n_resamples: int | None = 1000,
+        method: OnlineMethod = "basic",
         min_history: int = 10,
         unvisited: Unvisited = "inf",
         plan_refresh: int = 1,
         rng: RunRNGs = None,
     ) -> None:
-        self.settings = settings_iv(
-            n_runs, n_weights, window, alpha, block_length, n_resamples, method,
-            min_history, unvisited, plan_refresh,
+        interval = IntervalSettings(
+            method=method, window=window, n_resamples=n_resamples, block_length=block_length,
+            min_history=min_history, unvisited=unvisited, alpha=alpha,
+            confidence_level=confidence_level,
         )  # fmt: skip
+        self._start(n_runs, n_weights, interval, plan_refresh, rng)
+
+    @classmethod
+    def from_settings(
+        cls,
+        n_runs: int,
+        n_weights: int,
+        settings: IntervalSettings,
+        *,
+        plan_refresh: int = 1,
+        rng: RunRNGs = None,
+    ) -> GlobalWindowEstimator:
+        """The estimator of the interval ``settings`` (an :class:`IntervalSettings`, e.g. a
+        UCB policy's ``interval``); the other arguments as for the constructor."""
+        estimator = cls.__new__(cls)
+        estimator._start(n_runs, n_weights, settings, plan_refresh, rng)
+        return estimator
+
+    def _start(
+        self,
+        n_runs: int,
+        n_weights: int,
+        interval: IntervalSettings,
+        plan_refresh: int,
+        rng: RunRNGs,
+    ) -> None:
+        """Validate the estimator's own arguments and set up its (empty) window."""
+        self.settings = estimator_settings(n_runs, n_weights, interval, plan_refresh)
         s = self.settings
         self._buffer = np.zeros((s.n_runs, s.window, s.n_weights))
         self._pushes = 0

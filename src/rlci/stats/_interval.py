@@ -19,15 +19,12 @@ from rlci._validation import check_choice, check_samples
 from rlci.stats._args import alpha_iv, block_length_iv, n_resamples_iv, resamples_or_ideal_iv
 from rlci.stats._block_length import _auto_block_lengths_rows
 from rlci.stats._core import interval_rows, normal_endpoints
+from rlci.stats._methods import BOOTSTRAP_METHODS, BootstrapMethod
 from rlci.stats._plan import ResamplingPlan, draw_plan_unchecked
 from rlci.stats._resample import interval_with_plan
 from rlci.stats._saddlepoint import IdealBootstrap
 
-BootstrapMethod: TypeAlias = Literal["basic", "percentile", "studentized"]
 BlockLength: TypeAlias = "int | Literal['auto'] | None"
-
-BOOTSTRAP_METHODS: tuple[str, ...] = ("basic", "percentile", "studentized")
-"""Interval methods of :func:`bootstrap_interval` (the CLI adds "normal")."""
 
 
 @dataclass(frozen=True, eq=False)

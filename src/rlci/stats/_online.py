@@ -22,11 +22,10 @@ import numpy.typing as npt
 
 from rlci._rng import as_seed_sequence
 from rlci._typing import FloatArray, IntArray, RNGLike
-from rlci._validation import check_choice, check_int, check_real, show
-from rlci.stats._args import alpha_iv, block_rule_iv, resamples_or_ideal_iv
+from rlci._validation import check_int, show
 from rlci.stats._block_length import _auto_block_lengths_rows, paper_block_length
 from rlci.stats._core import MonteCarlo, interval_rows, normal_endpoints
-from rlci.stats._interval import BOOTSTRAP_METHODS
+from rlci.stats._methods import ONLINE_METHODS
 from rlci.stats._plan import ResamplingPlan, draw_plan_unchecked
 from rlci.stats._quantile import quantile_rule
 from rlci.stats._resample import (
@@ -36,14 +35,13 @@ from rlci.stats._resample import (
     transposed_counts,
 )
 from rlci.stats._saddlepoint import IdealBootstrap
+from rlci.stats._settings import IntervalSettings
 from rlci.stats._sparse_kernels import picks_from_counts
 
-EstimatorMethod: TypeAlias = Literal["basic", "percentile", "studentized", "normal"]
-Unvisited: TypeAlias = "float | Literal['inf', 'value']"
 RunRNGs: TypeAlias = "RNGLike | Sequence[np.random.Generator]"
 
-ESTIMATOR_METHODS: tuple[str, ...] = (*BOOTSTRAP_METHODS, "normal")
-"""Methods of the online estimators: the bootstrap methods and the iid normal interval."""
+ESTIMATOR_METHODS: tuple[str, ...] = ONLINE_METHODS
+"""Methods of the online estimators (:data:`rlci.stats.INTERVAL_METHODS` with ``online``)."""
 
 
 # --------------------------------------------------------------------------- settings
@@ -66,78 +64,63 @@ def run_generators(rng: RunRNGs, n_runs: int) -> list[np.random.Generator]:
     return [np.random.default_rng(child) for child in seed.spawn(n_runs)]
 
 
-def _unvisited_iv(unvisited: object) -> float:
-    """The half-width given to a weight with too little history: "inf", "value" or c >= 0."""
-    if unvisited == "inf":
-        return math.inf
-    if unvisited == "value":
-        return 0.0
-    if isinstance(unvisited, str):
-        raise ValueError(f"unvisited must be 'inf', 'value' or a float >= 0; got {show(unvisited)}")
-    try:
-        return check_real(unvisited, "unvisited", low=0.0, finite=False)
-    except (TypeError, ValueError) as err:
-        raise type(err)(
-            f"unvisited must be 'inf', 'value' or a float >= 0; got {show(unvisited)}"
-        ) from None
-
-
 @dataclass(frozen=True)
 class Settings:
-    """Validated settings shared by both estimators."""
+    """An estimator's settings: its :class:`IntervalSettings`, its size and its plan
+    schedule; the interval's fields are read through it (``settings.window``, ...)."""
 
     n_runs: int
     n_weights: int
-    window: int
-    alpha: float
-    block_length: int | Literal["auto"] | None
-    n_resamples: int | None  # None: the ideal bootstrap (no plans)
-    method: str
-    min_history: int
-    half_width: float
+    interval: IntervalSettings
     plan_refresh: int
     history_grid: tuple[int, ...] | None = None
 
+    @property
+    def window(self) -> int:
+        """w, the interval's window."""
+        return self.interval.window
 
-def settings_iv(
-    n_runs: object,
-    n_weights: object,
-    window: object,
-    alpha: object,
-    block_length: object,
-    n_resamples: object,
-    method: object,
-    min_history: object,
-    unvisited: object,
-    plan_refresh: object,
+    @property
+    def alpha(self) -> float:
+        """The interval's two-sided level."""
+        return self.interval.alpha
+
+    @property
+    def method(self) -> str:
+        """The interval's method."""
+        return self.interval.method
+
+    @property
+    def n_resamples(self) -> int | None:
+        """B, or None for the ideal bootstrap (no plans)."""
+        return self.interval.n_resamples
+
+    @property
+    def block_length(self) -> int | Literal["auto"] | None:
+        """The block-length rule."""
+        return self.interval.block_length
+
+    @property
+    def min_history(self) -> int:
+        """Fewest values for a computed interval."""
+        return self.interval.min_history
+
+    @property
+    def half_width(self) -> float:
+        """Half-width of the interval of a short history (``unvisited`` as a number)."""
+        return self.interval.half_width
+
+
+def estimator_settings(
+    n_runs: object, n_weights: object, interval: object, plan_refresh: object
 ) -> Settings:
-    """Validate the settings both estimators share (see their Parameters sections)."""
-    runs = check_int(n_runs, "n_runs", minimum=1)
-    weights = check_int(n_weights, "n_weights", minimum=1)
-    window_ = check_int(window, "window", minimum=2)
-    level = alpha_iv(alpha)
-    chosen = check_choice(method, "method", ESTIMATOR_METHODS)
-    resamples = resamples_or_ideal_iv(n_resamples, level, chosen)
-    history = check_int(min_history, "min_history", minimum=2)
-    if history > window_:
-        raise ValueError(f"min_history must be in [2, window={window_}]; got {show(min_history)}")
-    rule = block_rule_iv(block_length)
-    if isinstance(rule, int) and not 1 <= rule <= history // 2:
-        raise ValueError(
-            f"block_length must be None, 'auto' or an integer in [1, min_history // 2 = "
-            f"{history // 2}] (every bootstrapped history has at least min_history={history} "
-            f"values, and a resample needs at least two blocks); got {show(block_length)}"
-        )
+    """The settings of an estimator of ``n_runs`` x ``n_weights`` over ``interval``."""
+    if not isinstance(interval, IntervalSettings):
+        raise TypeError(f"settings must be an IntervalSettings; got {show(interval)}")
     return Settings(
-        n_runs=runs,
-        n_weights=weights,
-        window=window_,
-        alpha=level,
-        block_length=rule,
-        n_resamples=resamples,
-        method=chosen,
-        min_history=history,
-        half_width=_unvisited_iv(unvisited),
+        n_runs=check_int(n_runs, "n_runs", minimum=1),
+        n_weights=check_int(n_weights, "n_weights", minimum=1),
+        interval=interval,
         plan_refresh=check_int(plan_refresh, "plan_refresh", minimum=1),
     )
 

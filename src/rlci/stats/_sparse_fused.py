@@ -17,7 +17,6 @@ import numpy as np
 import numpy.typing as npt
 
 from rlci._typing import BoolArray, FloatArray, IntArray
-from rlci._validation import check_choice
 from rlci.stats._block_length import paper_block_length
 from rlci.stats._core import QUANTILE_ENDPOINTS, block_sums, needs_rescale, set_constant
 from rlci.stats._online import PlanCache, Settings, windows_intervals
@@ -28,22 +27,15 @@ Windows = Callable[[IntArray, int], FloatArray]
 """``windows(entries, length)``: the last ``length`` values of the histories of ``entries``."""
 
 
-def precision_iv(precision: object, s: Settings) -> type[np.floating]:
-    """The dtype of the resampling products: float64, or float32 where the fused path runs."""
-    if check_choice(precision, "precision", ("float64", "float32")) == "float64":
+def products_dtype(s: Settings) -> type[np.floating]:
+    """The dtype of the resampling products: float64, or float32 (validated by
+    :class:`~rlci.stats.IntervalSettings`) on the history grid, where the fused path runs."""
+    if s.interval.precision == "float64":
         return np.float64
-    fused = s.method in QUANTILE_ENDPOINTS and s.block_length != "auto"
-    if s.n_resamples is None:
+    if s.history_grid is None:
         raise ValueError(
-            "precision='float32' applies to the resampling products; the ideal bootstrap "
-            f"(n_resamples=None) has none; got precision={precision!r}"
-        )
-    if not fused or s.history_grid is None:
-        raise ValueError(
-            "precision='float32' needs method 'basic' or 'percentile', a fixed block-length "
-            f"rule and partial='grid'; got precision={precision!r} with method={s.method!r}, "
-            f"block_length={s.block_length!r}, partial="
-            f"{'exact' if s.history_grid is None else 'grid'!r}"
+            "precision='float32' needs partial='grid' (the fused path of the grid lengths); "
+            "got partial='exact'"
         )
     return np.float32
 

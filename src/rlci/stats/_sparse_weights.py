@@ -1,7 +1,8 @@
 """The sparse-weight estimator of section 4.2: per-weight intervals from each weight's history.
 
-Holds :class:`SparseWeightEstimator`: its settings, state, recording and queries; the
-computation of its cached bounds is in its base class, :mod:`rlci.stats._sparse_bounds`.
+Holds :class:`SparseWeightEstimator`: its settings, state, recording and change detection;
+its queries are in its base class :class:`~rlci.stats._sparse_queries.QueriedBounds`, the
+computation of its cached bounds in theirs, :mod:`rlci.stats._sparse_bounds`.
 """
 
 from __future__ import annotations
@@ -17,21 +18,15 @@ from rlci._validation import check_choice, check_indices, check_int, check_real
 from rlci.stats import _sparse_kernels as kernels
 from rlci.stats._change import MIN_REFERENCE, level_shift_test
 from rlci.stats._histories import Histories
-from rlci.stats._interval import Interval
-from rlci.stats._online import (
-    EstimatorMethod,
-    PlanCache,
-    RunRNGs,
-    Unvisited,
-    history_grid,
-    run_generators,
-    settings_iv,
-)
-from rlci.stats._sparse_bounds import CachedBounds, QueryKernel
-from rlci.stats._sparse_fused import FusedBootstrap, precision_iv
+from rlci.stats._methods import OnlineMethod
+from rlci.stats._online import PlanCache, RunRNGs, estimator_settings, history_grid, run_generators
+from rlci.stats._settings import DEFAULT_ALPHA, IntervalSettings, Unvisited
+from rlci.stats._sparse_bounds import QueryKernel
+from rlci.stats._sparse_fused import FusedBootstrap, products_dtype
+from rlci.stats._sparse_queries import QueriedBounds
 
 
-class SparseWeightEstimator(CachedBounds):
+class SparseWeightEstimator(QueriedBounds):
     """Per-weight intervals from the last ``window`` values each weight took when it changed.
 
     For sparse features (tile coding), section 4.2 treats the weights independently: weight
@@ -44,8 +39,9 @@ class SparseWeightEstimator(CachedBounds):
         R independent runs, each with ``n_weights`` weights (e.g. actions * table size).
     window : int
         w: the most recent values kept per weight.
-    alpha, block_length, n_resamples
-        As in :func:`rlci.stats.bootstrap_interval`. ``block_length`` None applies the
+    alpha, confidence_level, block_length, n_resamples
+        As in :func:`rlci.stats.bootstrap_interval` (``confidence_level``: instead of
+        ``alpha``, see :class:`IntervalSettings`). ``block_length`` None applies the
         paper's rule round(n^(1/3)) to each history's own length n; an int must be in
         [1, min_history // 2]; "auto" selects it per weight and history.
     method : {"basic", "percentile", "studentized", "normal"}
@@ -150,10 +146,11 @@ class SparseWeightEstimator(CachedBounds):
         n_weights: int,
         *,
         window: int = 100,
-        alpha: float = 0.05,
+        alpha: float = DEFAULT_ALPHA,
+        confidence_level: float | None = None,
         block_length: int | Literal["auto"] | None = None,
-        n_resamples: int = 1000,
-        method: EstimatorMethod = "basic",
+        n_resamples: int | None = 1000,
+        method: OnlineMethod = "basic",
         min_history: int = 10,
         unvisited: Unvisited = "inf",
         initial: npt.ArrayLike = 0.0,
@@ -163,15 +160,52 @@ class SparseWeightEstimator(CachedBounds):
         precision: Literal["float64", "float32"] = "float64",
         rng: RunRNGs = None,
     ) -> None:
-        settings = settings_iv(
-            n_runs, n_weights, window, alpha, block_length, n_resamples, method,
-            min_history, unvisited, plan_refresh,
+        interval = IntervalSettings(
+            method=method, window=window, n_resamples=n_resamples, block_length=block_length,
+            min_history=min_history, unvisited=unvisited, alpha=alpha,
+            confidence_level=confidence_level, precision=precision,
         )  # fmt: skip
+        self._start(n_runs, n_weights, interval, initial, partial, plan_refresh, width_refresh, rng)
+
+    @classmethod
+    def from_settings(
+        cls,
+        n_runs: int,
+        n_weights: int,
+        settings: IntervalSettings,
+        *,
+        initial: npt.ArrayLike = 0.0,
+        partial: Literal["grid", "exact"] = "grid",
+        plan_refresh: int = 100,
+        width_refresh: int = 1,
+        rng: RunRNGs = None,
+    ) -> SparseWeightEstimator:
+        """The estimator of the interval ``settings`` (an :class:`IntervalSettings`, e.g. a
+        UCB policy's ``interval``); the other arguments as for the constructor."""
+        estimator = cls.__new__(cls)
+        estimator._start(
+            n_runs, n_weights, settings, initial, partial, plan_refresh, width_refresh, rng
+        )
+        return estimator
+
+    def _start(
+        self,
+        n_runs: int,
+        n_weights: int,
+        interval: IntervalSettings,
+        initial: npt.ArrayLike,
+        partial: str,
+        plan_refresh: int,
+        width_refresh: int,
+        rng: RunRNGs,
+    ) -> None:
+        """Validate the estimator's own arguments and set up its (empty) state."""
+        settings = estimator_settings(n_runs, n_weights, interval, plan_refresh)
         partial = check_choice(partial, "partial", ("grid", "exact"))
         grid = history_grid(settings.min_history, settings.window) if partial == "grid" else None
         self.settings = dataclasses.replace(settings, history_grid=grid)
         self._width_refresh = check_int(width_refresh, "width_refresh", minimum=1)
-        dtype = precision_iv(precision, self.settings)
+        dtype = products_dtype(self.settings)
         s = self.settings
         shape = (s.n_runs, s.n_weights)
         try:
@@ -188,7 +222,7 @@ class SparseWeightEstimator(CachedBounds):
         # Query calls per run: a run's plans are refreshed after plan_refresh calls that
         # queried *that run*, so skipping a finished run (``runs=``) leaves its schedule alone.
         self._calls = np.zeros(s.n_runs, dtype=np.int64)
-        self._all_runs: IntArray = np.arange(s.n_runs, dtype=np.intp)
+        self._all_runs = np.arange(s.n_runs, dtype=np.intp)
         self._plans = PlanCache(run_generators(rng, s.n_runs), s, dtype)
         self._fused = FusedBootstrap.for_settings(s, dtype)
         self._query = QueryKernel.for_settings(s, self._fused, self._plans, dtype)
@@ -333,120 +367,3 @@ class SparseWeightEstimator(CachedBounds):
             with np.errstate(invalid="ignore"):
                 self._critical[key] = np.where(df >= 2, stdtrit(np.maximum(df, 1), alpha), np.nan)
         return self._critical[key]
-
-    # ----------------------------------------------------------------- queries
-
-    def _query_iv(
-        self, weight_idx: npt.ArrayLike, runs: npt.ArrayLike | None
-    ) -> tuple[IntArray, IntArray]:
-        """Weight indices in range and the queried runs (strictly increasing; all if None).
-
-        Intp arrays pass through uncopied: an agent's own index arrays cost a few reductions.
-        """
-        s = self.settings
-        if runs is None:
-            rows = self._all_runs
-        else:
-            rows = np.asarray(runs)
-            if rows.ndim != 1 or (rows.size and rows.dtype.kind not in "iu"):
-                raise TypeError(f"runs must be a 1-D integer array; got {runs!r}")
-            if rows.size and (
-                rows[0] < 0
-                or rows[-1] >= s.n_runs
-                or (rows.size > 1 and (rows[1:] <= rows[:-1]).any())
-            ):
-                raise ValueError(
-                    f"runs must be strictly increasing run indices in [0, {s.n_runs}); got {runs!r}"
-                )
-            rows = rows.astype(np.intp, copy=False)
-        idx = np.asarray(weight_idx)
-        if idx.dtype.kind not in "iu":
-            raise TypeError(f"weight_idx must be an integer array; got dtype {idx.dtype}")
-        if idx.ndim == 0 or idx.shape[0] != rows.size:
-            name = "n_runs" if runs is None else "len(runs)"
-            raise ValueError(
-                f"weight_idx must have shape ({name}={rows.size}, ...); got {idx.shape}"
-            )
-        return check_indices(idx, "weight_idx", size=s.n_weights), rows
-
-    def _refresh(self, idx: IntArray, rows: IntArray, need_low: bool = True) -> IntArray:
-        """Recompute the cached bounds of the dirty queried weights; return the run index
-        of every entry of ``idx`` (row k of ``idx`` belongs to run ``rows[k]``).
-
-        ``need_low=False`` (``upper``): the ideal bootstrap computes only the upper
-        bound's quantile and leaves ``low`` NaN in the cache, so a later ``interval`` call
-        bootstraps such weights again, in full (a NaN ``low`` is never returned; with
-        ``width_refresh`` > 1 that bootstrap restarts the weight's re-centring count).
-        """
-        s = self.settings
-        self._calls[rows] += 1
-        per_row = idx[0].size if idx.ndim > 1 else 1
-        runs: IntArray = np.repeat(rows, per_row).reshape(idx.shape)
-        stale = ~self._fresh[runs, idx]
-        if need_low and s.n_resamples is None:
-            stale |= np.isnan(self._low[runs, idx])
-        if stale.any():
-            keys = np.unique(runs[stale] * s.n_weights + idx[stale])  # sorted: run-major
-            self._compute(keys // s.n_weights, keys % s.n_weights, need_low)
-        return runs
-
-    def _refresh_compiled(self, flat_idx: IntArray, rows: IntArray, need_low: bool = True) -> None:
-        """:meth:`_refresh` by the compiled query path, ``flat_idx`` (len(rows), P) int64."""
-        # an upper-only (NaN low) cached bound is stale for ``interval``: the ideal
-        # bootstrap's, once the seam of :meth:`_compute_keys` serves it
-        nan_low = need_low and self.settings.n_resamples is None
-        keys = kernels.dirty_keys(
-            flat_idx, rows, self.settings.n_weights, self._fresh, self._low, nan_low, self._calls
-        )
-        if keys.size:
-            self._compute_keys(keys, need_low)
-
-    def upper(self, weight_idx: npt.ArrayLike, *, runs: npt.ArrayLike | None = None) -> FloatArray:
-        """Upper bounds ucb_i of the weights ``weight_idx`` (R, ...), of the same shape.
-
-        ``runs`` (optional, strictly increasing run indices): query only these runs, with
-        ``weight_idx`` of shape (len(runs), ...); the other runs are left untouched (their
-        plan schedules count only the calls that queried them). An agent passes the runs
-        still learning so that finished runs cost nothing.
-        """
-        idx, rows = self._query_iv(weight_idx, runs)
-        return self._upper_unchecked(idx, rows)
-
-    def _upper_unchecked(self, idx: IntArray, rows: IntArray) -> FloatArray:
-        """:meth:`upper` for valid intp ``idx`` (len(rows), ...) and strictly increasing runs."""
-        if self._query is None:
-            return self._high[self._refresh(idx, rows, need_low=False), idx]
-        flat_idx = _as_rows(idx, rows.size)
-        self._refresh_compiled(flat_idx, rows, need_low=False)
-        high: FloatArray = kernels.gather(self._high, flat_idx, rows)
-        return high.reshape(idx.shape)
-
-    def interval(self, weight_idx: npt.ArrayLike, *, runs: npt.ArrayLike | None = None) -> Interval:
-        """Intervals of the weights ``weight_idx`` (R, ...), each field of the same shape.
-
-        ``runs`` as in :meth:`upper`.
-        """
-        return self._interval_unchecked(*self._query_iv(weight_idx, runs))
-
-    def _interval_unchecked(self, idx: IntArray, rows: IntArray) -> Interval:
-        """:meth:`interval` for valid intp ``idx`` (len(rows), ...) and strictly increasing
-        runs."""
-        if self._query is None:
-            run_idx = self._refresh(idx, rows)
-            return Interval(
-                self._low[run_idx, idx], self._high[run_idx, idx], self._center[run_idx, idx]
-            )
-        flat_idx = _as_rows(idx, rows.size)
-        self._refresh_compiled(flat_idx, rows)
-        low, high, center = (
-            kernels.gather(values, flat_idx, rows).reshape(idx.shape)
-            for values in (self._low, self._high, self._center)
-        )
-        return Interval(low, high, center)
-
-
-def _as_rows(idx: IntArray, n_rows: int) -> IntArray:
-    """Query indices (n_rows, ...) as a C-contiguous int64 (n_rows, P) array."""
-    per_row = int(np.prod(idx.shape[1:], dtype=np.int64))
-    rows: IntArray = np.ascontiguousarray(idx.reshape(n_rows, per_row), dtype=np.int64)
-    return rows

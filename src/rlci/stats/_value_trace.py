@@ -9,69 +9,23 @@ for all K at once, with R independent runs on a leading axis as in the other est
 
 from __future__ import annotations
 
-import math
-from typing import Literal, TypeAlias
+from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
 
 from rlci._typing import FloatArray, RNGLike
-from rlci._validation import (
-    check_choice,
-    check_int,
-    check_probability,
-    check_real,
-    check_samples,
-    is_int,
-    show,
-)
-from rlci.stats._interval import (
-    BOOTSTRAP_METHODS,
-    Interval,
-    bootstrap_interval_unbounded,
-    normal_interval,
-)
+from rlci._validation import check_int, check_samples, is_int, show
+from rlci.stats._interval import Interval, bootstrap_interval_unbounded, normal_interval
+from rlci.stats._methods import ONLINE_METHODS, OnlineMethod
 from rlci.stats._online import run_generators
-from rlci.stats._quantile import min_resamples
+from rlci.stats._settings import DEFAULT_ALPHA, IntervalSettings
 
-TraceMethod: TypeAlias = Literal["basic", "percentile", "studentized", "normal"]
+TRACE_METHODS: tuple[str, ...] = ONLINE_METHODS
+"""Methods of :class:`ValueTrace` (:data:`rlci.stats.INTERVAL_METHODS` with ``online``)."""
 
-TRACE_METHODS: tuple[str, ...] = (*BOOTSTRAP_METHODS, "normal")
-"""Methods of :class:`ValueTrace`: the bootstrap methods and the iid normal interval."""
-
-_DEFAULT_MIN_HISTORY = 10
+DEFAULT_MIN_HISTORY = 10
 """Two blocks of the paper's l = 5 at w = 100: enough values for a block bootstrap."""
-
-
-def _unvisited_iv(unvisited: object) -> float:
-    """The half-width before min_history values: "inf", "value" (0) or a float c >= 0."""
-    if isinstance(unvisited, str):
-        choice = check_choice(unvisited, "unvisited", ("inf", "value"))
-        return math.inf if choice == "inf" else 0.0
-    if not isinstance(unvisited, int | float | np.floating | np.integer) or isinstance(
-        unvisited, bool
-    ):
-        raise TypeError(
-            f"unvisited must be 'inf', 'value' or a real number >= 0; "
-            f"got {type(unvisited).__name__} {show(unvisited)}"
-        )
-    return check_real(unvisited, "unvisited", low=0.0)
-
-
-def _block_length_iv(block_length: object, min_history: int) -> int | Literal["auto"] | None:
-    """None (the paper's rule), "auto", or an int in [1, min_history // 2]."""
-    if block_length is None:
-        return None
-    if isinstance(block_length, str):
-        return check_choice(block_length, "block_length", ("auto",))
-    if not is_int(block_length):
-        raise TypeError(
-            f"block_length must be None, 'auto' or an integer; "
-            f"got {type(block_length).__name__} {show(block_length)}"
-        )
-    # Every window bootstrapped has at least min_history values, and a resample needs at
-    # least two blocks of length l from it.
-    return check_int(block_length, "block_length", minimum=1, maximum=min_history // 2)
 
 
 class ValueTrace:
@@ -91,9 +45,11 @@ class ValueTrace:
     n_runs : int or None
         None: one stream, ``push`` takes shape (K,) and intervals have shape (K,). An int
         R >= 1: R independent runs, ``push`` takes (R, K) and intervals are (R, K).
-    alpha, n_resamples, method
-        As in :func:`rlci.stats.bootstrap_interval`; ``method`` may also be "normal" (the
-        iid normal interval, :func:`rlci.stats.normal_interval`).
+    alpha, confidence_level, n_resamples, method
+        As in :func:`rlci.stats.bootstrap_interval` (``confidence_level``: instead of
+        ``alpha``, see :class:`IntervalSettings`); ``n_resamples=None`` is the ideal
+        bootstrap (no plans; ``rng`` is then not used); ``method`` may also be "normal"
+        (the iid normal interval, :func:`rlci.stats.normal_interval`).
     block_length : int, "auto" or None
         None: the paper's rule round(n^(1/3)) for the current window length n = min(pushes,
         w). An int must lie in [1, min_history // 2]; "auto" chooses per window.
@@ -106,6 +62,11 @@ class ValueTrace:
     rng : None, int, SeedSequence or numpy.random.Generator
         Run r's resampling plans come from its own stream, spawned from ``rng`` (child r is
         the same whatever R is, and a trace with ``n_runs=None`` is run 0 of any R).
+
+    Attributes
+    ----------
+    settings : IntervalSettings
+        The validated interval settings (:meth:`from_settings` takes them as they are).
 
     Notes
     -----
@@ -133,31 +94,67 @@ class ValueTrace:
         n_queries: int,
         *,
         n_runs: int | None = None,
-        alpha: float = 0.05,
+        alpha: float = DEFAULT_ALPHA,
+        confidence_level: float | None = None,
         block_length: int | Literal["auto"] | None = None,
-        n_resamples: int = 1000,
-        method: TraceMethod = "basic",
+        n_resamples: int | None = 1000,
+        method: OnlineMethod = "basic",
         min_history: int | None = None,
         unvisited: float | Literal["inf", "value"] = "inf",
         rng: RNGLike = None,
     ) -> None:
-        self.window = check_int(window, "window", minimum=2)
+        if min_history is None:  # a window shorter than the default is its own minimum
+            min_history = min(DEFAULT_MIN_HISTORY, window) if is_int(window) else 2
+        settings = IntervalSettings(
+            method=method, window=window, n_resamples=n_resamples, block_length=block_length,
+            min_history=min_history, unvisited=unvisited, alpha=alpha,
+            confidence_level=confidence_level,
+        )  # fmt: skip
+        self._start(n_queries, settings, n_runs, rng)
+
+    @classmethod
+    def from_settings(
+        cls,
+        n_queries: int,
+        settings: IntervalSettings,
+        *,
+        n_runs: int | None = None,
+        rng: RNGLike = None,
+    ) -> ValueTrace:
+        """The trace of K = ``n_queries`` values with the interval ``settings`` (an
+        :class:`IntervalSettings`; its ``window`` is w); the rest as for the constructor."""
+        trace = cls.__new__(cls)
+        trace._start(n_queries, settings, n_runs, rng)
+        return trace
+
+    def _start(
+        self, n_queries: int, settings: IntervalSettings, n_runs: int | None, rng: RNGLike
+    ) -> None:
+        """Validate the trace's own arguments and set up its (empty) buffer."""
+        if not isinstance(settings, IntervalSettings):
+            raise TypeError(f"settings must be an IntervalSettings; got {show(settings)}")
+        self.settings = settings
         self.n_queries = check_int(n_queries, "n_queries", minimum=1)
         self.n_runs = None if n_runs is None else check_int(n_runs, "n_runs", minimum=1)
-        self.alpha = check_probability(alpha, "alpha", open_ends=True)
-        self.method = check_choice(method, "method", TRACE_METHODS)
-        self.n_resamples = check_int(n_resamples, "n_resamples", minimum=min_resamples(self.alpha))
-        self.min_history = (
-            min(_DEFAULT_MIN_HISTORY, self.window)
-            if min_history is None
-            else check_int(min_history, "min_history", minimum=2, maximum=self.window)
-        )
-        self.block_length = _block_length_iv(block_length, self.min_history)
-        self.half_width = _unvisited_iv(unvisited)
         runs = 1 if self.n_runs is None else self.n_runs
         self._generators = run_generators(rng, runs)
         self._buffer = np.zeros((runs, self.n_queries, self.window))
         self._pushes = 0
+
+    @property
+    def window(self) -> int:
+        """w, the number of most recent values kept per query."""
+        return self.settings.window
+
+    @property
+    def min_history(self) -> int:
+        """Pushes before a computed interval."""
+        return self.settings.min_history
+
+    @property
+    def half_width(self) -> float:
+        """Half-width of the interval before ``min_history`` pushes."""
+        return self.settings.half_width
 
     @property
     def n_pushes(self) -> int:
@@ -220,17 +217,18 @@ class ValueTrace:
         self, rows: FloatArray, rng: np.random.Generator
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """low, high, center of one run's K windows, with one plan from that run's stream."""
-        if self.method == "normal":
-            ci = normal_interval(rows, alpha=self.alpha)
+        s = self.settings
+        if not s.record.bootstrap:
+            ci = normal_interval(rows, alpha=s.alpha)
         else:
             # An online bound may be infinite (a degenerate studentized window): the
             # estimator reports it, as the other online estimators do, rather than stop.
             ci = bootstrap_interval_unbounded(
                 rows,
-                alpha=self.alpha,
-                block_length=self.block_length,
-                n_resamples=self.n_resamples,
-                method=self.method,  # type: ignore[arg-type]
+                alpha=s.alpha,
+                block_length=s.block_length,
+                n_resamples=s.n_resamples,
+                method=s.method,  # type: ignore[arg-type]
                 rng=rng,
             )
         return ci.low, ci.high, ci.center

@@ -24,6 +24,8 @@ Names (they appear in records, ``summary.json`` keys and the report):
 - ``fixed_b_sieve``: the same calibrated to the AR(1) equivalent to each window's
   AIC-chosen AR(p) fit (``fixed_b_interval(..., calibration="sieve")``).
 
+Every entry of :data:`rlci.stats.INTERVAL_METHODS` is compared: a bootstrap method as
+``mbb_<name>`` and ``mbb_<name>_auto``, a closed form under its own name.
 The three MBB methods of one block-length rule share each window's resampling plan (the
 same SeedSequence draws the same plan), which is valid for each and saves nothing but
 time; B = ``n_resamples`` resamples (1000 by default, as in the paper).
@@ -38,58 +40,32 @@ import numpy as np
 from rlci._rng import child_seed
 from rlci._typing import FloatArray, IntArray
 from rlci.stats import (
+    BOOTSTRAP_METHODS,
+    INTERVAL_METHODS,
     auto_block_lengths,
     bootstrap_interval,
-    fixed_b_interval,
-    hac_interval,
-    normal_interval,
     paper_block_length,
 )
 from rlci.stats._interval import bootstrap_interval_unbounded
+from rlci.stats._methods import PAPER_METHOD
 
 Endpoints = tuple[FloatArray, FloatArray]
 Method = Callable[[FloatArray, Sequence[np.random.SeedSequence], float, int], Endpoints]
 """``method(samples (R, n), seeds (R,), alpha, n_resamples) -> (low, high)``."""
 
 
-def _normal(
-    samples: FloatArray, seeds: Sequence[np.random.SeedSequence], alpha: float, n_resamples: int
-) -> Endpoints:
-    """iid normal interval (no randomness)."""
-    interval = normal_interval(samples, alpha=alpha)
-    return interval.low, interval.high
+def _closed_form(name: str, **options: object) -> Method:
+    """The closed-form interval ``name`` of :data:`rlci.stats.INTERVAL_METHODS` with the
+    study's ``options`` (no randomness)."""
+    compute = INTERVAL_METHODS[name].compute
 
+    def endpoints(
+        samples: FloatArray, seeds: Sequence[np.random.SeedSequence], alpha: float, n_resamples: int
+    ) -> Endpoints:
+        interval = compute(samples, alpha=alpha, **options)
+        return interval.low, interval.high
 
-def _hac(
-    samples: FloatArray, seeds: Sequence[np.random.SeedSequence], alpha: float, n_resamples: int
-) -> Endpoints:
-    """Normal interval with the Andrews-bandwidth Bartlett variance."""
-    interval = hac_interval(samples, alpha=alpha, bandwidth="andrews")
-    return interval.low, interval.high
-
-
-def _fixed_b(
-    samples: FloatArray, seeds: Sequence[np.random.SeedSequence], alpha: float, n_resamples: int
-) -> Endpoints:
-    """Fixed-b interval, b = 1, Kiefer-Vogelsang critical value."""
-    interval = fixed_b_interval(samples, alpha=alpha, b=1.0, calibration="none")
-    return interval.low, interval.high
-
-
-def _fixed_b_ar1(
-    samples: FloatArray, seeds: Sequence[np.random.SeedSequence], alpha: float, n_resamples: int
-) -> Endpoints:
-    """Fixed-b interval, b = 1, AR(1)-calibrated critical value per window."""
-    interval = fixed_b_interval(samples, alpha=alpha, b=1.0, calibration="ar1")
-    return interval.low, interval.high
-
-
-def _fixed_b_sieve(
-    samples: FloatArray, seeds: Sequence[np.random.SeedSequence], alpha: float, n_resamples: int
-) -> Endpoints:
-    """Fixed-b interval, b = 1, critical value from each window's AR(p) sieve."""
-    interval = fixed_b_interval(samples, alpha=alpha, b=1.0, calibration="sieve")
-    return interval.low, interval.high
+    return endpoints
 
 
 def _paper_lengths(samples: FloatArray) -> IntArray:
@@ -131,20 +107,39 @@ def _mbb_basic_ideal(
     return interval.low, interval.high
 
 
-METHODS: dict[str, Method] = {
-    "normal": _normal,
-    "hac": _hac,
-    "mbb_basic": _mbb("basic", _paper_lengths, 0),
-    "mbb_percentile": _mbb("percentile", _paper_lengths, 0),
-    "mbb_studentized": _mbb("studentized", _paper_lengths, 0),
-    "mbb_basic_auto": _mbb("basic", auto_block_lengths, 1),
-    "mbb_percentile_auto": _mbb("percentile", auto_block_lengths, 1),
-    "mbb_studentized_auto": _mbb("studentized", auto_block_lengths, 1),
-    "mbb_basic_ideal": _mbb_basic_ideal,
-    "fixed_b": _fixed_b,
-    "fixed_b_ar1": _fixed_b_ar1,
-    "fixed_b_sieve": _fixed_b_sieve,
+_CLOSED_FORM_OPTIONS: dict[str, dict[str, object]] = {
+    "hac": {"bandwidth": "andrews"},
+    "fixed_b": {"b": 1.0, "calibration": "none"},
+    "fixed_b_ar1": {"b": 1.0, "calibration": "ar1"},
+    "fixed_b_sieve": {"b": 1.0, "calibration": "sieve"},
 }
+"""The study's options of its closed-form intervals (by study name; ``fixed_b_*`` are
+:func:`rlci.stats.fixed_b_interval` with other calibrations)."""
+
+
+_BASELINES = ("normal", "hac")
+"""The closed forms reported before the bootstrap (the paper's baseline and HAC)."""
+
+
+def _methods() -> dict[str, Method]:
+    """The study's intervals from :data:`rlci.stats.INTERVAL_METHODS`, in report order:
+    the baselines, every bootstrap method with the paper's and with the automatic block
+    length, the paper's interval by the ideal bootstrap, then every other closed form
+    followed by its study variants (``<name>_<variant>`` in :data:`_CLOSED_FORM_OPTIONS`)."""
+    closed = [m.name for m in INTERVAL_METHODS.values() if not m.bootstrap]
+    baselines = [name for name in closed if name in _BASELINES]
+    methods = {name: _closed_form(name, **_CLOSED_FORM_OPTIONS.get(name, {})) for name in baselines}
+    methods |= {f"mbb_{m}": _mbb(m, _paper_lengths, 0) for m in BOOTSTRAP_METHODS}
+    methods |= {f"mbb_{m}_auto": _mbb(m, auto_block_lengths, 1) for m in BOOTSTRAP_METHODS}
+    methods[f"mbb_{PAPER_METHOD}_ideal"] = _mbb_basic_ideal
+    for name in (name for name in closed if name not in _BASELINES):
+        methods[name] = _closed_form(name, **_CLOSED_FORM_OPTIONS.get(name, {}))
+        variants = (v for v in _CLOSED_FORM_OPTIONS if v.startswith(f"{name}_"))
+        methods |= {v: _closed_form(name, **_CLOSED_FORM_OPTIONS[v]) for v in variants}
+    return methods
+
+
+METHODS: dict[str, Method] = _methods()
 """Every compared interval by name, in report order."""
 
 RECOMMENDED = "fixed_b_ar1"
