@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from rlci.cli import main
-from rlci.stats import bootstrap_interval, normal_interval
+from rlci.stats import INTERVAL_METHODS, bootstrap_interval, normal_interval
 
 
 @pytest.fixture
@@ -80,12 +80,49 @@ def test_table_output_has_one_line_per_series(csv_file, capsys):
     path, series = csv_file
     status, out, _ = _run(["interval", str(path), "--seed", "0"], capsys)
     assert status == 0
-    header, *lines = out.strip().splitlines()
+    heading, header, *lines = out.strip().splitlines()
+    assert heading.startswith("method basic (") and heading.endswith(
+        "; confidence level 0.95 (alpha 0.05)"
+    )
     assert header.split() == ["name", "n", "mean", "low", "high"]
     assert [line.split()[0] for line in lines] == ["walk", "noise"]
     assert [int(line.split()[1]) for line in lines] == [60, 45]
     low, high = (float(v) for v in lines[0].split()[3:])
     assert low < series["walk"].mean() < high
+
+
+@pytest.mark.parametrize("method", list(INTERVAL_METHODS))
+def test_a_confidence_level_is_the_alpha_it_names(csv_file, capsys, method):
+    path, _ = csv_file
+    extra = ["--seed", "2"] if INTERVAL_METHODS[method].bootstrap else []
+    outputs = []
+    for level in (["--alpha", "0.1"], ["--confidence-level", "0.9"]):
+        status, out, err = _run(
+            ["interval", str(path), "--json", "--method", method, *level, *extra], capsys
+        )
+        assert status == 0 and err == ""
+        outputs.append(json.loads(out))
+    assert outputs[0] == outputs[1]  # 1 - 0.9 is taken as 0.1 exactly: the same intervals
+    for row in outputs[0]:
+        assert (row["method"], row["alpha"], row["confidence_level"]) == (method, 0.1, 0.9)
+
+
+def test_the_heading_names_a_method_and_level_given(csv_file, capsys):
+    path, _ = csv_file
+    argv = ["interval", str(path), "--method", "normal", "--confidence-level", "0.99"]
+    status, out, _ = _run(argv, capsys)
+    assert status == 0
+    assert out.splitlines()[0] == (
+        f"method normal ({INTERVAL_METHODS['normal'].summary}); confidence level 0.99 (alpha 0.01)"
+    )
+
+
+def test_every_registered_method_is_a_choice(capsys):
+    from rlci.cli import build_parser
+
+    interval = build_parser()._subparsers._group_actions[0].choices["interval"]
+    method = next(a for a in interval._actions if a.dest == "method")
+    assert list(method.choices) == list(INTERVAL_METHODS)
 
 
 def test_bundled_example_runs(capsys):
@@ -101,7 +138,23 @@ def test_bundled_example_runs(capsys):
     [
         (None, [], r"cannot read"),
         ("a,b\n1,2\n3,x\n", [], r"column 'b' has a non-numeric cell 'x'"),
-        ("a\n1\n2\n", ["--alpha", "1.5"], r"alpha must be in \(0, 1\); got 1.5"),
+        ("a\n1\n2\n", ["--alpha", "1.5"], r"--alpha must be in \(0, 0.5\] .*; got 1.5"),
+        (
+            "a\n1\n2\n",
+            ["--alpha", "0.95"],
+            r"--alpha is 1 - confidence level .*got 0.95: did you mean --confidence-level 0.95\?",
+        ),
+        (
+            "a\n1\n2\n",
+            ["--confidence-level", "0.05"],
+            r"--confidence-level is 1 - alpha, .*got 0.05: did you mean --alpha 0.05\?",
+        ),
+        ("a\n1\n2\n", ["--confidence-level", "1"], r"--confidence-level must be in \[0.5, 1\)"),
+        (
+            "a\n1\n2\n",
+            ["--alpha", "0.1", "--confidence-level", "0.9"],
+            r"argument --confidence-level: not allowed with argument --alpha",
+        ),
         ("a\n1\n2\n", ["--alpha", "abc"], r"argument --alpha: invalid float value"),
         ("a\n1\n2\n3\n", ["--block-length", "9"], r"block_length must be in \[1, n=3\]; got 9"),
         ("a\n1\n2\n3\n", ["--block-length", "x"], r"must be a positive integer or 'auto'"),

@@ -76,13 +76,13 @@ def test_validation() -> None:
         Softmax(None)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match=r"window must be an integer in \[2, inf\); got 1"):
         BootstrapUCB(window=1)
-    with pytest.raises(ValueError, match=r"alpha must be in \(0\.0, 1\.0\); got 1"):
+    with pytest.raises(ValueError, match=r"alpha must be in \(0, 0\.5\] .*; got 1"):
         NormalUCB(alpha=1)
     with pytest.raises(ValueError, match=r"min_history must be an integer in \[2, inf\)"):
         NormalUCB(min_history=1)
-    with pytest.raises(ValueError, match=r"unvisited must be in \[0\.0, inf\); got -1\.0"):
+    with pytest.raises(ValueError, match=r"unvisited must be .* a float >= 0; got -1\.0"):
         BootstrapUCB(unvisited=-1.0)
-    with pytest.raises(ValueError, match=r"unvisited must be one of \('inf', 'value'\); got 'x'"):
+    with pytest.raises(ValueError, match=r"unvisited must be 'inf', 'value' .*; got 'x'"):
         BootstrapUCB(unvisited="x")  # type: ignore[arg-type]
     with pytest.raises(TypeError, match="unvisited must be 'inf', 'value' or a float >= 0"):
         BootstrapUCB(unvisited=None)  # type: ignore[arg-type]
@@ -90,11 +90,11 @@ def test_validation() -> None:
         NormalUCB(window=10.0)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="method must be one of"):
         BootstrapUCB(method="bca")  # type: ignore[arg-type]
-    with pytest.raises(ValueError, match=r"n_resamples must be an integer in \[1, inf\)"):
+    with pytest.raises(ValueError, match=r"n_resamples must be at least 27 for alpha=0.05"):
         BootstrapUCB(n_resamples=0)
-    with pytest.raises(ValueError, match=r"block_length must be <= min_history \(10: "):
+    with pytest.raises(ValueError, match=r"an integer in \[1, min_history // 2 = 5\]"):
         BootstrapUCB(window=20, block_length=11)
-    with pytest.raises(ValueError, match=r"min_history must be <= window \(5\); got 10"):
+    with pytest.raises(ValueError, match=r"min_history must be in \[2, window=5\]; got 10"):
         NormalUCB(window=5)
     assert BootstrapUCB(block_length="auto").block_length == "auto"
 

@@ -138,10 +138,9 @@ def _precision_iv(precision: object, record: IntervalMethod, settings: IntervalS
         )
     if chosen == "float32" and (not record.ideal or settings.block_length == "auto"):
         raise ValueError(
-            f"precision='float32' needs a method whose endpoints are resample-mean quantiles "
-            f"(one of {IDEAL_METHODS}) and a "
-            f"fixed block length; got method={settings.method!r}, "
-            f"block_length={settings.block_length!r}"
+            f"precision='float32' needs method one of {IDEAL_METHODS} (its endpoints two "
+            f"resample-mean quantiles) and a fixed block-length rule; got "
+            f"method={settings.method!r}, block_length={settings.block_length!r}"
         )
     return chosen
 
