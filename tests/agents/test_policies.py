@@ -105,3 +105,28 @@ def test_bootstrap_ucb_with_the_ideal_bootstrap_validates_its_method_and_precisi
         BootstrapUCB(n_resamples=None, method="studentized")
     with pytest.raises(ValueError, match=r"the ideal bootstrap \(n_resamples=None\) has none"):
         BootstrapUCB(n_resamples=None, precision="float32")
+
+
+def test_ucb_policies_carry_their_validated_interval_settings():
+    from rlci.agents import ConfidenceLambda, ucb_policy
+    from rlci.stats import IntervalSettings
+
+    policy = BootstrapUCB(window=40, confidence_level=0.9, n_resamples=None, unvisited=1)
+    assert policy == BootstrapUCB(window=40, alpha=0.1, n_resamples=None, unvisited=1)
+    assert repr(policy).startswith("BootstrapUCB(window=40, alpha=0.1, min_history=10,")
+    assert policy.interval == IntervalSettings(
+        window=40, alpha=0.1, n_resamples=None, unvisited=1.0
+    )
+    assert NormalUCB(history="changes").interval.method == "normal"
+    assert NormalUCB(history="changes").interval.history == "changes"
+    settings = IntervalSettings(method="percentile", window=30, min_history=6, block_length=3)
+    assert ucb_policy(settings).interval == settings
+    assert ConfidenceLambda.from_settings(settings).settings == settings
+    with pytest.raises(ValueError, match=r"alpha is 1 - confidence level .*confidence_level=0.9"):
+        NormalUCB(alpha=0.9)
+    with pytest.raises(ValueError, match=r"give alpha or confidence_level, not both"):
+        NormalUCB(alpha=0.1, confidence_level=0.9)
+    with pytest.raises(ValueError, match=r"method must be one of \('basic', 'percentile', "):
+        BootstrapUCB(method="normal")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match=r"NormalUCB needs method 'normal'; got 'basic'"):
+        NormalUCB.from_settings(IntervalSettings())

@@ -141,3 +141,27 @@ def test_only_the_parameters_a_setting_names_reach_the_agent():
 
     assert _given({"alpha": 0.5, "lam": 0.9}, alpha="alpha", epsilon="epsilon") == {"alpha": 0.5}
     assert _given({}, alpha="alpha") == {}
+
+
+def test_every_policy_class_is_a_setting_by_its_name():
+    from rlci.agents.policies import POLICY_CLASSES, UCB_CLASSES, NormalUCB
+    from rlci.experiments._rl import LAMBDA_BUILDERS, POLICY_BUILDERS, rl_cost
+
+    for cls in POLICY_CLASSES:
+        assert type(POLICY_BUILDERS[cls.name]({})) is cls
+    for cls in UCB_CLASSES:
+        params = {"window": 20, "interval_alpha": 0.1, "restart_min_history": 12}
+        policy = POLICY_BUILDERS[f"{cls.name}_restart"](params)
+        assert (policy.interval.window, policy.alpha, policy.restart.min_history) == (20, 0.1, 12)
+        rule = cls.name.removesuffix("_ucb")
+        assert type(LAMBDA_BUILDERS[rule]({})["lam"].interval) is cls
+    assert POLICY_BUILDERS["bootstrap_ucb"]({"n_resamples": "ideal"}).n_resamples is None
+    assert type(LAMBDA_BUILDERS["control"]({})["lam"].interval) is NormalUCB
+    setting = EXPLORATION.settings[0]
+    costs = {
+        name: rl_cost(setting.replace(policy=name, lambda_rule="fixed"))
+        for name in ("epsilon_greedy", "optimistic", "normal_ucb", "bootstrap_ucb_restart")
+    }
+    assert costs == {
+        "epsilon_greedy": 1.0, "optimistic": 4.0, "normal_ucb": 4.0, "bootstrap_ucb_restart": 20.0
+    }  # fmt: skip

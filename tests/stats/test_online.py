@@ -328,7 +328,7 @@ def test_global_stacked_path_with_reused_plans_matches_bootstrap_interval(method
 
 def test_both_estimators_take_the_shared_settings_with_the_same_defaults():
     # The two signatures repeat the shared settings (each class documents its own
-    # parameters); _settings_iv validates them once. Their defaults must not drift apart.
+    # parameters); IntervalSettings validates them once. Their defaults must not drift apart.
     shared = ("window", "alpha", "block_length", "n_resamples", "method", "min_history",
               "unvisited")  # fmt: skip
     dense = inspect.signature(GlobalWindowEstimator).parameters

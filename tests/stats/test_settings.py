@@ -86,7 +86,7 @@ from rlci.stats._methods import BootstrapMethod, OnlineMethod, interval_method
         (
             {"precision": "float32", "method": "studentized"},
             ValueError,
-            r"precision='float32' needs method one of \('basic', 'percentile'\) .* and a "
+            r"precision='float32' needs method 'basic' or 'percentile' .* and a "
             r"fixed block-length rule; got method='studentized'",
         ),
         ({"precision": "float32", "block_length": "auto"}, ValueError, r"block_length='auto'"),

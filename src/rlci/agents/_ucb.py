@@ -16,7 +16,7 @@ from rlci._typing import FloatArray
 from rlci._validation import check_int, check_real, show
 from rlci.agents._policy_rules import BOOTSTRAP_UCB, NORMAL_UCB, rule_params
 from rlci.stats import BOOTSTRAP_METHODS, IntervalSettings
-from rlci.stats._methods import BootstrapMethod, OnlineMethod, interval_method
+from rlci.stats._methods import PAPER_METHOD, BootstrapMethod, OnlineMethod, interval_method
 from rlci.stats._settings import DEFAULT_ALPHA
 
 __all__ = ["BootstrapUCB", "NormalUCB", "RestartOnChange", "UCBPolicy", "ucb_policy"]
@@ -192,7 +192,7 @@ class BootstrapUCB(_UCBBase):
 
     block_length: int | Literal["auto"] | None = None
     n_resamples: int | None = 1000
-    method: BootstrapMethod = "basic"
+    method: BootstrapMethod = PAPER_METHOD
     precision: Literal["float64", "float32"] = "float64"
     name: ClassVar[str] = "bootstrap_ucb"
     code: ClassVar[int] = BOOTSTRAP_UCB

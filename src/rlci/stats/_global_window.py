@@ -15,7 +15,7 @@ from rlci._typing import FloatArray
 from rlci._validation import check_bool, check_samples, show
 from rlci.stats._core import plus_offset, power_of_two_scale, times_scale, window_mean
 from rlci.stats._interval import Interval
-from rlci.stats._methods import OnlineMethod
+from rlci.stats._methods import PAPER_METHOD, OnlineMethod
 from rlci.stats._online import (
     PlanCache,
     RunRNGs,
@@ -79,7 +79,7 @@ class GlobalWindowEstimator:
         confidence_level: float | None = None,
         block_length: int | Literal["auto"] | None = None,
         n_resamples: int | None = 1000,
-        method: OnlineMethod = "basic",
+        method: OnlineMethod = PAPER_METHOD,
         min_history: int = 10,
         unvisited: Unvisited = "inf",
         plan_refresh: int = 1,

@@ -15,7 +15,7 @@ import importlib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import Any, Literal, TypeAlias
+from typing import Any, Final, Literal, TypeAlias
 
 from rlci._validation import check_choice
 
@@ -105,7 +105,7 @@ _TABLE = (
 INTERVAL_METHODS: Mapping[str, IntervalMethod] = MappingProxyType({m.name: m for m in _TABLE})
 """Every interval method by name (read-only), the paper's ("basic") first."""
 
-PAPER_METHOD = "basic"
+PAPER_METHOD: Final = "basic"
 """The paper's interval (Algorithm 1), every default method."""
 
 BOOTSTRAP_METHODS: tuple[str, ...] = tuple(m.name for m in _TABLE if m.bootstrap)

@@ -315,7 +315,7 @@ def windows_intervals(
     ``runs`` must be sorted. Full windows under a fixed block-length rule take the fast path
     (all runs in one batched matmul); partial windows and "auto" go run by run.
     """
-    if settings.method == "normal":
+    if not settings.interval.record.bootstrap:  # the iid normal interval
         return normal_endpoints(rows, settings.alpha)
     if settings.n_resamples is None:
         return ideal_windows_intervals(rows, settings)

@@ -22,7 +22,9 @@ from rlci._validation import check_choice, check_int, check_real, is_real, show
 from rlci.stats._args import block_rule_iv, resamples_or_ideal_iv
 from rlci.stats._methods import (
     IDEAL_METHODS,
+    INTERVAL_METHODS,
     ONLINE_METHODS,
+    PAPER_METHOD,
     IntervalMethod,
     OnlineMethod,
     interval_method,
@@ -138,8 +140,8 @@ def _precision_iv(precision: object, record: IntervalMethod, settings: IntervalS
         )
     if chosen == "float32" and (not record.ideal or settings.block_length == "auto"):
         raise ValueError(
-            f"precision='float32' needs method one of {IDEAL_METHODS} (its endpoints two "
-            f"resample-mean quantiles) and a fixed block-length rule; got "
+            f"precision='float32' needs method {' or '.join(map(repr, IDEAL_METHODS))} (whose "
+            f"endpoints are two resample-mean quantiles) and a fixed block-length rule; got "
             f"method={settings.method!r}, block_length={settings.block_length!r}"
         )
     return chosen
@@ -216,7 +218,7 @@ class IntervalSettings:
     def __init__(
         self,
         *,
-        method: OnlineMethod = "basic",
+        method: OnlineMethod = PAPER_METHOD,
         window: int = 100,
         n_resamples: int | None = 1000,
         block_length: int | Literal["auto"] | None = None,
@@ -282,4 +284,4 @@ class IntervalSettings:
     @property
     def record(self) -> IntervalMethod:
         """The method's entry of :data:`rlci.stats.INTERVAL_METHODS`."""
-        return interval_method(self.method)
+        return INTERVAL_METHODS[self.method]

@@ -18,7 +18,7 @@ from rlci._validation import check_choice, check_indices, check_int, check_real
 from rlci.stats import _sparse_kernels as kernels
 from rlci.stats._change import MIN_REFERENCE, level_shift_test
 from rlci.stats._histories import Histories
-from rlci.stats._methods import OnlineMethod
+from rlci.stats._methods import PAPER_METHOD, OnlineMethod
 from rlci.stats._online import PlanCache, RunRNGs, estimator_settings, history_grid, run_generators
 from rlci.stats._settings import DEFAULT_ALPHA, IntervalSettings, Unvisited
 from rlci.stats._sparse_bounds import QueryKernel
@@ -150,7 +150,7 @@ class SparseWeightEstimator(QueriedBounds):
         confidence_level: float | None = None,
         block_length: int | Literal["auto"] | None = None,
         n_resamples: int | None = 1000,
-        method: OnlineMethod = "basic",
+        method: OnlineMethod = PAPER_METHOD,
         min_history: int = 10,
         unvisited: Unvisited = "inf",
         initial: npt.ArrayLike = 0.0,

@@ -17,7 +17,7 @@ import numpy.typing as npt
 from rlci._typing import FloatArray, RNGLike
 from rlci._validation import check_int, check_samples, is_int, show
 from rlci.stats._interval import Interval, bootstrap_interval_unbounded, normal_interval
-from rlci.stats._methods import ONLINE_METHODS, OnlineMethod
+from rlci.stats._methods import ONLINE_METHODS, PAPER_METHOD, OnlineMethod
 from rlci.stats._online import run_generators
 from rlci.stats._settings import DEFAULT_ALPHA, IntervalSettings
 
@@ -98,7 +98,7 @@ class ValueTrace:
         confidence_level: float | None = None,
         block_length: int | Literal["auto"] | None = None,
         n_resamples: int | None = 1000,
-        method: OnlineMethod = "basic",
+        method: OnlineMethod = PAPER_METHOD,
         min_history: int | None = None,
         unvisited: float | Literal["inf", "value"] = "inf",
         rng: RNGLike = None,
