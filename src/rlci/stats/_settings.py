@@ -51,7 +51,7 @@ level given as alpha."""
 def one_minus(value: float) -> float:
     """1 - value in decimal arithmetic on value's shortest repr, so that 1 - 0.95 is 0.05
     (in floats it is 0.050000000000000044, and intervals would differ from alpha=0.05)."""
-    return float(Decimal(1) - Decimal(repr(value)))
+    return float(Decimal(1) - Decimal(repr(float(value))))
 
 
 def _spelled(name: str, value: float, option: bool) -> str:
@@ -68,7 +68,7 @@ def level_iv(alpha: object, confidence_level: object, *, option: bool = False) -
     names = ("--alpha", "--confidence-level") if option else ("alpha", "confidence_level")
     alpha_given = alpha is not None and not isinstance(alpha, _Unset)
     if confidence_level is None:
-        return _alpha_iv(0.05 if alpha is None else alpha, names[0], option)
+        return _alpha_iv(DEFAULT_ALPHA if alpha is None else alpha, names[0], option)
     if alpha_given:
         raise ValueError(
             f"give {names[0]} or {names[1]}, not both; got {names[0]} {show(alpha)} and "
