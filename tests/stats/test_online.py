@@ -100,7 +100,9 @@ def test_global_plan_refresh_reuses_the_plan():
         ({"n_runs": 0}, ValueError, r"n_runs must be an integer in \[1, inf\); got 0"),
         ({"n_weights": 2.0}, TypeError, r"n_weights must be an integer; got float 2.0"),
         ({"window": 1}, ValueError, r"window must be an integer in \[2, inf\); got 1"),
-        ({"alpha": 2.0}, ValueError, r"alpha must be in \(0, 1\); got 2.0"),
+        ({"alpha": 2.0}, ValueError, r"alpha must be in \(0, 0.5\] .*; got 2.0"),
+        ({"alpha": 0.95}, ValueError, r"did you mean confidence_level=0.95\?"),
+        ({"alpha": 0.1, "confidence_level": 0.9}, ValueError, r"give alpha or confidence_level"),
         ({"method": "bca"}, ValueError, r"method must be one of .*'normal'\); got 'bca'"),
         ({"n_resamples": 10}, ValueError, r"n_resamples must be at least 27 .* got 10"),
         ({"min_history": 200}, ValueError, r"min_history must be in \[2, window=100\]; got 200"),
@@ -326,7 +328,7 @@ def test_global_stacked_path_with_reused_plans_matches_bootstrap_interval(method
 
 def test_both_estimators_take_the_shared_settings_with_the_same_defaults():
     # The two signatures repeat the shared settings (each class documents its own
-    # parameters); _settings_iv validates them once. Their defaults must not drift apart.
+    # parameters); IntervalSettings validates them once. Their defaults must not drift apart.
     shared = ("window", "alpha", "block_length", "n_resamples", "method", "min_history",
               "unvisited")  # fmt: skip
     dense = inspect.signature(GlobalWindowEstimator).parameters

@@ -75,11 +75,16 @@ Policies (frozen dataclasses, :mod:`rlci.agents.policies`):
     ("visits", the default) or every change ("changes", the paper's literal words); it
     matters a great deal for exploration. ``restart=RestartOnChange(alpha=1e-4, recent=5,
     min_history=30)`` adds a change detector that forgets a run's histories when the
-    values it relies on fall (beyond the paper).
+    values it relies on fall (beyond the paper). The UCB policies take
+    ``confidence_level=`` instead of ``alpha`` and carry their validated
+    :class:`rlci.stats.IntervalSettings` as ``policy.interval``;
+    ``ucb_policy(IntervalSettings(...), restart=None)`` is the UCB policy of given
+    interval settings (``BootstrapUCB`` for a bootstrap method, ``NormalUCB`` for "normal").
 ``ConfidenceLambda(interval=BootstrapUCB(), smoothing=0.1, rule="normalized")``: lambda
     from confidence (6.2), see :mod:`rlci.agents.lambda_tuning` for the definition of
     "normalized"; ``rule="history"`` is the no-interval control (lambda = 1 while a tile
-    of the next pair has fewer than ``min_history`` values, else 0).
+    of the next pair has fewer than ``min_history`` values, else 0);
+    ``ConfidenceLambda.from_settings(IntervalSettings(...))`` from interval settings.
 ``DenseSarsaLambda(DenseFeatures(function, d), n_actions, *, ...)``: ``SarsaLambda`` on
     dense features with their defaults (``alpha=0.01``, accumulating traces).
 ``TabularUCB(n_states, n_actions, *, window=20, min_history=3, unvisited="inf", ...)``:
@@ -107,6 +112,7 @@ from rlci.agents.policies import (
     RestartOnChange,
     Softmax,
     Uniform,
+    ucb_policy,
 )
 from rlci.agents.sarsa import AgentStep, Encoded, RunStreams, SarsaLambda, run_streams
 from rlci.agents.tabular_ucb import TabularUCB
@@ -143,5 +149,6 @@ __all__ = [
     "normalized_lambda",
     "run_streams",
     "train",
+    "ucb_policy",
     "warm_up",
 ]

@@ -14,6 +14,12 @@
   A one-step AR(1) forecast test with a stated false-alarm rate, for change detection;
 - :class:`ValueTrace`: section 4.1's interval on any stream of value estimates (an agent
   rlci did not build pushes its Q_t at K query points);
+- :class:`IntervalSettings`: the validated settings of an online interval (method, window,
+  resamples, block length, short-history rule, level as ``alpha`` or
+  ``confidence_level``), taken by the estimators and carried by the UCB policies;
+- :data:`INTERVAL_METHODS`: every interval method by name (:class:`IntervalMethod`: its
+  function and what it supports), the one table the CLI, the coverage study and the
+  policies read; :data:`BOOTSTRAP_METHODS` and :data:`ONLINE_METHODS` are views of it;
 - aggregate metrics across runs and tasks after Agarwal et al. (2021): :func:`aggregate_mean`,
   :func:`aggregate_median`, :func:`aggregate_iqm`, :func:`aggregate_optimality_gap`,
   :func:`probability_of_improvement` and :func:`performance_profile`, with stratified
@@ -65,16 +71,18 @@ if TYPE_CHECKING:
     from rlci.stats._fixed_b import fixed_b_critical_value, fixed_b_interval
     from rlci.stats._global_window import GlobalWindowEstimator
     from rlci.stats._hac import hac_interval, long_run_variance
-    from rlci.stats._interval import (
+    from rlci.stats._interval import Interval, bootstrap_interval, normal_interval
+    from rlci.stats._methods import (
         BOOTSTRAP_METHODS,
-        Interval,
-        bootstrap_interval,
-        normal_interval,
+        INTERVAL_METHODS,
+        ONLINE_METHODS,
+        IntervalMethod,
     )
     from rlci.stats._online import ESTIMATOR_METHODS
     from rlci.stats._plan import ResamplingPlan, draw_plan
     from rlci.stats._profile import PerformanceProfile, performance_profile
     from rlci.stats._quantile import min_resamples
+    from rlci.stats._settings import IntervalSettings
     from rlci.stats._sparse_weights import SparseWeightEstimator
     from rlci.stats._stratified import AGGREGATE_METHODS, PROFILE_KINDS
     from rlci.stats._value_trace import TRACE_METHODS, ValueTrace
@@ -105,12 +113,14 @@ _MODULES: dict[str, tuple[str, ...]] = {
     ),
     "rlci.stats._change": ("LevelShift", "level_shift_test"),
     "rlci.stats._global_window": ("GlobalWindowEstimator",),
-    "rlci.stats._interval": (
+    "rlci.stats._interval": ("Interval", "bootstrap_interval", "normal_interval"),
+    "rlci.stats._methods": (
         "BOOTSTRAP_METHODS",
-        "Interval",
-        "bootstrap_interval",
-        "normal_interval",
+        "INTERVAL_METHODS",
+        "ONLINE_METHODS",
+        "IntervalMethod",
     ),
+    "rlci.stats._settings": ("IntervalSettings",),
     "rlci.stats._online": ("ESTIMATOR_METHODS",),
     "rlci.stats._plan": ("ResamplingPlan", "draw_plan"),
     "rlci.stats._quantile": ("min_resamples",),
@@ -145,11 +155,15 @@ __all__ = [
     "BLOCK_LENGTH_BOOTSTRAPS",
     "BOOTSTRAP_METHODS",
     "ESTIMATOR_METHODS",
+    "INTERVAL_METHODS",
+    "ONLINE_METHODS",
     "PROFILE_KINDS",
     "TRACE_METHODS",
     "AggregateInterval",
     "GlobalWindowEstimator",
     "Interval",
+    "IntervalMethod",
+    "IntervalSettings",
     "LevelShift",
     "PerformanceProfile",
     "ResamplingPlan",
