@@ -11,27 +11,21 @@ the interval estimators (per-weight changes, section 4.2; whole weight vectors, 
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from rlci._typing import BoolArray, FloatArray, IntArray
-from rlci.agents._bounds import GlobalWindowBounds, PerWeightBounds, new_bounds
+from rlci.agents._bounds import PerWeightBounds, new_bounds
 from rlci.agents._kernels import RECORD_CHANGES, RECORD_NONE, RECORD_VISITS, choose
 from rlci.agents._linear import DenseValues, SparseLearned, SparseValues
-from rlci.agents._sarsa_types import diverged_rows
+from rlci.agents._sarsa_types import AgentBounds, SarsaInternals, diverged_rows
 from rlci.agents.lambda_tuning import ConfidenceLambda, tuned_lambda
 from rlci.agents.policies import BootstrapUCB, NormalUCB, Policy
 from rlci.agents.rules import sarsa_td_error
 
-if TYPE_CHECKING:
-    from rlci.agents.sarsa import SarsaLambda
-
 __all__ = ["build_bounds", "choose_actions", "distinct_bounds", "learn", "record_mode"]
-
-AgentBounds = PerWeightBounds | GlobalWindowBounds
-"""The interval bounds of a UCB policy or of confidence-tuned lambda."""
 
 
 def build_bounds(
@@ -80,7 +74,7 @@ def record_mode(bounds: list[AgentBounds]) -> int:
 
 
 def choose_actions(
-    agent: SarsaLambda, encoded: npt.NDArray[Any], rows: IntArray | None
+    agent: SarsaInternals, encoded: npt.NDArray[Any], rows: IntArray | None
 ) -> tuple[IntArray, BoolArray]:
     """Actions (R,) and the runs that diverged on the values they act on (R,)."""
     checked = ~agent.diverged
@@ -104,7 +98,7 @@ def choose_actions(
 
 
 def learn(
-    agent: SarsaLambda,
+    agent: SarsaInternals,
     encoded_t: npt.NDArray[Any],
     a_t: IntArray,
     r_tp1: FloatArray,
@@ -135,7 +129,7 @@ def learn(
 
 
 def _learn_dense(
-    agent: SarsaLambda,
+    agent: SarsaInternals,
     rows: IntArray,
     encoded_t: npt.NDArray[Any],
     a_t: IntArray,
@@ -168,7 +162,9 @@ def _learn_dense(
     return newly
 
 
-def _record(agent: SarsaLambda, rows: IntArray, learned: SparseLearned, visited: IntArray) -> None:
+def _record(
+    agent: SarsaInternals, rows: IntArray, learned: SparseLearned, visited: IntArray
+) -> None:
     """Tell per-weight estimators every weight that changed; run the change detectors on
     the weights ``visited`` (R, T) of (s_t, a_t) of the ``rows`` that did not diverge."""
     for b in distinct_bounds(agent._policy_bounds, agent._lambda_bounds):
@@ -177,7 +173,7 @@ def _record(agent: SarsaLambda, rows: IntArray, learned: SparseLearned, visited:
         agent.restarts[fired] += 1
 
 
-def _push(agent: SarsaLambda) -> None:
+def _push(agent: SarsaInternals) -> None:
     """Every run's weight vector into the global-window estimators (zeros if diverged)."""
     if not isinstance(agent._values, DenseValues):
         return
@@ -192,7 +188,7 @@ def _push(agent: SarsaLambda) -> None:
 
 
 def _lambda(
-    agent: SarsaLambda, rows: IntArray, encoded_tp1: npt.NDArray[Any], a_tp1: IntArray
+    agent: SarsaInternals, rows: IntArray, encoded_tp1: npt.NDArray[Any], a_tp1: IntArray
 ) -> tuple[FloatArray, tuple[FloatArray, ...]]:
     """lambda_t for the learning rows: fixed, or from the confidence of (s_{t+1}, a_{t+1});
     with the upper bound and centre (n,) it used (none for a fixed lambda)."""

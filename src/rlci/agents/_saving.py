@@ -10,15 +10,13 @@ representation by its type, kind and size only, to be passed again.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from rlci.agents import persistence
+from rlci.agents._sarsa_types import SarsaInternals, SarsaSettings
 from rlci.features import Representation, TileCoder, tile_coder_from_json, tile_coder_to_json
-
-if TYPE_CHECKING:
-    from rlci.agents.sarsa import SarsaLambda
 
 __all__ = ["constructor_arguments", "features_from", "restore", "settings_of", "state_of"]
 
@@ -34,7 +32,7 @@ def _features_to_json(features: Representation) -> dict[str, Any]:
     }
 
 
-def settings_of(agent: SarsaLambda) -> dict[str, Any]:
+def settings_of(agent: SarsaSettings) -> dict[str, Any]:
     """The agent's constructor arguments as JSON-able data (the header of a saved file)."""
     return {
         "features": _features_to_json(agent.features),
@@ -53,7 +51,7 @@ def settings_of(agent: SarsaLambda) -> dict[str, Any]:
     }
 
 
-def state_of(agent: SarsaLambda) -> dict[str, Any]:
+def state_of(agent: SarsaInternals) -> dict[str, Any]:
     """Every piece of the agent's mutable state (copies of its arrays)."""
     state: dict[str, Any] = {
         "values": agent._values.state(),
@@ -109,7 +107,7 @@ def constructor_arguments(settings: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-def restore(agent: SarsaLambda, state: dict[str, Any]) -> None:
+def restore(agent: SarsaInternals, state: dict[str, Any]) -> None:
     """Set the state :func:`state_of` stored into an agent built with the same settings."""
     agent._values.set_state(state["values"])
     agent._uniforms.set_state(state["uniforms"])
