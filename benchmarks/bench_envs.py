@@ -29,7 +29,8 @@ import numpy as np
 import rlci
 from rlci._rng import UniformBlocks
 from rlci.envs import ENV_IDS
-from rlci.envs._kernels import compiled_form, vector_step
+from rlci.envs._compiled_form import compiled_form
+from rlci.envs._kernels import vector_step
 
 
 def machine_info() -> str:

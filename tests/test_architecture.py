@@ -29,14 +29,18 @@ CLI = ("rlci.cli", "rlci._cli_interval", "rlci._cli_parsing", "rlci._cli_results
 LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("base", BASE),
     ("stats", ("rlci.stats",)),
-    ("envs and features", ("rlci.envs", "rlci.features", "rlci")),
+    (
+        "envs, features and plotting",
+        ("rlci.envs", "rlci.features", "rlci.plotting", "rlci", "rlci._registration"),
+    ),
     ("agents", ("rlci.agents",)),
     ("experiments", ("rlci.experiments",)),
     ("cli", CLI),
 )
 """The layers from the bottom up, each with the modules and packages it holds; a module
 may import from its own layer and those below. ``rlci`` itself registers the
-environments when imported, so it stands with them."""
+environments when imported (with :mod:`rlci._registration`), so both stand with them;
+:mod:`rlci.plotting` draws the statistics' results and stands beside them."""
 
 FORBIDDEN_EXTERNAL: dict[str, tuple[str, ...]] = {
     "base": ("gymnasium",),
@@ -44,22 +48,6 @@ FORBIDDEN_EXTERNAL: dict[str, tuple[str, ...]] = {
 }
 """Third-party packages a layer must not import: the statistics stand apart from any RL
 library."""
-
-TOLERATED_CYCLE = frozenset(
-    {
-        "rlci.envs._core",
-        "rlci.envs._kernels",
-        "rlci.envs._navigation",
-        "rlci.envs.flashing_goal",
-        "rlci.envs.moving_goal",
-        "rlci.envs.pole_balancing",
-        "rlci.envs.rendering",
-    }
-)
-"""The one cycle tolerated until rlci.envs is untangled: ``_kernels`` names the tasks'
-parameter classes for its types and builds ``_core``'s envs, both of which import
-``_kernels``. Only a cycle among these modules passes; any module that joins it, and any
-other cycle, fails."""
 
 
 def _module_name(path: Path) -> str:
@@ -192,7 +180,7 @@ def test_the_cycle_finder_finds_every_cycle_and_only_cycles():
 
 
 def test_no_import_cycle_among_rlci_modules():
-    found = [c for c in cycles(GRAPH) if not set(c) <= TOLERATED_CYCLE]
+    found = cycles(GRAPH)
     shown = "\n".join(", ".join(c) for c in found)
     assert not found, f"modules that import one another (at any depth):\n{shown}"
 

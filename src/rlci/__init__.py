@@ -7,9 +7,9 @@ Continuous-State Domains". The layers, each importing only those below it:
   (global windows of weights, sparse per-weight histories); numpy and numba kernels.
 - :mod:`rlci.envs`: the paper's tasks as Gymnasium environments.
 - :mod:`rlci.features`: tile coding.
-- :mod:`rlci.agents`: batched Sarsa(lambda), exploration policies, confidence-tuned lambda.
 - :mod:`rlci.plotting`: figures of :mod:`rlci.stats` results and of stored runs (it imports
   only :mod:`rlci.stats`, and matplotlib when it draws).
+- :mod:`rlci.agents`: batched Sarsa(lambda), exploration policies, confidence-tuned lambda.
 - :mod:`rlci.experiments`: the paper's experiments, the runner, the results store, the report.
 
 Importing :mod:`rlci` imports no layer: ``import rlci.stats`` loads neither Gymnasium nor

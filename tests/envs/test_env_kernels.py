@@ -12,9 +12,9 @@ from gymnasium import error
 import rlci
 from rlci._rng import UniformBlocks
 from rlci.envs import FlashingGoalEnv, MovingGoalEnv, MovingGoalVectorEnv, PoleBalancingEnv
+from rlci.envs._compiled_form import compiled_form
 from rlci.envs._kernels import (
     CompiledEnv,
-    compiled_form,
     observe_row,
     observe_rows,
     outcome_row,

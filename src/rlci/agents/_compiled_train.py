@@ -1,6 +1,6 @@
 """:func:`rlci.agents.train` on one of rlci's own tasks, with the loop compiled.
 
-Where the env is an rlci task (:func:`rlci.envs._kernels.compiled_form`), the features a
+Where the env is an rlci task (:func:`rlci.envs._compiled_form.compiled_form`), the features a
 :class:`rlci.features.TileCoder`, lambda fixed and the policy acts on Q or on per-weight
 bounds that need no resampling plans (the ideal bootstrap, the normal interval), the whole
 loop runs in :func:`rlci.agents._loop.run_steps`: the records, trajectories, divergence and
@@ -29,7 +29,7 @@ from rlci.agents._streams import RunUniforms
 from rlci.agents._trainable import TrainableAgent
 from rlci.agents.lambda_tuning import ConfidenceLambda
 from rlci.agents.policies import Policy
-from rlci.envs._kernels import compiled_form
+from rlci.envs._compiled_form import compiled_form
 from rlci.envs._vector_env import TaskVectorEnv
 from rlci.features import Representation, TileCoder
 from rlci.stats import SparseWeightEstimator

@@ -8,7 +8,7 @@ owns no randomness: :class:`TaskEnv` (a ``gymnasium.Env``, ``B = 1``) and
 ``B = num_envs``) draw the
 uniforms, each copy from its own Generator, with :func:`draw_uniforms`, in the same order,
 and call the same kernels (a compiled caller can too, see
-:func:`rlci.envs._kernels.compiled_form`). So sub-environment ``i`` of a
+:func:`rlci.envs._compiled_form.compiled_form`). So sub-environment ``i`` of a
 vector env seeded with ``seed`` behaves exactly like a single env seeded with ``seed + i``,
 step for step and across automatic resets (what Gymnasium's ``SyncVectorEnv`` does), and
 the dynamics cannot drift apart between the two forms.
@@ -207,7 +207,7 @@ class TaskEnv(gym.Env[FloatArray, np.int64]):
         return {key: values.tolist()[0] for key, values in self._task.info().items()}
 
     def _compiled_form(self) -> _kernels.CompiledEnv:
-        """This env's arrays for the kernels (see :func:`rlci.envs._kernels.compiled_form`)."""
+        """This env's arrays for the kernels (:func:`rlci.envs._compiled_form.compiled_form`)."""
         if self._needs_reset:
             raise error.ResetNeeded("compiled_form needs an env that has been reset")
         return compiled_env(self._task, self._elapsed, self._autoreset, 0, (self.np_random,))

@@ -10,12 +10,14 @@ argument would be recompiled in every process). The randomness comes in as unifo
 :data:`N_RESET_UNIFORMS` ``[code]`` of them, a step :data:`N_STEP_UNIFORMS` ``[code]``.
 
 :class:`rlci.envs._core.TaskEnv` and :class:`rlci.envs._vector_env.TaskVectorEnv` step through
-these kernels; :func:`compiled_form` hands the same arrays to a caller (the agents' compiled
-training loop) that runs :func:`vector_step` many times inside one compiled call.
+these kernels; :func:`rlci.envs._compiled_form.compiled_form` hands the same arrays, as a
+:class:`CompiledEnv`, to a caller (the agents' compiled training loop) that runs
+:func:`vector_step` many times inside one compiled call.
 
 The tasks' own kernels are in :mod:`rlci.envs._navigation_kernels` and
-:mod:`rlci.envs._pole_kernels`; this module packs their constants and dispatches on the
-code. Layouts (column and parameter indices are those modules' constants):
+:mod:`rlci.envs._pole_kernels`, and each task's module packs its constants
+(:func:`rlci.envs.flashing_goal.flashing_goal_params` and its twins); this module dispatches
+on the code. Layouts (column and parameter indices are those modules' constants):
 
 - navigation state: ``x, y, goal`` (goal code: 0 none, else an index + 1 into the task's
   outcome names) and, for MovingGoal, ``episode`` (1 after the first or a seeded reset);
@@ -29,7 +31,7 @@ code. Layouts (column and parameter indices are those modules' constants):
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -47,11 +49,6 @@ from rlci.envs._navigation_kernels import (
 )
 from rlci.envs._pole_kernels import _pole_balancing_reset, _pole_balancing_step, _pole_failed
 
-if TYPE_CHECKING:
-    from rlci.envs.flashing_goal import FlashingGoalParams
-    from rlci.envs.moving_goal import MovingGoalParams
-    from rlci.envs.pole_balancing import PoleBalancingParams
-
 FLASHING_GOAL = 0
 """Task code of FlashingGoal (``rlci/FlashingGoal-v0``)."""
 MOVING_GOAL = 1
@@ -67,55 +64,6 @@ STATE_DIM = (3, 4, 4)
 """Columns of ``state``, by task code."""
 OBS_DIM = (2, 2, 4)
 """Length of an observation, by task code."""
-
-
-def _navigation_params(
-    room_low: tuple[float, float],
-    room_high: tuple[float, float],
-    step_size: float,
-    noise_prob: float,
-    noise_scale: float,
-    start: tuple[float, float],
-    start_noise: float,
-) -> list[float]:
-    """The params both navigation tasks start with (indices LOW_X to START_NOISE)."""
-    return [*room_low, *room_high, step_size, noise_prob, noise_scale, *start, start_noise]
-
-
-def flashing_goal_params(p: FlashingGoalParams) -> FloatArray:
-    """FlashingGoal's constants as the kernels' ``params`` vector."""
-    head = _navigation_params(
-        p.room_low, p.room_high, p.step_size, p.noise_prob, p.noise_scale, p.start, p.start_noise
-    )
-    goals = [
-        *p.small_goal_center, p.small_goal_radius, p.small_goal_reward,
-        *p.flashing_goal_center, p.flashing_goal_radius, p.step_reward,
-    ]  # fmt: skip
-    rewards = [float(len(p.flashing_rewards)), *p.flashing_rewards]
-    return np.array(head + goals + rewards, dtype=np.float64)
-
-
-def moving_goal_params(p: MovingGoalParams) -> FloatArray:
-    """MovingGoal's constants as the kernels' ``params`` vector."""
-    head = _navigation_params(
-        p.room_low, p.room_high, p.step_size, p.noise_prob, p.noise_scale, p.start, p.start_noise
-    )
-    goals = [
-        *p.goal_center, *p.new_goal_center, p.goal_radius,
-        p.step_reward, p.goal_reward, p.old_goal_reward, float(p.move_after_episodes),
-    ]  # fmt: skip
-    return np.array(head + goals, dtype=np.float64)
-
-
-def pole_balancing_params(p: PoleBalancingParams) -> FloatArray:
-    """PoleBalancing's constants as the kernels' ``params`` vector."""
-    return np.array(
-        [
-            p.gravity, p.cart_mass, p.pole_mass, p.half_length, p.force, p.tau,
-            p.x_threshold, p.theta_threshold, p.start_noise,
-        ],
-        dtype=np.float64,
-    )  # fmt: skip
 
 
 # ----------------------------------------------------------------------------- dispatch
@@ -324,27 +272,6 @@ class CompiledEnv:
     n_reset_uniforms: int
     obs_dim: int
     outcome_names: tuple[str, ...]
-
-
-def compiled_form(env: object) -> CompiledEnv | None:
-    """The arrays of an rlci env for the kernels; None for any other env (or a wrapped one).
-
-    A :class:`rlci.envs._vector_env.TaskVectorEnv` (what ``gymnasium.make_vec(id,
-    vectorization_mode="vector_entry_point")`` returns, unwrapped) gives its copies, time
-    limit and autoreset flags. A single :class:`rlci.envs._core.TaskEnv` gives one copy and
-    no time limit (that is ``gymnasium.make``'s ``TimeLimit`` wrapper, so ``gymnasium.make``
-    returns an env this function cannot see through); :func:`vector_step` on it steps it as
-    a ``SyncVectorEnv`` over it would (an episode that ended is reset by the next step).
-    The env must have been reset; build the form again after a seeded reset (which gives
-    the copies new Generators).
-    """
-    # The envs step through this module's kernels, so their modules are imported here.
-    from rlci.envs._core import TaskEnv
-    from rlci.envs._vector_env import TaskVectorEnv
-
-    if isinstance(env, (TaskEnv, TaskVectorEnv)):
-        return env._compiled_form()
-    return None
 
 
 @compiled

@@ -66,6 +66,19 @@ class RoomLayout:
     regions: tuple[Region, ...]
 
 
+def navigation_params(
+    room_low: tuple[float, float],
+    room_high: tuple[float, float],
+    step_size: float,
+    noise_prob: float,
+    noise_scale: float,
+    start: tuple[float, float],
+    start_noise: float,
+) -> list[float]:
+    """The params both navigation tasks start with (indices LOW_X to START_NOISE)."""
+    return [*room_low, *room_high, step_size, noise_prob, noise_scale, *start, start_noise]
+
+
 def move(
     position: FloatArray,
     actions: IntArray,

@@ -249,7 +249,7 @@ class TaskVectorEnv(VectorEnv[FloatArray, IntArray, npt.NDArray[Any]]):
         return 0 if self.max_episode_steps is None else self.max_episode_steps
 
     def _compiled_form(self) -> _kernels.CompiledEnv:
-        """This env's arrays for the kernels (see :func:`rlci.envs._kernels.compiled_form`)."""
+        """This env's arrays for the kernels (:func:`rlci.envs._compiled_form.compiled_form`)."""
         generators = self.sub_env_rngs  # raises ResetNeeded before the first reset
         return compiled_env(self._task, self._elapsed, self._autoreset, self._max_steps, generators)
 

@@ -107,6 +107,19 @@ def _flashing_goal_iv(
     )
 
 
+def flashing_goal_params(p: FlashingGoalParams) -> FloatArray:
+    """FlashingGoal's constants as the kernels' ``params`` vector."""
+    head = nav.navigation_params(
+        p.room_low, p.room_high, p.step_size, p.noise_prob, p.noise_scale, p.start, p.start_noise
+    )
+    goals = [
+        *p.small_goal_center, p.small_goal_radius, p.small_goal_reward,
+        *p.flashing_goal_center, p.flashing_goal_radius, p.step_reward,
+    ]  # fmt: skip
+    rewards = [float(len(p.flashing_rewards)), *p.flashing_rewards]
+    return np.array(head + goals + rewards, dtype=np.float64)
+
+
 def flashing_goal_step(
     position: FloatArray, actions: IntArray, u: FloatArray, params: FlashingGoalParams
 ) -> tuple[FloatArray, FloatArray, IntArray]:
@@ -161,7 +174,7 @@ class FlashingGoalTask(nav.RoomTask):
     params: FlashingGoalParams
 
     def __init__(self, params: FlashingGoalParams, batch_size: int) -> None:
-        super().__init__(_kernels.flashing_goal_params(params), params, batch_size)
+        super().__init__(flashing_goal_params(params), params, batch_size)
 
     def info(self) -> dict[str, npt.NDArray[Any]]:
         """``goal``: "small", "flashing" or "none" per copy."""

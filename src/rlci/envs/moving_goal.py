@@ -115,6 +115,18 @@ def _moving_goal_iv(
     )
 
 
+def moving_goal_params(p: MovingGoalParams) -> FloatArray:
+    """MovingGoal's constants as the kernels' ``params`` vector."""
+    head = nav.navigation_params(
+        p.room_low, p.room_high, p.step_size, p.noise_prob, p.noise_scale, p.start, p.start_noise
+    )
+    goals = [
+        *p.goal_center, *p.new_goal_center, p.goal_radius,
+        p.step_reward, p.goal_reward, p.old_goal_reward, float(p.move_after_episodes),
+    ]  # fmt: skip
+    return np.array(head + goals, dtype=np.float64)
+
+
 def moving_goal_layout(params: MovingGoalParams, goal_moved: bool) -> nav.RoomLayout:
     """The room, start and goal regions of MovingGoal before or after the move."""
     regions: tuple[nav.Region, ...]
@@ -145,7 +157,7 @@ class MovingGoalTask(nav.RoomTask):
     params: MovingGoalParams
 
     def __init__(self, params: MovingGoalParams, batch_size: int) -> None:
-        super().__init__(_kernels.moving_goal_params(params), params, batch_size)
+        super().__init__(moving_goal_params(params), params, batch_size)
 
     @property
     def episode(self) -> npt.NDArray[np.int64]:

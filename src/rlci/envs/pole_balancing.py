@@ -93,6 +93,17 @@ def _pole_balancing_iv(
     )
 
 
+def pole_balancing_params(p: PoleBalancingParams) -> FloatArray:
+    """PoleBalancing's constants as the kernels' ``params`` vector."""
+    return np.array(
+        [
+            p.gravity, p.cart_mass, p.pole_mass, p.half_length, p.force, p.tau,
+            p.x_threshold, p.theta_threshold, p.start_noise,
+        ],
+        dtype=np.float64,
+    )  # fmt: skip
+
+
 def cart_pole_step(state: FloatArray, push: FloatArray, params: PoleBalancingParams) -> FloatArray:
     """One Euler step of the cart-pole, ``state`` (B, 4) = (x, x_dot, theta, theta_dot).
 
@@ -110,7 +121,7 @@ def cart_pole_step(state: FloatArray, push: FloatArray, params: PoleBalancingPar
     ``x += tau x_dot``, ``x_dot += tau x_acc`` (and the same for theta).
     """
     result: FloatArray = _pole_kernels.cart_pole_euler_rows(
-        _kernels.pole_balancing_params(params),
+        pole_balancing_params(params),
         np.ascontiguousarray(state, dtype=np.float64),
         np.ascontiguousarray(push, dtype=np.float64),
     )
@@ -129,7 +140,7 @@ class PoleBalancingTask(BatchTask):
     outcome_names: ClassVar[tuple[str, ...]] = ("failed",)
 
     def __init__(self, params: PoleBalancingParams, batch_size: int) -> None:
-        super().__init__(_kernels.pole_balancing_params(params), batch_size)
+        super().__init__(pole_balancing_params(params), batch_size)
         self.params = params
 
     @property
