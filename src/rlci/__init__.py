@@ -3,13 +3,15 @@
 After White & White, "Interval Estimation for Reinforcement-Learning Algorithms in
 Continuous-State Domains". The layers, each importing only those below it:
 
-- :mod:`rlci.stats`: block-bootstrap and normal intervals, and the online estimators
-  (global windows of weights, sparse per-weight histories); numpy and numba kernels.
+- :mod:`rlci.stats`: block-bootstrap, normal, HAC and fixed-b intervals, the online
+  estimators (global windows of weights, sparse per-weight histories, any stream of
+  values) and aggregate metrics across runs; numpy and numba kernels.
 - :mod:`rlci.envs`: the paper's tasks as Gymnasium environments.
-- :mod:`rlci.features`: tile coding.
-- :mod:`rlci.agents`: batched Sarsa(lambda), exploration policies, confidence-tuned lambda.
+- :mod:`rlci.features`: tile coding and dense features.
 - :mod:`rlci.plotting`: figures of :mod:`rlci.stats` results and of stored runs (it imports
   only :mod:`rlci.stats`, and matplotlib when it draws).
+- :mod:`rlci.agents`: batched Sarsa(lambda), exploration policies, confidence-tuned lambda,
+  bootstrap UCB for a tabular agent of one's own.
 - :mod:`rlci.experiments`: the paper's experiments, the runner, the results store, the report.
 
 Importing :mod:`rlci` imports no layer: ``import rlci.stats`` loads neither Gymnasium nor

@@ -92,7 +92,9 @@ Policies (frozen dataclasses, :mod:`rlci.agents.policies`):
     ``record(s, a, q)``, ``act(s, rng)``, ``ucb(s, a)``; integer or hashable states.
 
 Compiled: the agent's step is numba code (:mod:`rlci.agents._kernels`); on rlci's own tasks
-with a policy that acts on Q and a fixed lambda, :func:`train` runs its whole loop compiled
+with a fixed lambda and a policy that acts on Q or on per-weight bounds that need no
+resampling plans (the ideal bootstrap, the normal interval), :func:`train` runs its whole
+loop compiled
 (the same numbers as the Python loop, bit for bit). The first process compiles the kernels
 (seconds) and numba caches them on disk; ``warm_up()`` does it up front.
 

@@ -52,7 +52,8 @@ Adding an experiment ``NAME``: create the package ``rlci/experiments/NAME/`` wit
 
 then import ``NAME_UPPER`` in :mod:`~rlci.experiments.registry` and add it to the tuple
 there (its position is the report's order). The registry tests build every setting of
-every registered experiment, full and quick.
+every registered experiment, full and quick, and list every name in report order
+(``REPORT_ORDER`` of ``tests/experiments/test_experiment_registry.py``).
 
 Example
 -------

@@ -37,8 +37,9 @@ a RuntimeWarning.
 
 Every public name is imported from its module on first use, so ``import rlci.stats``
 imports neither numba (the kernels' compiler) nor scipy; the modules of
-:mod:`rlci.stats` import numpy and numba, scipy only for the HAC names, and never
-Gymnasium or the other layers of rlci.
+:mod:`rlci.stats` import numpy and numba, scipy's functions where a critical value needs
+them (the HAC names, the level-shift test, extreme levels), and never Gymnasium or the
+other layers of rlci.
 """
 
 from __future__ import annotations
