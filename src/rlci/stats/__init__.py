@@ -37,8 +37,9 @@ a RuntimeWarning.
 
 Every public name is imported from its module on first use, so ``import rlci.stats``
 imports neither numba (the kernels' compiler) nor scipy; the modules of
-:mod:`rlci.stats` import numpy and numba, scipy only for the HAC names, and never
-Gymnasium or the other layers of rlci.
+:mod:`rlci.stats` import numpy and numba, scipy's functions where a critical value needs
+them (the HAC names, the level-shift test, extreme levels), and never Gymnasium or the
+other layers of rlci.
 """
 
 from __future__ import annotations
@@ -90,7 +91,6 @@ if TYPE_CHECKING:
 _MODULES: dict[str, tuple[str, ...]] = {
     "rlci.stats._aggregate": (
         "AggregateInterval",
-        "aggregate",
         "aggregate_iqm",
         "aggregate_mean",
         "aggregate_median",
@@ -108,7 +108,6 @@ _MODULES: dict[str, tuple[str, ...]] = {
         "BLOCK_LENGTH_BOOTSTRAPS",
         "auto_block_lengths",
         "optimal_block_length",
-        "pairwise_improvement",
         "paper_block_length",
     ),
     "rlci.stats._change": ("LevelShift", "level_shift_test"),
