@@ -173,6 +173,7 @@ def learn_rows(
     lam: FloatArray,
     ucb: FloatArray,
     center: FloatArray,
+    q_known: FloatArray,
     settings: FloatArray,
     w: FloatArray,
     z: FloatArray,
@@ -190,7 +191,9 @@ def learn_rows(
 
     Arrays of one entry per run (R, ...) are indexed by run; ``lam``, ``ucb`` and ``center``
     (n,) by position in ``rows`` (``ucb``/``center``: the interval confidence-tuned lambda
-    used, checked like the values acted on; empty for a fixed lambda). ``settings`` holds
+    used, checked like the values acted on; empty for a fixed lambda). ``q_known`` (R, A),
+    if not empty, is Q(s_{t+1}, .) of every run under the current weights (the values the
+    runs just acted on), which saves recomputing it; (0, A) recomputes it. ``settings`` holds
     (gamma, alpha / T, trace cutoff, n_actions, d, accumulating, clear other traces,
     distinct tiles, record mode). A run diverges (``newly`` and ``diverged``) when its TD error, a Q
     value, a moved weight or the interval's centre is not finite, or the bound is NaN or
@@ -221,7 +224,10 @@ def learn_rows(
         r = rows[i]
         base = r * n_weights
         q_row(w, base, d, tiles_t[r], q_t)
-        q_row(w, base, d, tiles_tp1[r], q_tp1)
+        if q_known.shape[0]:
+            q_tp1[:] = q_known[r]
+        else:
+            q_row(w, base, d, tiles_tp1[r], q_tp1)
         discount = 0.0 if terminated[r] else gamma
         delta = _td_error(q_t, a_t[r], r_tp1[r], discount, q_tp1, a_tp1[r])
         for t in range(n_tiles):

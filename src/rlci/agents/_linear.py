@@ -169,7 +169,8 @@ class SparseValues:
             record_values = np.empty(rows.size * per_run)
             status, m = learn_rows(
                 rows, tiles_t, a_t, r_tp1, tiles_tp1, a_tp1, terminated, lam, ucb, center,
-                self.kernel_settings(gamma, record_mode), self.flat_weights, t.values, t.listed,
+                np.empty((0, self.n_actions)), self.kernel_settings(gamma, record_mode),
+                self.flat_weights, t.values, t.listed,
                 t.slots, t.used, diverged, newly, record, record_values,
             )  # fmt: skip
             if status == OK:

@@ -204,16 +204,30 @@ def run_steps(
     history, n_slots = bounds[6], bounds[11]
     lam_rows = np.empty(n_runs)
     empty = np.empty(0)
+    # the per-step masks and row lists live outside the loop: a batch step allocates nothing
+    running = np.empty(n_runs, dtype=np.bool_)
+    checked = np.empty(n_runs, dtype=np.bool_)
+    learn = np.empty(n_runs, dtype=np.bool_)
+    acted = np.empty(n_runs, dtype=np.bool_)
+    row_buffer = np.empty(n_runs, dtype=np.intp)
+    no_q = np.empty((0, n_actions))
     for _ in range(max_steps):
-        running = episode < n_episodes
-        if not running.any():
+        n_running = 0
+        for r in range(n_runs):
+            running[r] = episode[r] < n_episodes
+            n_running += running[r]
+        if n_running == 0:
             return DONE
         if policy_pos[0] + k > policy_u.shape[1]:
             return NEED_POLICY_UNIFORMS
-        may_learn = np.flatnonzero(running & ~resetting & ~diverged)
-        if not make_room(may_learn, n_tiles, slots, used, sink):
+        n_rows = 0
+        for r in range(n_runs):
+            if running[r] and not resetting[r] and not diverged[r]:
+                row_buffer[n_rows] = r
+                n_rows += 1
+        if not make_room(row_buffer[:n_rows], n_tiles, slots, used, sink):
             return GROW_TRACES
-        if on_bounds and n_slots[0] + may_learn.size * per_run > history.shape[0]:
+        if on_bounds and n_slots[0] + n_rows * per_run > history.shape[0]:
             return GROW_HISTORIES
         for r in range(n_runs):
             if is_open[r] and length[r] + 1 > traj_actions.shape[1]:
@@ -227,26 +241,30 @@ def run_steps(
         # act in s_{t+1}: the finished runs act too (their uniforms keep lockstep)
         u = policy_u[:, policy_pos[0] : policy_pos[0] + k]
         policy_pos[0] += k
-        checked = running & ~diverged
+        for r in range(n_runs):
+            checked[r] = running[r] and not diverged[r]
         if on_bounds:
             _upper_sums(bounds, checked, tiles_tp1, n_actions, d, q)
         else:
             q_rows(w, n_actions * d, d, tiles_tp1, q)
         choose(policy, policy_params, q, checked, on_bounds, u, diverged, a_tp1, newly)
-        acted = newly.copy()
+        acted[:] = newly
         # learn from (s_t, a_t, r_{t+1}, s_{t+1}, a_{t+1}) where the transition is real
-        learn = running & ~resetting
-        rows = np.flatnonzero(learn & ~diverged)
-        lam_rows[: rows.size] = lam
+        n_rows = 0
+        for r in range(n_runs):
+            learn[r] = running[r] and not resetting[r]
+            if learn[r] and not diverged[r]:
+                row_buffer[n_rows] = r
+                n_rows += 1
+        lam_rows[:n_rows] = lam
         learned[:] = False
         status, m = learn_rows(
-            rows, tiles_t, a_t, reward, tiles_tp1, a_tp1, terminated, lam_rows[: rows.size],
-            empty, empty, settings, w, z, listed, slots, used, diverged, learned, record_rows,
-            record_vals,
+            row_buffer[:n_rows], tiles_t, a_t, reward, tiles_tp1, a_tp1, terminated,
+            lam_rows[:n_rows], empty, empty, no_q if on_bounds else q, settings,
+            w, z, listed, slots, used, diverged, learned, record_rows, record_vals,
         )  # fmt: skip
         if m:
             _record_bounds(bounds, record_rows, record_vals, m)
-        newly_diverged = acted | learned
         closed[:] = CLOSED_NONE
         events = False
         for r in range(n_runs):
@@ -260,7 +278,7 @@ def run_steps(
                     traj_rewards[r, n] = reward[r]
                     length[r] = n + 1
         for r in range(n_runs):
-            if newly_diverged[r]:
+            if acted[r] or learned[r]:
                 diverged_episode[r] = episode[r]
                 _close(r, base + 2, *accounts)
                 for e in range(episode[r], n_episodes):
@@ -268,17 +286,18 @@ def run_steps(
                 episode[r] = n_episodes
                 closed[r] = CLOSED_DIVERGED
                 events = events or report or is_open[r]
-        ended = np.zeros(n_runs, dtype=np.bool_)
+        n_ended = 0
         for r in range(n_runs):
-            if learn[r] and not newly_diverged[r] and (terminated[r] or truncated[r]):
+            if learn[r] and not (acted[r] or learned[r]) and (terminated[r] or truncated[r]):
                 label = outcome[r]  # the env's outcome; else "terminated" or "timeout"
                 if label < 0:
                     label = base if terminated[r] else base + 1
                 _close(r, label, *accounts)
                 closed[r] = CLOSED_ENDED
-                ended[r] = True
+                row_buffer[n_ended] = r
+                n_ended += 1
                 events = events or report or is_open[r]
-        clear_rows(np.flatnonzero(ended), z, listed, slots, used, sink)
+        clear_rows(row_buffer[:n_ended], z, listed, slots, used, sink)
         # a sub-env that ended on the last step was reset by this one: its new first
         # observation starts the next recorded episode
         for r in range(n_runs):
