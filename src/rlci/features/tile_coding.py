@@ -156,28 +156,33 @@ def encode_rows(
     the golden-ratio constant 0x9E3779B97F4A7C15).
     """
     num_tilings = offset_rem.shape[0]
+    n_dims = low.shape[0]
     mask = modulus - np.uint64(1)
     power_of_two = (modulus & mask) == 0  # h % 2^b is h & (2^b - 1): no division
+    whole = np.empty(n_dims, dtype=np.int64)
+    part = np.empty(n_dims, dtype=np.int64)
     for r in range(obs.shape[0]):
-        for t in range(num_tilings):
-            if hashed:  # the hash state is kept in out, as the int64 with the same bits
-                out[r, t] = np.int64(_splitmix64(np.uint64(tiling_base[t]) + _GOLDEN))
-            else:
-                out[r, t] = tiling_base[t]
-        for k in range(low.shape[0]):
+        for k in range(n_dims):
             q = _tile_units(obs[r, k], low[k], scale[k], tiles[k], wrap[k], num_tilings)
-            whole, part = _split_units(q, num_tilings, tiles[k], wrap[k])
-            for t in range(num_tilings):
-                c = _coordinate(whole, part, offset_rem[t, k], num_tilings, tiles[k], wrap[k])
-                if hashed:
-                    h = _splitmix64(np.uint64(out[r, t]) ^ (np.uint64(c) + _GOLDEN))
-                    out[r, t] = np.int64(h)
-                else:
-                    out[r, t] += c * strides[k]
-        if hashed:
-            for t in range(num_tilings):
-                h = np.uint64(out[r, t])
+            whole[k], part[k] = _split_units(q, num_tilings, tiles[k], wrap[k])
+        # each tiling's index is built in a register, dimension by dimension
+        for t in range(num_tilings):
+            if hashed:
+                h = _splitmix64(np.uint64(tiling_base[t]) + _GOLDEN)
+                for k in range(n_dims):
+                    c = _coordinate(
+                        whole[k], part[k], offset_rem[t, k], num_tilings, tiles[k], wrap[k]
+                    )
+                    h = _splitmix64(h ^ (np.uint64(c) + _GOLDEN))
                 out[r, t] = np.int64(h & mask if power_of_two else h % modulus)
+            else:
+                index = tiling_base[t]
+                for k in range(n_dims):
+                    c = _coordinate(
+                        whole[k], part[k], offset_rem[t, k], num_tilings, tiles[k], wrap[k]
+                    )
+                    index += c * strides[k]
+                out[r, t] = index
 
 
 @compiled
