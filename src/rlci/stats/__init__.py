@@ -16,7 +16,9 @@
 - aggregate metrics across runs and tasks after Agarwal et al. (2021): :func:`aggregate_mean`,
   :func:`aggregate_median`, :func:`aggregate_iqm`, :func:`aggregate_optimality_gap`,
   :func:`probability_of_improvement` and :func:`performance_profile`, with stratified
-  bootstrap intervals;
+  bootstrap intervals, and their dict-of-algorithms forms :func:`aggregate`,
+  :func:`pairwise_improvement` and :func:`performance_profiles` (rliable's
+  ``get_interval_estimates``; :mod:`rlci.plotting` draws what they return);
 - HAC intervals (:func:`hac_interval`, :func:`fixed_b_interval`, :func:`long_run_variance`,
   :func:`fixed_b_critical_value`, from :mod:`rlci.stats._hac` and :mod:`rlci.stats._fixed_b`,
   the coverage study's modules),
@@ -33,18 +35,22 @@ from typing import TYPE_CHECKING, Any
 
 from rlci.stats._aggregate import (
     AggregateInterval,
-    PerformanceProfile,
     aggregate_iqm,
     aggregate_mean,
     aggregate_median,
     aggregate_optimality_gap,
-    performance_profile,
     probability_of_improvement,
 )
 from rlci.stats._block_length import (
     auto_block_lengths,
     optimal_block_length,
     paper_block_length,
+)
+from rlci.stats._by_algorithm import (
+    AGGREGATE_METRICS,
+    aggregate,
+    pairwise_improvement,
+    performance_profiles,
 )
 from rlci.stats._change import LevelShift, level_shift_test
 from rlci.stats._global_window import GlobalWindowEstimator
@@ -56,6 +62,7 @@ from rlci.stats._interval import (
 )
 from rlci.stats._online import ESTIMATOR_METHODS
 from rlci.stats._plan import ResamplingPlan, draw_plan
+from rlci.stats._profile import PerformanceProfile, performance_profile
 from rlci.stats._quantile import min_resamples
 from rlci.stats._sparse_weights import SparseWeightEstimator
 from rlci.stats._stratified import AGGREGATE_METHODS, PROFILE_KINDS
@@ -83,6 +90,7 @@ def __getattr__(name: str) -> Any:
 
 __all__ = [
     "AGGREGATE_METHODS",
+    "AGGREGATE_METRICS",
     "BOOTSTRAP_METHODS",
     "ESTIMATOR_METHODS",
     "PROFILE_KINDS",
@@ -95,6 +103,7 @@ __all__ = [
     "ResamplingPlan",
     "SparseWeightEstimator",
     "ValueTrace",
+    "aggregate",
     "aggregate_iqm",
     "aggregate_mean",
     "aggregate_median",
@@ -110,7 +119,9 @@ __all__ = [
     "min_resamples",
     "normal_interval",
     "optimal_block_length",
+    "pairwise_improvement",
     "paper_block_length",
     "performance_profile",
+    "performance_profiles",
     "probability_of_improvement",
 ]

@@ -4,7 +4,8 @@ Beyond the paper: does bootstrap-UCB exploration beat epsilon-greedy, softmax, o
 initialisation and normal-interval UCB on the continuous-state control tasks
 researchers use, and at what cost in time? Tasks and tile codings in :mod:`.tasks`,
 the sweep in :mod:`.sweep`, the job in :mod:`.job`, the analysis (definitions of mean
-and final return, the verdict rule) in :mod:`.analysis`, figures in :mod:`.figures`.
+and final return, the verdict rule) in :mod:`.analysis`, what it computes per policy and
+task in :mod:`.types`, figures in :mod:`.figures`.
 
 Budget. ``rlci reproduce`` must stay under 20 minutes on a 2-core machine with the
 paper's experiments beside this one, which leaves this one about 6-7 minutes of wall
@@ -31,33 +32,16 @@ Runge-Kutta step and 48 active tiles per state, each a traced weight and a per-w
 bound. ``--quick`` (2 runs, 5/1/5 episodes) runs each setting in seconds.
 """
 
-from rlci.experiments._rl import check_agent_setting, rl_cost
+from rlci.experiments._rl_experiment import rl_experiment
+from rlci.experiments.classic import sweep
 from rlci.experiments.classic.analysis import analyse_classic, classic_verdict, task_verdict
 from rlci.experiments.classic.job import run_classic_job
-from rlci.experiments.classic.sweep import (
-    CLAIM,
-    FULL,
-    NAME,
-    POLICIES,
-    QUICK,
-    SEED,
-    SETTINGS,
-    TITLE,
-)
-from rlci.experiments.experiment import Experiment
+from rlci.experiments.classic.sweep import POLICIES
 
-CLASSIC = Experiment(
-    name=NAME,
-    title=TITLE,
-    claim=CLAIM,
-    settings=SETTINGS,
-    full=FULL,
-    quick_scale=QUICK,
-    seed=SEED,
-    job_fn=run_classic_job,
-    analyse=analyse_classic,
-    check_setting=check_agent_setting,
-    cost=rl_cost,
+CLASSIC = rl_experiment(
+    sweep,
+    run_classic_job,
+    analyse_classic,
     notes=(
         "Best setting per policy: highest mean return over all episodes; final return: "
         "mean of the last 10% of episodes."
