@@ -190,7 +190,7 @@ def train_compiled(
              form.max_steps, blocks.buffer, blocks.position),
             coder,
             (agent.policy.code, agent._policy_params, uniforms.buffer, position, agent._k,
-             lam, settings, values.flat_weights, traces.values, traces.listed, traces.slots,
+             lam, settings, values.flat_weights, traces.values, traces.position, traces.slots,
              traces.used, agent.diverged),
             (book.episode, book.ep_steps, book.ep_return, book.steps, book.returns, codes,
              book.diverged_episode, book.n_episodes, len(form.outcome_names)),

@@ -21,7 +21,7 @@ import numpy as np
 
 from rlci._jit import compiled, pairwise_sum
 from rlci._typing import BoolArray, FloatArray, IntArray
-from rlci.agents._traces import decay_slot, make_room, visit
+from rlci.agents._traces import Int32Array, decay_entry, make_room, visit, zero_trace
 from rlci.agents.policies import select_action
 
 __all__ = [
@@ -177,7 +177,7 @@ def learn_rows(
     settings: FloatArray,
     w: FloatArray,
     z: FloatArray,
-    listed: BoolArray,
+    position: Int32Array,
     slots: IntArray,
     used: IntArray,
     diverged: BoolArray,
@@ -212,9 +212,9 @@ def learn_rows(
     accumulating, clear_other, unique = settings[5] != 0.0, settings[6] != 0.0, settings[7] != 0.0
     record_mode = int(settings[8])
     n_weights = n_actions * d
-    sink = z.shape[0] - 1
+    sink = w.shape[0] - 1
     n_tiles = tiles_t.shape[1]
-    if not make_room(rows, n_tiles, slots, used, sink):
+    if not make_room(rows, n_tiles, z, position, slots, used, sink):
         return GROW_TRACES, 0
     q_t = np.empty(n_actions)
     q_tp1 = np.empty(n_actions)
@@ -235,8 +235,8 @@ def learn_rows(
         if clear_other:
             for a in range(n_actions):
                 for t in range(n_tiles):
-                    z[base + a * d + tiles_t[r, t]] = 0.0
-        visit(r, visited, accumulating, unique, z, listed, slots, used)
+                    zero_trace(r, base + a * d + tiles_t[r, t], z, position)
+        visit(r, visited, accumulating, unique, z, position, slots, used)
         scaled = step_size * delta
         ok = np.isfinite(delta) and _all_finite(q_t) and _all_finite(q_tp1)
         first = m
@@ -247,7 +247,7 @@ def learn_rows(
             slot = slots[r, j]
             if slot == sink:
                 continue
-            z_j = z[slot]
+            z_j = z[r, j]
             w[slot] += scaled * z_j
             ok = ok and np.isfinite(w[slot])
             if record_mode == RECORD_CHANGES and delta != 0.0 and z_j != 0.0:
@@ -257,7 +257,7 @@ def learn_rows(
                         record[m, 2] = 1
                 record_values[m] = w[slot]
                 m += 1
-            decay_slot(r, j, slot, z_j * factor, cutoff, z, listed, slots, sink)
+            decay_entry(r, j, slot, z_j * factor, cutoff, z, position, slots, sink)
         if ucb.shape[0]:
             ok = ok and np.isfinite(center[i]) and not (np.isnan(ucb[i]) or ucb[i] == -np.inf)
         newly[r] = not ok
@@ -274,5 +274,4 @@ def learn_rows(
                 record_values[m] = w[slot]
                 m += 1
     w[sink] = 0.0
-    z[sink] = 0.0
     return OK, m

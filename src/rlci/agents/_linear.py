@@ -170,7 +170,7 @@ class SparseValues:
             status, m = learn_rows(
                 rows, tiles_t, a_t, r_tp1, tiles_tp1, a_tp1, terminated, lam, ucb, center,
                 np.empty((0, self.n_actions)), self.kernel_settings(gamma, record_mode),
-                self.flat_weights, t.values, t.listed,
+                self.flat_weights, t.values, t.position,
                 t.slots, t.used, diverged, newly, record, record_values,
             )  # fmt: skip
             if status == OK:
@@ -183,15 +183,15 @@ class SparseValues:
 
     def dense_traces(self) -> FloatArray:
         """The traces (R, A, d), a copy."""
-        values = self.traces.values[:-1]
-        return values.reshape(self.n_runs, self.n_actions, self.num_features).copy()
+        dense = self.traces.dense()
+        return dense.reshape(self.n_runs, self.n_actions, self.num_features)
 
     def state(self) -> dict[str, Any]:
         """Weights and sparse traces as arrays (for :meth:`set_state`)."""
         t = self.traces
         return {
             "weights": self.flat_weights[:-1].copy(),
-            "trace_values": t.values[:-1].copy(),
+            "trace_values": t.dense(),
             "trace_slots": t.slots.copy(),
             "trace_used": t.used.copy(),
         }
@@ -205,17 +205,11 @@ class SparseValues:
                 f"state holds {weights.size} weights; this agent has {self.flat_weights.size - 1}"
             )
         self.flat_weights[:-1] = weights
-        t.values[:-1] = np.asarray(state["trace_values"], dtype=np.float64)
-        t.slots = np.asarray(state["trace_slots"], dtype=np.intp).copy()
-        t.used = np.asarray(state["trace_used"], dtype=np.intp).copy()
-        t.listed[:] = False
-        t.listed[t.slots.ravel()] = True
-        t.listed[t.sink] = False
+        t.load(state["trace_values"], state["trace_slots"], state["trace_used"])
 
     def n_traced(self) -> IntArray:
         """Listed (non-dropped) traces per run."""
-        listed: IntArray = self.traces.listed[:-1].reshape(self.n_runs, -1).sum(axis=1)
-        return listed
+        return self.traces.n_listed()
 
 
 _EMPTY: FloatArray = np.empty(0)

@@ -5,7 +5,7 @@ semantics) with the env's dynamics (:func:`rlci.envs._kernels.vector_step`), the
 (:func:`rlci.features.tile_coding.encode_rows`) and the agent's compiled step
 (:mod:`rlci.agents._kernels`) inlined, for a policy that acts on Q, or on per-weight upper
 bounds that need no random numbers (the ideal bootstrap, the normal interval:
-:mod:`rlci.stats._sparse_kernels`), with a fixed lambda. It
+:mod:`rlci.stats._sparse_bounds_kernels`), with a fixed lambda. It
 runs batch steps until every run has finished its episodes or it needs Python: more random
 numbers (the env's and the policy's are drawn in Python, in blocks, from the runs' own
 Generators), longer trace lists or trajectory buffers, or an episode end that Python must
@@ -173,7 +173,7 @@ def run_steps(
     :data:`rlci.agents._kernels.RECORD_NONE` (the policy acts on its upper bounds).
     """
     code, params, state, elapsed, autoreset, limit, env_u, env_pos = env
-    (policy, policy_params, policy_u, policy_pos, k, lam, settings, w, z, listed, slots,
+    (policy, policy_params, policy_u, policy_pos, k, lam, settings, w, z, position, slots,
      used, diverged) = agent  # fmt: skip
     episode, ep_steps, ep_return, steps, returns, outcomes, diverged_episode, n_episodes, base = (
         book
@@ -182,7 +182,7 @@ def run_steps(
     obs, tiles_t, a_t, resetting, closed = step
     n_runs, n_tiles = tiles_t.shape
     n_actions, d = int(settings[3]), int(settings[4])
-    sink = z.shape[0] - 1
+    sink = w.shape[0] - 1
     accounts = (episode, ep_steps, ep_return, steps, returns, outcomes)
     obs_tp1 = np.empty_like(obs)
     tiles_tp1 = np.empty_like(tiles_t)
@@ -222,7 +222,7 @@ def run_steps(
             if running[r] and not resetting[r] and not diverged[r]:
                 row_buffer[n_rows] = r
                 n_rows += 1
-        if not make_room(row_buffer[:n_rows], n_tiles, slots, used, sink):
+        if not make_room(row_buffer[:n_rows], n_tiles, z, position, slots, used, sink):
             return GROW_TRACES
         if on_bounds and n_slots[0] + n_rows * per_run > history.shape[0]:
             return GROW_HISTORIES
@@ -258,7 +258,7 @@ def run_steps(
         status, m = learn_rows(
             row_buffer[:n_rows], tiles_t, a_t, reward, tiles_tp1, a_tp1, terminated,
             lam_rows[:n_rows], empty, empty, no_q if on_bounds else q, settings,
-            w, z, listed, slots, used, diverged, learned, record_rows, record_vals,
+            w, z, position, slots, used, diverged, learned, record_rows, record_vals,
         )  # fmt: skip
         if m:
             _record_bounds(bounds, record_rows, record_vals, m)
@@ -294,7 +294,7 @@ def run_steps(
                 row_buffer[n_ended] = r
                 n_ended += 1
                 events = events or report or is_open[r]
-        clear_rows(row_buffer[:n_ended], z, listed, slots, used, sink)
+        clear_rows(row_buffer[:n_ended], z, position, slots, used, sink)
         # a sub-env that ended on the last step was reset by this one: its new first
         # observation starts the next recorded episode
         for r in range(n_runs):

@@ -1,17 +1,20 @@
 """Sparse eligibility traces for R runs: per-run lists of the traced weights, compiled.
 
-The traces of all runs live in one flat array ``values`` indexed like the agent's flat
-weights (run ``r``, action ``a``, feature ``i`` at ``r * A * d + a * d + i``), plus one extra
-"sink" slot at the end that always holds 0. Which entries are non-zero is kept in a padded
-per-run list ``slots`` (R, capacity) of flat indices; unused slots point at the sink.
+Run ``r``'s traces are a padded list: ``slots[r, j]`` is the flat index of a traced weight
+(run ``r``, action ``a``, feature ``i`` at ``r * A * d + a * d + i``, as the agent's flat
+weights) and ``values[r, j]`` its trace; unused entries point at the "sink", the extra
+weight after the last one, and hold 0. ``position`` maps a flat index to its entry plus one
+(0: not listed), so that a visit finds its trace without a search. The values live in the
+list, not in a dense array, so the pass over a run's traces reads them in order and touches
+only the weights themselves at scattered places.
 
-A trace is dropped (its slot freed, its value reset to 0) when it decays below ``cutoff``
+A trace is dropped (its entry freed, its value reset to 0) when it decays below ``cutoff``
 (Sutton's tile-coding Sarsa(lambda) code uses 0.01, the default of the agent); this is what
 makes the cost of a step proportional to the number of traced weights,
 about ``T * log(cutoff) / log(gamma * lambda)`` per run, and not to the table size. Freed
-slots are left as holes (pointing at the sink) and the lists are compacted only when a list
-might overflow, so compaction is rare and amortised; the order of a run's list never changes
-a number (each weight is listed once).
+entries are left as holes (pointing at the sink) and the lists are compacted only when a
+list might overflow, so compaction is rare and amortised; the order of a run's list never
+changes a number (each weight is listed once).
 
 :class:`SparseTraces` holds the arrays; the per-run rules are numba functions on them, called
 from the agent's compiled step (:mod:`rlci.agents._kernels`).
@@ -20,9 +23,12 @@ from the agent's compiled step (:mod:`rlci.agents._kernels`).
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
 from rlci._jit import compiled
-from rlci._typing import BoolArray, FloatArray, IntArray
+from rlci._typing import FloatArray, IntArray
+
+Int32Array = npt.NDArray[np.int32]
 
 
 class SparseTraces:
@@ -33,26 +39,49 @@ class SparseTraces:
         self.n_weights = n_weights
         self.cutoff = cutoff
         self.sink = n_runs * n_weights
-        self.values: FloatArray = np.zeros(self.sink + 1)
-        self.listed: BoolArray = np.zeros(self.sink + 1, dtype=bool)
         self.slots: IntArray = np.full((n_runs, capacity), self.sink, dtype=np.intp)
-        self.used: IntArray = np.zeros(n_runs, dtype=np.intp)  # slots used, holes included
+        self.values: FloatArray = np.zeros((n_runs, capacity))
+        self.position: Int32Array = np.zeros(self.sink + 1, dtype=np.int32)
+        self.used: IntArray = np.zeros(n_runs, dtype=np.intp)  # entries used, holes included
 
     def clear(self, rows: IntArray) -> None:
         """Zero every trace of the runs ``rows`` (a new episode)."""
-        clear_rows(rows, self.values, self.listed, self.slots, self.used, self.sink)
+        clear_rows(rows, self.values, self.position, self.slots, self.used, self.sink)
 
     def grow(self) -> None:
         """Double the capacity of every run's list (when a compaction leaves too little room)."""
-        pad = np.full((self.n_runs, self.slots.shape[1]), self.sink, dtype=np.intp)
+        capacity = self.slots.shape[1]
+        pad = np.full((self.n_runs, capacity), self.sink, dtype=np.intp)
         self.slots = np.concatenate([self.slots, pad], axis=1)
+        self.values = np.concatenate([self.values, np.zeros((self.n_runs, capacity))], axis=1)
+
+    def dense(self) -> FloatArray:
+        """Every weight's trace, flat (R * n_weights,): 0 where none is listed."""
+        dense = np.zeros(self.sink + 1)
+        dense[self.slots] = self.values  # holes write 0 to the sink
+        return dense[:-1]
+
+    def load(self, dense: FloatArray, slots: IntArray, used: IntArray) -> None:
+        """Restore lists ``slots`` (R, capacity) with ``used`` (R,) and their weights' traces
+        from the flat ``dense`` (as :meth:`dense` returns)."""
+        self.slots = np.asarray(slots, dtype=np.intp).copy()
+        self.used = np.asarray(used, dtype=np.intp).copy()
+        self.values = np.append(np.asarray(dense, dtype=np.float64), 0.0)[self.slots]
+        self.position[:] = 0
+        rows, entries = np.nonzero(self.slots != self.sink)
+        self.position[self.slots[rows, entries]] = entries + 1
+
+    def n_listed(self) -> IntArray:
+        """Listed (non-dropped) traces per run."""
+        listed: IntArray = (self.slots != self.sink).sum(axis=1)
+        return listed
 
 
 @compiled
 def clear_rows(
     rows: IntArray,
     values: FloatArray,
-    listed: BoolArray,
+    position: Int32Array,
     slots: IntArray,
     used: IntArray,
     sink: int,
@@ -60,22 +89,28 @@ def clear_rows(
     """Zero and unlist every trace of the runs ``rows``."""
     for r in rows:
         for j in range(used[r]):
-            slot = slots[r, j]
-            values[slot] = 0.0
-            listed[slot] = False
+            position[slots[r, j]] = 0
+            values[r, j] = 0.0
             slots[r, j] = sink
         used[r] = 0
-    values[sink] = 0.0
-    listed[sink] = False
+    position[sink] = 0
 
 
 @compiled
-def make_room(rows: IntArray, room: int, slots: IntArray, used: IntArray, sink: int) -> bool:
+def make_room(
+    rows: IntArray,
+    room: int,
+    values: FloatArray,
+    position: Int32Array,
+    slots: IntArray,
+    used: IntArray,
+    sink: int,
+) -> bool:
     """Ensure each of ``rows`` can list ``room`` more weights; False if the lists must grow.
 
-    When a list might overflow, every run's live slots move to the front, in order (a stable
-    compaction); the lists must grow when the longest then holds more than half the capacity
-    less ``room``.
+    When a list might overflow, every run's live entries move to the front, in order (a
+    stable compaction); the lists must grow when the longest then holds more than half the
+    capacity less ``room``.
     """
     capacity = slots.shape[1]
     overflow = False
@@ -88,11 +123,15 @@ def make_room(rows: IntArray, room: int, slots: IntArray, used: IntArray, sink: 
     for r in range(slots.shape[0]):
         live = 0
         for j in range(used[r]):
-            if slots[r, j] != sink:
-                slots[r, live] = slots[r, j]
+            slot = slots[r, j]
+            if slot != sink:
+                slots[r, live] = slot
+                values[r, live] = values[r, j]
+                position[slot] = live + 1
                 live += 1
         for j in range(live, used[r]):
             slots[r, j] = sink
+            values[r, j] = 0.0
         used[r] = live
         longest = max(longest, live)
     return bool(2 * (longest + room) <= capacity)
@@ -105,7 +144,7 @@ def visit(
     accumulating: bool,
     unique: bool,
     values: FloatArray,
-    listed: BoolArray,
+    position: Int32Array,
     slots: IntArray,
     used: IntArray,
 ) -> None:
@@ -119,36 +158,47 @@ def visit(
     order = flat if unique else np.sort(flat)
     for t in range(order.shape[0]):
         slot = order[t]
-        if not listed[slot]:
-            listed[slot] = True
-            slots[r, used[r]] = slot
-            used[r] += 1
+        if position[slot] == 0:
+            j = used[r]
+            slots[r, j] = slot
+            values[r, j] = 0.0
+            position[slot] = j + 1
+            used[r] = j + 1
     for t in range(flat.shape[0]):
-        slot = flat[t]
-        values[slot] = values[slot] + 1.0 if accumulating else 1.0
+        j = position[flat[t]] - 1
+        values[r, j] = values[r, j] + 1.0 if accumulating else 1.0
 
 
 @compiled
-def decay_slot(
+def zero_trace(r: int, slot: int, values: FloatArray, position: Int32Array) -> None:
+    """z_i <- 0 for weight ``slot`` of run ``r`` if it is traced (it stays listed until the
+    decay drops it)."""
+    j = position[slot]
+    if j:
+        values[r, j - 1] = 0.0
+
+
+@compiled
+def decay_entry(
     r: int,
     j: int,
     slot: int,
     decayed: float,
     cutoff: float,
     values: FloatArray,
-    listed: BoolArray,
+    position: Int32Array,
     slots: IntArray,
     sink: int,
 ) -> None:
-    """Store the trace ``decayed`` = gamma lambda_t z of run ``r``'s list entry ``j``,
-    dropped (0, unlisted, the entry freed) below ``cutoff``.
+    """Store the trace ``decayed`` = gamma lambda_t z of run ``r``'s list entry ``j`` (weight
+    ``slot``), dropped (0, unlisted, the entry freed) below ``cutoff``.
 
     As :func:`rlci.agents.rules.decay_traces`; traces of binary features are >= 0, so the
     dropped ones are exactly those that became 0 (none are dropped when ``cutoff`` is 0).
     """
     if cutoff > 0.0 and abs(decayed) < cutoff:
         decayed = 0.0
-    values[slot] = decayed
+    values[r, j] = decayed
     if cutoff > 0.0 and decayed == 0.0:
-        listed[slot] = False
+        position[slot] = 0
         slots[r, j] = sink
