@@ -41,7 +41,7 @@ import numpy as np
 import numpy.typing as npt
 
 from rlci._typing import BoolArray, FloatArray, IntArray
-from rlci._validation import is_int, show
+from rlci._validation import check_bool, is_int, show
 from rlci.agents._compiled_train import can_compile, train_compiled
 from rlci.agents._results import (
     Bookkeeping,
@@ -50,10 +50,11 @@ from rlci.agents._results import (
     TrainResult,
     observations_iv,
 )
-from rlci.agents.sarsa import SarsaLambda
-from rlci.envs._core import TaskVectorEnv
+from rlci.agents._train_progress import episode_bar
+from rlci.agents._trainable import TrainableAgent, missing_members
+from rlci.envs._vector_env import TaskVectorEnv
 
-__all__ = ["EpisodeSummary", "EpisodeTrajectory", "TrainResult", "train"]
+__all__ = ["EpisodeSummary", "EpisodeTrajectory", "TrainResult", "TrainableAgent", "train"]
 
 
 def _info_values(info: dict[str, Any], key: str, n: int) -> npt.NDArray[Any] | None:
@@ -120,8 +121,11 @@ def _train_iv(
     agent: Any, env: Any, n_episodes: Any, record_episodes: Any, track_q: Any
 ) -> _TrainArgs:
     """Validate the arguments of :func:`train`."""
-    if not isinstance(agent, SarsaLambda):
-        raise TypeError(f"agent must be a SarsaLambda; got {agent!r}")
+    if not isinstance(agent, TrainableAgent):
+        raise TypeError(
+            f"agent must be a SarsaLambda or have the members of rlci.agents.TrainableAgent "
+            f"(it lacks {', '.join(missing_members(agent))}); got {show(agent)}"
+        )
     if isinstance(n_episodes, bool) or not isinstance(n_episodes, (int, np.integer)):
         raise TypeError(f"n_episodes must be an int; got {n_episodes!r}")
     if n_episodes < 1:
@@ -149,7 +153,7 @@ class _Recorder:
 
     def __init__(
         self,
-        agent: SarsaLambda,
+        agent: TrainableAgent,
         episodes: frozenset[int],
         track_obs: FloatArray | None,
         track_action: int,
@@ -207,7 +211,7 @@ class _Recorder:
                     )
                 )
 
-    def track(self, agent: SarsaLambda, rows: IntArray) -> None:
+    def track(self, agent: TrainableAgent, rows: IntArray) -> None:
         """Q_t(s, a) of the tracked pair, after this step's update, for the learning rows."""
         if self.q is None:
             return
@@ -217,7 +221,7 @@ class _Recorder:
 
 
 def _train_python(
-    agent: SarsaLambda,
+    agent: TrainableAgent,
     args: _TrainArgs,
     book: Bookkeeping,
     on_episode: Callable[[EpisodeSummary], None] | None,
@@ -282,20 +286,23 @@ def _train_python(
 
 
 def train(
-    agent: SarsaLambda,
+    agent: TrainableAgent,
     env: Any,
     n_episodes: int,
     *,
     record_episodes: Sequence[int] = (),
     track_q: tuple[npt.ArrayLike, int] | None = None,
     on_episode: Callable[[EpisodeSummary], None] | None = None,
+    progress: bool = False,
 ) -> TrainResult:
     """Train ``agent`` on ``env`` until every run has finished ``n_episodes`` episodes.
 
     Parameters
     ----------
-    agent : SarsaLambda
-        R runs.
+    agent : SarsaLambda or TrainableAgent
+        R runs: a :class:`rlci.agents.SarsaLambda`, or any agent with the members of
+        :class:`TrainableAgent` (trained in the Python loop; the compiled loop needs a
+        SarsaLambda's arrays).
     env : gymnasium VectorEnv with ``num_envs == R`` (NEXT_STEP autoreset), or an Env if R = 1
         Episodes must end (a time limit: rlci's tasks register one).
     n_episodes : int
@@ -310,6 +317,9 @@ def train(
         Called after each finished episode with its :class:`EpisodeSummary` (run, episode,
         steps, return, outcome), e.g. for a progress bar or a live plot; also for the
         episode a run diverged in (outcome "diverged").
+    progress : bool, default False
+        Show a tqdm bar on stderr over the R x ``n_episodes`` episodes (finished episodes
+        of all runs, with an ETA); off a terminal it is redrawn every 30 s.
 
     Returns
     -------
@@ -320,11 +330,18 @@ def train(
     vec = args.env
     book = Bookkeeping(agent.n_runs, args.n_episodes)
     q_track = None
-    if can_compile(agent, vec, args.track_obs is not None):
-        assert isinstance(vec, TaskVectorEnv)
-        done = train_compiled(agent, vec, book, args.record_episodes, on_episode)
-    else:
-        done, q_track = _train_python(agent, args, book, on_episode)
+    bar = None
+    if check_bool(progress, "progress"):
+        on_episode, bar = episode_bar(agent.n_runs, args.n_episodes, on_episode)
+    try:
+        if can_compile(agent, vec, args.track_obs is not None):
+            assert isinstance(vec, TaskVectorEnv)
+            done = train_compiled(agent, vec, book, args.record_episodes, on_episode)
+        else:
+            done, q_track = _train_python(agent, args, book, on_episode)
+    finally:
+        if bar is not None:
+            bar.close()
     return TrainResult(
         run_ids=np.asarray(agent.run_ids, dtype=np.intp),
         steps=book.steps,
