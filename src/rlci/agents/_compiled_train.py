@@ -21,8 +21,9 @@ import numpy.typing as npt
 from rlci._rng import UniformBlocks
 from rlci._typing import FloatArray, IntArray
 from rlci.agents import _loop
+from rlci.agents._bounds import GlobalWindowBounds, PerWeightBounds
 from rlci.agents._kernels import RECORD_CHANGES, RECORD_NONE, RECORD_VISITS
-from rlci.agents._linear import DenseValues, GlobalWindowBounds, PerWeightBounds, SparseValues
+from rlci.agents._linear import DenseValues, SparseValues
 from rlci.agents._results import Bookkeeping, EpisodeSummary, EpisodeTrajectory, observations_iv
 from rlci.agents._streams import RunUniforms
 from rlci.agents._trainable import TrainableAgent

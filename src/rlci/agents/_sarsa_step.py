@@ -17,15 +17,9 @@ import numpy as np
 import numpy.typing as npt
 
 from rlci._typing import BoolArray, FloatArray, IntArray
+from rlci.agents._bounds import GlobalWindowBounds, PerWeightBounds, new_bounds
 from rlci.agents._kernels import RECORD_CHANGES, RECORD_NONE, RECORD_VISITS, choose
-from rlci.agents._linear import (
-    DenseValues,
-    GlobalWindowBounds,
-    PerWeightBounds,
-    SparseLearned,
-    SparseValues,
-    new_bounds,
-)
+from rlci.agents._linear import DenseValues, SparseLearned, SparseValues
 from rlci.agents._sarsa_types import diverged_rows
 from rlci.agents.lambda_tuning import ConfidenceLambda, tuned_lambda
 from rlci.agents.policies import BootstrapUCB, NormalUCB, Policy

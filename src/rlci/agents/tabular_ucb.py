@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import operator
 from collections.abc import Hashable
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -22,7 +22,6 @@ import numpy.typing as npt
 from rlci._typing import FloatArray
 from rlci._validation import check_int, is_int
 from rlci.stats import Interval, SparseWeightEstimator
-from rlci.stats._online import RunRNGs, Unvisited
 
 __all__ = ["TabularUCB"]
 
@@ -78,9 +77,9 @@ class TabularUCB:
         *,
         window: int = 20,
         min_history: int = 3,
-        unvisited: Unvisited = "inf",
+        unvisited: float | Literal["inf", "value"] = "inf",
         initial: float = 0.0,
-        rng: RunRNGs = None,
+        rng: int | np.random.SeedSequence | np.random.Generator | None = None,
         **estimator: Any,
     ) -> None:
         self.n_states = check_int(n_states, "n_states", minimum=1)

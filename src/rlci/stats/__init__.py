@@ -5,7 +5,8 @@
 - :func:`normal_interval`: the iid normal baseline;
 - :class:`ResamplingPlan` and :func:`draw_plan`: explicit resampling plans;
 - block lengths: :func:`paper_block_length`, the paper's round(n^(1/3)) (the default);
-  :func:`optimal_block_length`, Politis-White (2004/2009) selection; and
+  :func:`optimal_block_length`, Politis-White (2004/2009) selection for the circular
+  (and moving) block bootstrap or the stationary one (:data:`BLOCK_LENGTH_BOOTSTRAPS`); and
   :func:`auto_block_lengths`, its integer lengths, the ones ``block_length="auto"`` uses;
 - the online estimators of section 4: :class:`GlobalWindowEstimator` (4.1) and
   :class:`SparseWeightEstimator` (4.2);
@@ -13,6 +14,12 @@
   A one-step AR(1) forecast test with a stated false-alarm rate, for change detection;
 - :class:`ValueTrace`: section 4.1's interval on any stream of value estimates (an agent
   rlci did not build pushes its Q_t at K query points);
+- :class:`IntervalSettings`: the validated settings of an online interval (method, window,
+  resamples, block length, short-history rule, level as ``alpha`` or
+  ``confidence_level``), taken by the estimators and carried by the UCB policies;
+- :data:`INTERVAL_METHODS`: every interval method by name (:class:`IntervalMethod`: its
+  function and what it supports), the one table the CLI, the coverage study and the
+  policies read; :data:`BOOTSTRAP_METHODS` and :data:`ONLINE_METHODS` are views of it;
 - aggregate metrics across runs and tasks after Agarwal et al. (2021): :func:`aggregate_mean`,
   :func:`aggregate_median`, :func:`aggregate_iqm`, :func:`aggregate_optimality_gap`,
   :func:`probability_of_improvement` and :func:`performance_profile`, with stratified
@@ -22,6 +29,11 @@
 - HAC intervals (:func:`hac_interval`, :func:`fixed_b_interval`, :func:`long_run_variance`,
   :func:`fixed_b_critical_value`, from :mod:`rlci.stats._hac` and :mod:`rlci.stats._fixed_b`,
   the coverage study's modules), which need scipy.
+
+The interval functions follow scipy's conventions: ``confidence_level=0.95`` or
+``alpha=0.05`` (two-sided, at most 0.5), and ``axis=`` for the time axis (the last by
+default; the other axes are the batch). A constant window gets a zero-width interval and
+a RuntimeWarning.
 
 Every public name is imported from its module on first use, so ``import rlci.stats``
 imports neither numba (the kernels' compiler) nor scipy; the modules of
@@ -44,6 +56,7 @@ if TYPE_CHECKING:
         probability_of_improvement,
     )
     from rlci.stats._block_length import (
+        BLOCK_LENGTH_BOOTSTRAPS,
         auto_block_lengths,
         optimal_block_length,
         paper_block_length,
@@ -58,16 +71,18 @@ if TYPE_CHECKING:
     from rlci.stats._fixed_b import fixed_b_critical_value, fixed_b_interval
     from rlci.stats._global_window import GlobalWindowEstimator
     from rlci.stats._hac import hac_interval, long_run_variance
-    from rlci.stats._interval import (
+    from rlci.stats._interval import Interval, bootstrap_interval, normal_interval
+    from rlci.stats._methods import (
         BOOTSTRAP_METHODS,
-        Interval,
-        bootstrap_interval,
-        normal_interval,
+        INTERVAL_METHODS,
+        ONLINE_METHODS,
+        IntervalMethod,
     )
     from rlci.stats._online import ESTIMATOR_METHODS
     from rlci.stats._plan import ResamplingPlan, draw_plan
     from rlci.stats._profile import PerformanceProfile, performance_profile
     from rlci.stats._quantile import min_resamples
+    from rlci.stats._settings import IntervalSettings
     from rlci.stats._sparse_weights import SparseWeightEstimator
     from rlci.stats._stratified import AGGREGATE_METHODS, PROFILE_KINDS
     from rlci.stats._value_trace import TRACE_METHODS, ValueTrace
@@ -90,6 +105,7 @@ _MODULES: dict[str, tuple[str, ...]] = {
     ),
     "rlci.stats._profile": ("PerformanceProfile", "performance_profile"),
     "rlci.stats._block_length": (
+        "BLOCK_LENGTH_BOOTSTRAPS",
         "auto_block_lengths",
         "optimal_block_length",
         "pairwise_improvement",
@@ -97,12 +113,14 @@ _MODULES: dict[str, tuple[str, ...]] = {
     ),
     "rlci.stats._change": ("LevelShift", "level_shift_test"),
     "rlci.stats._global_window": ("GlobalWindowEstimator",),
-    "rlci.stats._interval": (
+    "rlci.stats._interval": ("Interval", "bootstrap_interval", "normal_interval"),
+    "rlci.stats._methods": (
         "BOOTSTRAP_METHODS",
-        "Interval",
-        "bootstrap_interval",
-        "normal_interval",
+        "INTERVAL_METHODS",
+        "ONLINE_METHODS",
+        "IntervalMethod",
     ),
+    "rlci.stats._settings": ("IntervalSettings",),
     "rlci.stats._online": ("ESTIMATOR_METHODS",),
     "rlci.stats._plan": ("ResamplingPlan", "draw_plan"),
     "rlci.stats._quantile": ("min_resamples",),
@@ -134,13 +152,18 @@ def __dir__() -> list[str]:
 __all__ = [
     "AGGREGATE_METHODS",
     "AGGREGATE_METRICS",
+    "BLOCK_LENGTH_BOOTSTRAPS",
     "BOOTSTRAP_METHODS",
     "ESTIMATOR_METHODS",
+    "INTERVAL_METHODS",
+    "ONLINE_METHODS",
     "PROFILE_KINDS",
     "TRACE_METHODS",
     "AggregateInterval",
     "GlobalWindowEstimator",
     "Interval",
+    "IntervalMethod",
+    "IntervalSettings",
     "LevelShift",
     "PerformanceProfile",
     "ResamplingPlan",
