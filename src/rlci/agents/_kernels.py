@@ -219,6 +219,7 @@ def learn_rows(
     q_t = np.empty(n_actions)
     q_tp1 = np.empty(n_actions)
     visited = np.empty(n_tiles, dtype=np.intp)
+    scratch = np.empty(n_tiles, dtype=np.intp)
     m = 0
     for i in range(rows.shape[0]):
         r = rows[i]
@@ -236,7 +237,7 @@ def learn_rows(
             for a in range(n_actions):
                 for t in range(n_tiles):
                     zero_trace(r, base + a * d + tiles_t[r, t], z, position)
-        visit(r, visited, accumulating, unique, z, position, slots, used)
+        visit(r, visited, accumulating, unique, z, position, slots, used, scratch)
         scaled = step_size * delta
         ok = np.isfinite(delta) and _all_finite(q_t) and _all_finite(q_tp1)
         first = m

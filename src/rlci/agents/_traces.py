@@ -147,15 +147,16 @@ def visit(
     position: Int32Array,
     slots: IntArray,
     used: IntArray,
+    scratch: IntArray,
 ) -> None:
     """The trace update of the weights ``flat`` (T,) of (s_t, a_t) of run ``r``.
 
     Replacing, z_i <- 1, or accumulating, z_i <- z_i + 1 once per occurrence (a hashed index
     listed twice is one feature of value 2); Sutton and Barto (2018), section 12.7. New
-    weights are listed in the order of ``flat`` (sorted, if its entries may repeat). The
-    caller has made room (:func:`make_room`).
+    weights are listed in the order of ``flat`` (sorted into ``scratch`` (T,), if its
+    entries may repeat). The caller has made room (:func:`make_room`).
     """
-    order = flat if unique else np.sort(flat)
+    order = flat if unique else _sorted_into(flat, scratch)
     for t in range(order.shape[0]):
         slot = order[t]
         if position[slot] == 0:
@@ -167,6 +168,20 @@ def visit(
     for t in range(flat.shape[0]):
         j = position[flat[t]] - 1
         values[r, j] = values[r, j] + 1.0 if accumulating else 1.0
+
+
+@compiled
+def _sorted_into(values: IntArray, out: IntArray) -> IntArray:
+    """``values`` in ascending order, written to ``out``: an insertion sort, for the T
+    entries of one step (no allocation, unlike ``np.sort``)."""
+    for i in range(values.shape[0]):
+        value = values[i]
+        j = i
+        while j > 0 and out[j - 1] > value:
+            out[j] = out[j - 1]
+            j -= 1
+        out[j] = value
+    return out
 
 
 @compiled
