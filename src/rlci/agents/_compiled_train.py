@@ -208,7 +208,10 @@ def train_compiled(
         obs.copy(), tiles, actions.astype(np.intp), np.zeros(n_runs, dtype=np.bool_),
         np.zeros(n_runs, dtype=np.int64),
     )  # fmt: skip
-    blocks = UniformBlocks(form.generators, _ENV_BLOCK)
+    # a task that draws only at resets (PoleBalancing) needs few uniforms per episode
+    need = form.n_reset_uniforms * book.n_episodes
+    block = _ENV_BLOCK if form.n_step_uniforms else max(1, min(_ENV_BLOCK, need))
+    blocks = UniformBlocks(form.generators, block)
     uniforms = agent._uniforms
     position = np.array([uniforms.position], dtype=np.int64)
     coder = agent.features.kernel_args()
@@ -249,7 +252,7 @@ def train_compiled(
             uniforms.ensure(agent._k)
             position[0] = uniforms.position
         elif status == _loop.NEED_ENV_UNIFORMS:
-            blocks.refill(blocks.remaining < _ENV_BLOCK // 2)
+            blocks.refill(blocks.remaining < blocks.length // 2)
         elif status == _loop.GROW_TRACES:
             traces.grow()
         elif status == _loop.GROW_TRAJECTORIES:
