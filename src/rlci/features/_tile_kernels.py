@@ -117,21 +117,26 @@ def encode_rows(
     power_of_two = (modulus & mask) == 0  # h % 2^b is h & (2^b - 1): no division
     whole = np.empty(n_dims, dtype=np.int64)
     part = np.empty(n_dims, dtype=np.int64)
+    state = np.empty(num_tilings, dtype=np.uint64)
     for r in range(obs.shape[0]):
         for k in range(n_dims):
             q = _tile_units(obs[r, k], low[k], scale[k], tiles[k], wrap[k], num_tilings)
             whole[k], part[k] = _split_units(q, num_tilings, tiles[k], wrap[k])
-        # each tiling's index is built in a register, dimension by dimension
-        for t in range(num_tilings):
-            if hashed:
-                h = _splitmix64(np.uint64(tiling_base[t]) + _GOLDEN)
-                for k in range(n_dims):
+        if hashed:
+            # dimension by dimension over all tilings: T independent hash chains at once
+            for t in range(num_tilings):
+                state[t] = _splitmix64(np.uint64(tiling_base[t]) + _GOLDEN)
+            for k in range(n_dims):
+                for t in range(num_tilings):
                     c = _coordinate(
                         whole[k], part[k], offset_rem[t, k], num_tilings, tiles[k], wrap[k]
                     )
-                    h = _splitmix64(h ^ (np.uint64(c) + _GOLDEN))
+                    state[t] = _splitmix64(state[t] ^ (np.uint64(c) + _GOLDEN))
+            for t in range(num_tilings):
+                h = state[t]
                 out[r, t] = np.int64(h & mask if power_of_two else h % modulus)
-            else:
+        else:
+            for t in range(num_tilings):
                 index = tiling_base[t]
                 for k in range(n_dims):
                     c = _coordinate(
