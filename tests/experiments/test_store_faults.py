@@ -229,9 +229,9 @@ def test_a_stale_claim_with_a_live_reused_pid_is_taken_over(tmp_path):
 
 
 def test_a_wait_for_another_run_says_for_whom_and_ends_at_its_lease(tmp_path, monkeypatch, capsys):
-    from rlci.experiments import _dispatch, store
+    from rlci.experiments import _dispatch, _sessions
 
-    monkeypatch.setattr(store, "CLAIM_LEASE_SECONDS", 3.0)
+    monkeypatch.setattr(_sessions, "CLAIM_LEASE_SECONDS", 3.0)
     monkeypatch.setattr(_dispatch, "_WAIT_NOTICE_SECONDS", 0.0)
     experiment = REFERENCE.variant(quick=True)
     session, foreign = _plant_foreign_claims(tmp_path, experiment, age=0.0)

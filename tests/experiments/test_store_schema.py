@@ -43,6 +43,10 @@ def _add_column(out, job_id: int, name: str, version: str) -> None:
     db.executemany(
         "INSERT INTO records VALUES (?, ?, ?, ?)", [(job_id, name, i, i % 2) for i in range(n)]
     )
+    packed = np.arange(n, dtype="<i8") % 2
+    db.execute(
+        "INSERT INTO record_columns VALUES (?, ?, 'int64', ?)", (job_id, name, packed.tobytes())
+    )
     db.execute("UPDATE jobs SET rlci_version = ? WHERE job_id = ?", (version, job_id))
     db.commit()
     db.close()

@@ -79,6 +79,7 @@ def _record(job: Job, outcome: JobOutcome) -> JobRecord:
         worker=outcome.worker,
         traceback=outcome.traceback,
         result=result,
+        config_id=job.config,
     )
 
 

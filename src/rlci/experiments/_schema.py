@@ -15,8 +15,10 @@ from pathlib import Path
 DB_NAME = "results.sqlite"
 """File name of the database inside the output folder."""
 
-SCHEMA_VERSION = 2
-"""Version 2 added the sessions' ``pid``, ``state`` and ``heartbeat`` and the claims."""
+SCHEMA_VERSION = 3
+"""Version 2 added the sessions' ``pid``, ``state`` and ``heartbeat`` and the claims;
+version 3 keys every job by its configuration (``jobs.config_id``) and packs each job's
+records columns (``record_columns``). See :mod:`._migrate`."""
 
 INT64_MAX = 2**63 - 1
 """The largest integer SQLite stores (INTEGER is a signed 64-bit number)."""
@@ -63,7 +65,8 @@ CREATE TABLE IF NOT EXISTS jobs (
     rlci_version TEXT NOT NULL,
     traceback    TEXT,
     diverged     TEXT NOT NULL DEFAULT '[]',
-    session_id   INTEGER REFERENCES sessions(session_id)
+    session_id   INTEGER REFERENCES sessions(session_id),
+    config_id    TEXT
 );
 CREATE INDEX IF NOT EXISTS jobs_by_experiment ON jobs (experiment, status);
 CREATE TABLE IF NOT EXISTS records (
@@ -72,6 +75,13 @@ CREATE TABLE IF NOT EXISTS records (
     row    INTEGER NOT NULL,
     value,
     PRIMARY KEY (job_id, name, row)
+) WITHOUT ROWID;
+CREATE TABLE IF NOT EXISTS record_columns (
+    job_id INTEGER NOT NULL REFERENCES jobs(job_id) ON DELETE CASCADE,
+    name   TEXT NOT NULL,
+    kind   TEXT NOT NULL CHECK (kind IN ('int64', 'float64', 'bool', 'text')),
+    data   BLOB NOT NULL,
+    PRIMARY KEY (job_id, name)
 ) WITHOUT ROWID;
 CREATE TABLE IF NOT EXISTS trajectories (
     job_id    INTEGER NOT NULL REFERENCES jobs(job_id) ON DELETE CASCADE,
@@ -86,15 +96,6 @@ CREATE TABLE IF NOT EXISTS claims (
     claimed_at REAL NOT NULL
 );
 """
-
-_MIGRATIONS: dict[int, tuple[str, ...]] = {
-    1: (
-        "ALTER TABLE sessions ADD COLUMN pid INTEGER",
-        "ALTER TABLE sessions ADD COLUMN state TEXT",
-        "ALTER TABLE sessions ADD COLUMN heartbeat REAL",
-    ),
-}
-"""Statements that bring a store of schema version ``v`` to ``v + 1``."""
 
 DONE_STATUSES = ("done", "diverged")
 """Statuses of jobs that are not run again on resume."""
@@ -144,14 +145,8 @@ def check_integrity(db: sqlite3.Connection, path: Path) -> None:
         )
 
 
-def migrate(db: sqlite3.Connection, version: int | None) -> None:
-    """Create the schema (``version`` None) or bring it from ``version`` to the current one.
-
-    Runs inside the caller's transaction, so a store is migrated completely or not at all.
-    """
-    for step in range(version or SCHEMA_VERSION, SCHEMA_VERSION):
-        for statement in _MIGRATIONS[step]:
-            db.execute(statement)
+def create_schema(db: sqlite3.Connection) -> None:
+    """Create every table and index not yet there and record :data:`SCHEMA_VERSION`."""
     for statement in SCHEMA.split(";"):
         if statement.strip():
             db.execute(statement)

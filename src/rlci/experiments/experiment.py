@@ -26,15 +26,13 @@ not run; ``runs`` below :attr:`Experiment.min_runs` is refused too.
 from __future__ import annotations
 
 import dataclasses
-import hashlib
-import json
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any
 
 from rlci._validation import check_bool, check_int, check_real, is_int, show
 from rlci.experiments._schema import INT64_MAX
-from rlci.experiments.jobs import Job, JobFunction
+from rlci.experiments.jobs import Job, JobFunction, config_digest
 from rlci.experiments.setting import Scalar, Setting
 from rlci.experiments.types import Analysis
 
@@ -245,11 +243,11 @@ class Experiment:
 
     def _iter_jobs(self) -> Iterator[Job]:
         """The jobs of :meth:`jobs`, setting by setting, runs in contiguous batches."""
-        runs, per_job = self.runs, self.runs_per_job
+        runs, per_job, config = self.runs, self.runs_per_job, self.config_id()
         for setting in self.settings:
             for start in range(0, runs, per_job):
                 batch = tuple(range(start, min(start + per_job, runs)))
-                yield Job(setting, batch, self.episodes, self.seed, self.job_fn)
+                yield Job(setting, batch, self.episodes, self.seed, self.job_fn, config)
 
     def job_weight(self, job: Job) -> float:
         """Expected relative cost of a job: ``cost(setting) * runs * episodes``."""
@@ -335,8 +333,8 @@ class Experiment:
         values = {setting.param(key) for setting in self.settings if setting.has(key)}
         return len(values) > 1
 
-    def config(self) -> dict[str, Any]:
-        """The full configuration as JSON-ready data (recorded before the first job)."""
+    def identity(self) -> dict[str, Any]:
+        """What makes this configuration itself: :meth:`config` without its job keys."""
         return {
             "experiment": self.name,
             "quick": self.quick,
@@ -346,10 +344,13 @@ class Experiment:
             "runs_per_job": self.runs_per_job,
             "job_fn": f"{self.job_fn.__module__}.{self.job_fn.__qualname__}",
             "settings": [s.to_json() for s in self.settings],
-            "jobs": [job.key for job in self.jobs()],
         }
 
+    def config(self) -> dict[str, Any]:
+        """The full configuration as JSON-ready data (recorded before the first job)."""
+        return {**self.identity(), "jobs": [job.key for job in self.jobs()]}
+
     def config_id(self) -> str:
-        """Digest of :meth:`config`: one id per distinct configuration."""
-        text = json.dumps(self.config(), sort_keys=True)
-        return hashlib.sha256(text.encode()).hexdigest()[:16]
+        """Digest of :meth:`identity`: one id per distinct configuration (every job's key
+        names it, so two configurations never share a job in the store)."""
+        return config_digest(self.identity())

@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, TypeAlias
 
@@ -112,6 +112,37 @@ JobFunction: TypeAlias = "Callable[[Job], JobResult]"
 """A module-level, pure function from a job to its result."""
 
 
+def config_digest(identity: Mapping[str, Any]) -> str:
+    """The id of a configuration: 16 hex digits of the SHA-256 of its sorted JSON.
+
+    ``identity`` is :meth:`~rlci.experiments.Experiment.config` without its list of job
+    keys (they follow from the rest, and each names the configuration).
+    """
+    text = json.dumps(dict(identity), sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def job_key(
+    setting: Mapping[str, Any], runs: Sequence[int], episodes: int, seed: int, config: str = ""
+) -> str:
+    """``<setting id>/runs=<first>-<last>@<digest>``: a job's key in the results store.
+
+    The digest covers the setting (its JSON form), the runs, episodes and seed and, when
+    ``config`` is given, the configuration's id. A key without ``config`` is the content
+    key of stores written before jobs were keyed by their configuration (schema 2).
+    """
+    content: dict[str, Any] = {
+        "setting": dict(setting),
+        "runs": list(runs),
+        "episodes": episodes,
+        "seed": seed,
+    }
+    if config:
+        content["config"] = config
+    digest = hashlib.sha256(json.dumps(content, sort_keys=True).encode()).hexdigest()
+    return f"{setting['id']}/runs={runs[0]}-{runs[-1]}@{digest[:12]}"
+
+
 @dataclass(frozen=True)
 class Job:
     """One unit of work: a setting, a contiguous batch of run indices, episodes and seed.
@@ -125,6 +156,7 @@ class Job:
     episodes: int
     seed: int
     fn: JobFunction
+    config: str = ""
 
     @property
     def experiment(self) -> str:
@@ -138,20 +170,15 @@ class Job:
 
     @property
     def key(self) -> str:
-        """Content key: the id plus a digest of all parameters, episodes and seed.
+        """The job's key in the store: the id plus a digest of its contents and its
+        configuration (:func:`job_key`).
 
-        Two jobs with the same key compute the same numbers, so the store skips a job
-        whose key is already done; a changed parameter, episode count or seed gives a
-        new key and the job runs again.
+        A job belongs to one configuration (``config``, the digest
+        :meth:`~rlci.experiments.Experiment.config_id`): the same command run again finds
+        its jobs done and skips them, and a run of another configuration (other runs,
+        episodes, seed, settings) stores its jobs beside the earlier ones, never over them.
         """
-        content = {
-            "setting": self.setting.to_json(),
-            "runs": list(self.runs),
-            "episodes": self.episodes,
-            "seed": self.seed,
-        }
-        digest = hashlib.sha256(json.dumps(content, sort_keys=True).encode()).hexdigest()
-        return f"{self.id}@{digest[:12]}"
+        return job_key(self.setting.to_json(), self.runs, self.episodes, self.seed, self.config)
 
     def run_seed_sequences(self) -> list[np.random.SeedSequence]:
         """The SeedSequence of each run of the job, in the order of ``runs``."""
@@ -160,4 +187,4 @@ class Job:
         return [run_seed_sequence(self.seed, run) for run in self.runs]
 
 
-__all__ = ["Job", "JobFunction", "JobResult", "Trajectory"]
+__all__ = ["Job", "JobFunction", "JobResult", "Trajectory", "config_digest", "job_key"]

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any, Literal, TypeAlias
 
@@ -18,22 +17,18 @@ import numpy as np
 from rlci._files import check_output
 from rlci._validation import check_choice
 from rlci.experiments._files import store_files, write_atomically
+from rlci.experiments._config_diff import SCALE_FIELDS, differences, short_id
+from rlci.experiments._frame import Source, build_frame
 from rlci.experiments.store import ResultsStore, db_path
-from rlci.experiments.types import SettingData
+from rlci.experiments.types import ExperimentData
 
 if TYPE_CHECKING:
     import pandas as pd
 
-ExportFormat: TypeAlias = Literal["csv", "parquet"]
+ExportFormat: TypeAlias = Literal["csv", "parquet", "json"]
 
-EXPORT_FORMATS: tuple[str, ...] = ("csv", "parquet")
+EXPORT_FORMATS: tuple[str, ...] = ("csv", "parquet", "json")
 """File formats of :func:`export_results`."""
-
-_LEADING = ("experiment", "setting_id", "group")
-_TRAILING = ("run", "episode", "diverged", "metric", "value")
-_RESERVED = frozenset(_LEADING + _TRAILING)
-_ROW_KEYS = ("run", "episode")
-"""Records columns that say which row (run, episode) a value belongs to."""
 
 
 class MissingDependency(ImportError):
@@ -61,77 +56,59 @@ def _check_pyarrow() -> None:
         ) from None
 
 
-def _free(name: str, prefix: str, taken: frozenset[str] = _RESERVED) -> str:
-    """A column name for a parameter or text record that shadows no other column."""
-    while name in taken:
-        name = prefix + name
-    return name
+def _names(value: str | Sequence[str] | None) -> list[str] | None:
+    """One name alone is one name, not a sequence of letters; None stays None."""
+    if value is None:
+        return None
+    return [value] if isinstance(value, str) else list(value)
 
 
-@dataclass(frozen=True)
-class _Part:
-    """One setting's long frame and the names of its parameter and text columns."""
-
-    frame: Any
-    params: tuple[str, ...]
-    texts: tuple[str, ...]
-
-
-def _setting_part(pd: Any, experiment: str, data: SettingData) -> _Part:
-    """One setting's records in long form: one row per (records row, numeric column).
-
-    Rows stay in the store's order (run by run, episode by episode), each row's metrics
-    together. Text columns (an episode's outcome) describe the row rather than measure
-    it, so they become columns of their own, repeated on each of the row's metric rows.
-    """
-    records = {name: np.asarray(column) for name, column in data.records.items()}
-    text = [name for name, column in records.items() if column.dtype.kind in "USO"]
-    metrics = [name for name in records if name not in _ROW_KEYS and name not in text]
-    n_rows = len(next(iter(records.values()))) if records else 0
-    width = len(metrics)
-    size = n_rows * width
-    columns: dict[str, Any] = {
-        "experiment": [experiment] * size,
-        "setting_id": [data.setting.id] * size,
-        "group": [data.setting.group] * size,
-    }
-    params = {_free(name, "param_"): value for name, value in data.setting.as_dict().items()}
-    for name, value in params.items():
-        columns[name] = [value] * size
-    for key in _ROW_KEYS:
-        ids = np.repeat(records[key], width) if key in records else [None] * size
-        columns[key] = pd.array(ids, dtype="Int64")
-    taken = _RESERVED | frozenset(params)
-    texts = {_free(name, "record_", taken): name for name in text}
-    for column_name, name in texts.items():
-        columns[column_name] = np.repeat(records[name].astype(object), width)
-    runs = records["run"] if "run" in records else np.full(n_rows, -1)
-    columns["diverged"] = np.repeat(np.isin(runs, list(data.diverged)), width)
-    columns["metric"] = np.tile(np.asarray(metrics, dtype=object), n_rows)
-    values = [np.asarray(records[m], dtype=np.float64) for m in metrics]
-    columns["value"] = np.stack(values, axis=1).ravel() if values else np.empty(0)
-    return _Part(pd.DataFrame(columns), tuple(params), tuple(texts))
-
-
-def _concatenated(pd: Any, parts: Sequence[_Part]) -> pd.DataFrame:
-    """The parts in one frame; columns: ids, parameters, run, episode, text, the rest."""
-    params = list(dict.fromkeys(name for part in parts for name in part.params))
-    texts = list(dict.fromkeys(name for part in parts for name in part.texts))
-    order = [*_LEADING, *params, *_ROW_KEYS, *texts, "diverged", "metric", "value"]
-    if not parts:
-        return pd.DataFrame({name: [] for name in order})
-    frame = pd.concat([part.frame for part in parts], ignore_index=True, sort=False)
-    return frame[order]
+def _selected(
+    store: ResultsStore,
+    out_dir: str | os.PathLike[str],
+    experiments: str | Sequence[str] | None,
+    configs: str | Sequence[str] | None,
+) -> list[ExperimentData]:
+    """The stored data of the experiments and configurations asked for, in store order."""
+    names = _names(experiments)
+    wanted = _names(configs)
+    recorded = store.experiments()
+    for name in names or []:
+        if name not in recorded:
+            raise ValueError(f"experiment {name!r} has no results in {str(out_dir)!r}")
+    found: list[ExperimentData] = []
+    matched: set[str] = set()
+    for name in names or recorded:
+        for config_id, _ in store.configs(name):
+            hits = {p for p in wanted or [] if config_id.startswith(p)}
+            if wanted is None or hits:
+                matched |= hits
+                data = store.load(name, config_id, trajectories=False)
+                assert data is not None  # the configuration was just listed
+                found.append(data)
+    unknown = [p for p in wanted or [] if p not in matched]
+    if unknown:
+        raise ValueError(
+            f"config must name configurations in {str(out_dir)!r}; got {unknown[0]!r} "
+            "(rlci report and load_configs list them)"
+        )
+    return found
 
 
 def load_results(
-    out_dir: str | os.PathLike[str], *, experiments: str | Sequence[str] | None = None
+    out_dir: str | os.PathLike[str],
+    *,
+    experiments: str | Sequence[str] | None = None,
+    configs: str | Sequence[str] | None = None,
 ) -> pd.DataFrame:
     """The results in ``out_dir/results.sqlite`` as one tidy pandas DataFrame.
 
-    One row per stored value: the experiment, the setting (its id, group and every
-    parameter as a column), the run and episode the value belongs to, the metric's name
-    (a records column such as ``return`` or ``steps``) and its value.
+    One row per stored value: the configuration and experiment, the setting (its id,
+    group and every parameter as a column), the run and episode the value belongs to,
+    the metric's name (a records column such as ``return`` or ``steps``) and its value.
+    A folder holds every configuration run into it (``rlci run`` with other runs,
+    episodes, seed or ``--set`` values stores its jobs beside the earlier ones); each
+    row says which with ``config``, and :func:`load_configs` says how they differ.
 
     Parameters
     ----------
@@ -140,16 +117,23 @@ def load_results(
     experiments : str or sequence of str, optional
         Only this experiment or these (default: every experiment in the store, in the
         order they were first run).
+    configs : str or sequence of str, optional
+        Only these configurations, each given by its id or a prefix of it such as the
+        ``config`` column shows (default: every configuration).
 
     Returns
     -------
     pandas.DataFrame
-        Columns ``experiment``, ``setting_id``, ``group``, the parameters (a parameter
-        named like one of these columns is prefixed ``param_``), ``run`` and ``episode``
+        Columns ``config`` (the first 8 hex digits of the configuration's id),
+        ``experiment``, ``setting_id``, ``group``, the parameters in their own types
+        (the step size is ``step_size``, an interval's miscoverage ``interval_alpha``;
+        a parameter named like another column is prefixed ``param_``), ``method`` (the
+        coverage study's interval method; missing elsewhere), ``run`` and ``episode``
         (nullable integers; ``episode`` is missing for experiments whose rows are not
         episodes, such as ``coverage``), the text records of the row (an episode's
         ``outcome``), ``diverged`` (the run diverged: its later episodes hold
-        placeholders, and the report leaves it out), ``metric`` and ``value`` (float64).
+        placeholders, and the report leaves it out), ``metric`` and ``value``
+        (float64). Text columns are categorical. See :mod:`rlci.experiments._frame`.
 
     Raises
     ------
@@ -158,30 +142,54 @@ def load_results(
     FileNotFoundError
         There is no results database in ``out_dir``.
     ValueError
-        An experiment asked for has no results in the store.
+        An experiment or configuration asked for has no results in the store.
 
     Notes
     -----
-    Only each experiment's latest configuration is read, and of it only finished jobs,
-    as :func:`rlci.experiments.write_report` does: a folder that holds a quick and a full
-    run of one experiment gives the rows of the one run last. Every numeric value of
-    those jobs appears once (the records table's rows other than ``run`` and
-    ``episode``, which are columns here).
+    Only finished jobs are read, as :func:`rlci.experiments.write_report` does. Every
+    numeric value of those jobs appears once per configuration (the records table's
+    columns other than ``run`` and ``episode``, which are columns here), except the
+    ``restarts`` of policies without a restart rule. A store written by rlci 0.2 in
+    which two configurations shared a job holds it under each once migrated.
     """
     pd = _pandas()
     with ResultsStore.open_existing(out_dir) as store:
-        if experiments is None:
-            names = list(store.experiments())
-        else:  # one name alone is one experiment, not a sequence of letters
-            names = [experiments] if isinstance(experiments, str) else list(experiments)
-        datasets = []
-        for name in names:
-            data = store.load(name)
-            if data is None:
-                raise ValueError(f"experiment {name!r} has no results in {str(out_dir)!r}")
-            datasets.append(data)
-    parts = [_setting_part(pd, d.experiment, s) for d in datasets for s in d.settings]
-    return _concatenated(pd, parts)
+        datasets = _selected(store, out_dir, experiments, configs)
+    sources = [Source(short_id(d.config_id), d.experiment, s) for d in datasets for s in d.settings]
+    return build_frame(pd, sources)
+
+
+def load_configs(
+    out_dir: str | os.PathLike[str], *, experiments: str | Sequence[str] | None = None
+) -> pd.DataFrame:
+    """The configurations in ``out_dir/results.sqlite``, one row each, first run first.
+
+    Columns ``config`` (as in :func:`load_results`), ``config_id`` (the full id),
+    ``experiment``, ``quick``, ``runs``, ``episodes``, ``runs_per_job``, ``seed``,
+    ``settings`` and ``jobs`` (how many), and ``differs``: the fields and setting
+    parameters whose values differ between the experiment's configurations, with their
+    values in this one (``runs=2; episodes=10``; empty for an experiment run once).
+    """
+    pd = _pandas()
+    rows: list[dict[str, Any]] = []
+    with ResultsStore.open_existing(out_dir) as store:
+        for name in _names(experiments) or store.experiments():
+            configs = store.configs(name)
+            diffs = differences([config for _, config in configs])
+            for (config_id, config), differs in zip(configs, diffs, strict=True):
+                rows.append(
+                    {
+                        "config": short_id(config_id),
+                        "config_id": config_id,
+                        "experiment": name,
+                        **{field: config.get(field) for field in SCALE_FIELDS},
+                        "settings": len(config["settings"]),
+                        "jobs": len(config["jobs"]),
+                        "differs": "; ".join(f"{k}={v}" for k, v in differs.items()),
+                    }
+                )
+    columns = ["config", "config_id", "experiment", *SCALE_FIELDS, "settings", "jobs", "differs"]
+    return pd.DataFrame(rows, columns=columns)
 
 
 def _parquet_ready(frame: pd.DataFrame) -> pd.DataFrame:
@@ -197,22 +205,34 @@ def _parquet_ready(frame: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
+def _write_json(frame: pd.DataFrame, handle: IO[bytes], rows: int = 100_000) -> None:
+    """``frame`` as one JSON array of row objects (missing values null), in chunks."""
+    handle.write(b"[")
+    for start in range(0, len(frame), rows):
+        text = frame.iloc[start : start + rows].to_json(orient="records", date_format="iso")
+        handle.write((b"," if start else b"") + text[1:-1].encode())
+    handle.write(b"]\n")
+
+
 def export_results(
     out_dir: str | os.PathLike[str],
     path: str | os.PathLike[str] | None = None,
     *,
     format: ExportFormat = "csv",
+    configs: str | Sequence[str] | None = None,
 ) -> Path:
-    """Write :func:`load_results` of ``out_dir`` to a CSV or parquet file.
+    """Write :func:`load_results` of ``out_dir`` to a CSV, parquet or JSON file.
 
     Parameters
     ----------
     out_dir : path
         The output folder holding ``results.sqlite``.
     path : path, optional
-        The file to write (default ``out_dir/results.csv`` or ``out_dir/results.parquet``).
-    format : {"csv", "parquet"}
-        parquet needs pyarrow.
+        The file to write (default ``out_dir/results.<format>``).
+    format : {"csv", "parquet", "json"}
+        parquet needs pyarrow; json is one array of row objects (missing values null).
+    configs : str or sequence of str, optional
+        Only these configurations (ids or prefixes; default: every one).
 
     Returns
     -------
@@ -233,11 +253,13 @@ def export_results(
     target = Path(out_dir) / f"results.{kind}" if path is None else Path(path)
     database = db_path(out_dir)
     check_output(target, store_files(database))  # before reading: fail fast, write nothing
-    frame = load_results(out_dir)
+    frame = load_results(out_dir, configs=configs)
 
     def write(handle: IO[bytes]) -> None:
         if kind == "csv":
             frame.to_csv(handle, index=False)
+        elif kind == "json":
+            _write_json(frame, handle)
         else:
             _parquet_ready(frame).to_parquet(handle, index=False, engine="pyarrow")
 

@@ -13,11 +13,12 @@ Tables (WAL journal, so a reader such as ``rlci report`` never blocks the runner
     closing it, e.g. by SIGKILL, is closed as interrupted by the next run) and a
     ``heartbeat`` (the last time it claimed or stored a job).
 ``jobs``
-    One row per finished job: its content ``key`` (unique; see
-    :attr:`rlci.experiments.jobs.Job.key`), experiment, setting id and setting as JSON,
-    the run indices and seed, episodes, ``status`` (``done``, ``diverged`` or
-    ``failed``), start time, seconds, worker, rlci version, traceback of a failure and
-    the diverged runs.
+    One row per finished job: its ``key`` (unique; see
+    :attr:`rlci.experiments.jobs.Job.key`: it names the job's configuration, so a run
+    of another configuration stores its jobs beside the earlier ones), the
+    ``config_id`` it belongs to, experiment, setting id and setting as JSON, the run
+    indices and seed, episodes, ``status`` (``done``, ``diverged`` or ``failed``), start
+    time, seconds, worker, rlci version, traceback of a failure and the diverged runs.
 ``records``
     The jobs' record tables in long ("tidy") form: one row per (job, row, column) with
     the value in SQLite's dynamic typing; for RL experiments a row of a job's table is
@@ -25,6 +26,9 @@ Tables (WAL journal, so a reader such as ``rlci report`` never blocks the runner
 
         SELECT r.value FROM records r JOIN jobs j USING (job_id)
         WHERE j.setting_id = 'exploration/bootstrap_ucb/window=100' AND r.name = 'steps';
+``record_columns``
+    The same values packed one column of one job per row (:mod:`._columns`), written in
+    the same transaction: what :meth:`ResultsStore.load` reads.
 ``trajectories``
     A few trajectories per job: run, episode, outcome and the positions as JSON.
 ``claims``
@@ -49,25 +53,36 @@ import os
 import platform
 import socket
 import sqlite3
-import threading
 import time
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal, TypeAlias
 
 import numpy as np
 
 from rlci import __version__
+from rlci.experiments._columns import packed_rows
+from rlci.experiments._migrate import migrate
 from rlci.experiments._schema import (
     DB_NAME,
     DONE_STATUSES,
+    SCHEMA_VERSION,
     DamagedStore,
     NotAStore,
     check_integrity,
-    migrate,
     schema_version,
+)
+from rlci.experiments._sessions import (
+    _BUSY_SECONDS,
+    CLAIM_LEASE_SECONDS,
+    HEARTBEAT_SECONDS,
+    Claim,
+    Claims,
+    Heartbeat,
+    Holder,
+    close_dead_sessions,
+    worker_name,
 )
 from rlci.experiments._store_reading import StoreReader
 from rlci.experiments.experiment import Experiment
@@ -75,10 +90,12 @@ from rlci.experiments.jobs import JobResult
 from rlci.experiments.setting import Setting
 
 __all__ = [
+    "CLAIM_LEASE_SECONDS",
     "DB_NAME",
     "DONE_STATUSES",
     "Claim",
     "DamagedStore",
+    "HEARTBEAT_SECONDS",
     "Heartbeat",
     "Holder",
     "JobRecord",
@@ -87,20 +104,6 @@ __all__ = [
     "db_path",
     "worker_name",
 ]
-
-Claim: TypeAlias = Literal["claimed", "done", "taken"]
-"""What :meth:`ResultsStore.claim` found: the job is now ours, already stored, or
-being run by another live session."""
-
-CLAIM_LEASE_SECONDS = 600.0
-"""How long a claim holds without a heartbeat, on any host and whatever its pid says."""
-
-HEARTBEAT_SECONDS = 30.0
-"""How often a running session refreshes its heartbeat (:class:`Heartbeat`): twenty
-beats per lease, so a busy machine or a long transaction never lets a live claim lapse."""
-
-_BUSY_SECONDS = 30.0
-"""How long a connection waits for another writer's transaction to end."""
 
 
 @dataclass(frozen=True)
@@ -119,6 +122,7 @@ class JobRecord:
     worker: str
     traceback: str | None
     result: JobResult | None
+    config_id: str = ""
 
 
 def db_path(out_dir: str | os.PathLike[str]) -> Path:
@@ -126,7 +130,7 @@ def db_path(out_dir: str | os.PathLike[str]) -> Path:
     return Path(out_dir) / DB_NAME
 
 
-class ResultsStore(StoreReader):
+class ResultsStore(Claims, StoreReader):
     """The SQLite results store of one output folder (see the module docstring).
 
     Open with :meth:`open` (creates the folder and schema) or :meth:`open_existing`
@@ -166,7 +170,9 @@ class ResultsStore(StoreReader):
         A store in a folder this process cannot write (a read-only mount, an archive) is
         opened immutable: SQLite then needs no ``-shm`` file and takes no lock. Its
         ``-wal`` must then be empty (a store is checkpointed when its last run closes);
-        a store with un-checkpointed transactions there is refused by name.
+        a store with un-checkpointed transactions there is refused by name. A writable
+        store of an older schema is migrated first (one transaction, see
+        :mod:`._migrate`); a read-only one is read as it is.
         """
         path = db_path(out_dir)
         if not path.is_file():
@@ -177,15 +183,20 @@ class ResultsStore(StoreReader):
         read_only = _read_only(path)
         db = _connect_immutable(path) if read_only else _connect(path)
         try:
-            if schema_version(db, path) is None:
+            version = schema_version(db, path)
+            if version is None:
                 raise NotAStore(f"{str(path)!r} is an empty database, not an rlci results store")
             check_integrity(db, path)
+            store = cls(db, path)
             if not read_only:
                 _configure(db)
+                if version < SCHEMA_VERSION:
+                    with store._transaction():
+                        migrate(db, schema_version(db, path))
         except BaseException:
             db.close()
             raise
-        return cls(db, path)
+        return store
 
     def close(self) -> None:
         """Close the connection."""
@@ -221,7 +232,7 @@ class ResultsStore(StoreReader):
         config_id = experiment.config_id()
         now = time.time()
         with self._transaction() as db:
-            _close_dead_sessions(db, now)
+            close_dead_sessions(db, now)
             db.execute(
                 "INSERT OR IGNORE INTO configs VALUES (?, ?, ?, ?, ?, ?, ?)",
                 (
@@ -251,19 +262,6 @@ class ResultsStore(StoreReader):
         assert cursor.lastrowid is not None  # sqlite always sets it after an INSERT
         return config_id, cursor.lastrowid
 
-    def finish_session(
-        self, session_id: int, *, n_done: int, n_failed: int, interrupted: bool = False
-    ) -> None:
-        """Close a session with its end time, counts and state; release its claims."""
-        state = "interrupted" if interrupted else "finished"
-        with self._transaction() as db:
-            db.execute(
-                "UPDATE sessions SET finished_at = ?, n_done = ?, n_failed = ?, state = ? "
-                "WHERE session_id = ?",
-                (time.time(), n_done, n_failed, state, session_id),
-            )
-            db.execute("DELETE FROM claims WHERE session_id = ?", (session_id,))
-
     # ------------------------------------------------------------------ claims
 
     def done_keys(self, keys: Sequence[str]) -> set[str]:
@@ -289,47 +287,6 @@ class ResultsStore(StoreReader):
                 out[key] = [int(r) for r in runs] if isinstance(runs, list) else []
         return out
 
-    def claim(self, key: str, session_id: int) -> Claim:
-        """Claim the job ``key`` for ``session_id`` unless it is done or another live
-        session holds it (one claim per job, so concurrent runs split the work)."""
-        now = time.time()
-        with self._transaction() as db:
-            done = db.execute(
-                "SELECT 1 FROM jobs WHERE key = ? AND status IN ('done', 'diverged')", (key,)
-            ).fetchone()
-            if done:
-                return "done"
-            holder = db.execute(
-                "SELECT s.session_id, s.host, s.pid, s.finished_at, s.heartbeat "
-                "FROM claims c JOIN sessions s USING (session_id) WHERE c.key = ?",
-                (key,),
-            ).fetchone()
-            if holder is not None and holder[0] != session_id:
-                _, host, pid, finished_at, heartbeat = holder
-                if _alive(host, pid, finished_at, heartbeat, now):
-                    return "taken"
-            db.execute("INSERT OR REPLACE INTO claims VALUES (?, ?, ?)", (key, session_id, now))
-            db.execute("UPDATE sessions SET heartbeat = ? WHERE session_id = ?", (now, session_id))
-        return "claimed"
-
-    def holders(self, keys: Sequence[str]) -> list[Holder]:
-        """The live sessions holding claims on any of ``keys``, with their job counts."""
-        now = time.time()
-        wanted = set(keys)
-        counts: dict[int, int] = {}
-        info: dict[int, tuple[str, int | None, float | None, float | None]] = {}
-        for key, session_id, host, pid, finished_at, heartbeat in self._db.execute(
-            "SELECT c.key, s.session_id, s.host, s.pid, s.finished_at, s.heartbeat "
-            "FROM claims c JOIN sessions s USING (session_id)"
-        ):
-            if key in wanted and _alive(host, pid, finished_at, heartbeat, now):
-                counts[session_id] = counts.get(session_id, 0) + 1
-                info[session_id] = (host, pid, heartbeat, finished_at)
-        return [
-            Holder(sid, info[sid][0], info[sid][1], info[sid][2], counts[sid])
-            for sid in sorted(counts)
-        ]
-
     # ------------------------------------------------------------------ jobs
 
     def write_job(self, record: JobRecord, *, session_id: int | None = None) -> None:
@@ -342,7 +299,7 @@ class ResultsStore(StoreReader):
             cursor = db.execute(
                 "INSERT INTO jobs (key, experiment, setting_id, setting, runs, seed, episodes,"
                 " status, started_at, seconds, worker, rlci_version, traceback, diverged,"
-                " session_id) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                " session_id, config_id) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                 (
                     record.key,
                     record.experiment,
@@ -359,9 +316,11 @@ class ResultsStore(StoreReader):
                     record.traceback,
                     json.dumps(diverged),
                     session_id,
+                    record.config_id or None,
                 ),
             )
             job_id = cursor.lastrowid
+            assert job_id is not None  # sqlite always sets it after an INSERT
             db.execute("DELETE FROM claims WHERE key = ?", (record.key,))
             if session_id is not None:
                 db.execute(
@@ -376,6 +335,10 @@ class ResultsStore(StoreReader):
                     ((job_id, name, row, value) for row, value in enumerate(values.tolist())),
                 )
             db.executemany(
+                "INSERT INTO record_columns VALUES (?, ?, ?, ?)",
+                packed_rows(job_id, result.records),
+            )
+            db.executemany(
                 "INSERT INTO trajectories VALUES (?, ?, ?, ?, ?)",
                 (
                     (
@@ -388,71 +351,6 @@ class ResultsStore(StoreReader):
                     for t in result.trajectories
                 ),
             )
-
-
-@dataclass(frozen=True)
-class Holder:
-    """A live session holding claims another run waits for (what the wait names)."""
-
-    session_id: int
-    host: str
-    pid: int | None
-    heartbeat: float | None
-    n_jobs: int
-
-    def describe(self, now: float) -> str:
-        """``session S (host H, pid P, heartbeat T s ago; taken over in U s)``."""
-        beat = self.heartbeat if self.heartbeat is not None else now
-        age = max(0.0, now - beat)
-        left = max(0.0, CLAIM_LEASE_SECONDS - age)
-        return (
-            f"{self.n_jobs} job(s) claimed by session {self.session_id} (host {self.host}, "
-            f"pid {self.pid}, last heartbeat {age:.0f} s ago; taken over if it stays silent "
-            f"for {left:.0f} s more)"
-        )
-
-
-class Heartbeat:
-    """A thread that refreshes the heartbeat of ``session_ids`` every ``seconds``.
-
-    It keeps a session's claims alive while its jobs run, however long one takes: the
-    runner's own thread is busy in the job (serial executor) or waiting for a worker.
-    It writes through its own connection; a beat that cannot get the database (another
-    writer holds it longer than the busy timeout) is skipped, the next one retries.
-    """
-
-    def __init__(
-        self, path: Path, session_ids: Sequence[int], seconds: float = HEARTBEAT_SECONDS
-    ) -> None:
-        self._path = path
-        self._ids = tuple(session_ids)
-        self._seconds = seconds
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, name="rlci-heartbeat", daemon=True)
-
-    def __enter__(self) -> Heartbeat:
-        self._thread.start()
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self._stop.set()
-        self._thread.join(timeout=_BUSY_SECONDS + self._seconds)
-
-    def _run(self) -> None:
-        """Beat until stopped."""
-        db = sqlite3.connect(self._path, isolation_level=None, timeout=_BUSY_SECONDS)
-        try:
-            while not self._stop.wait(self._seconds):
-                try:
-                    db.executemany(
-                        "UPDATE sessions SET heartbeat = ? "
-                        "WHERE session_id = ? AND finished_at IS NULL",
-                        [(time.time(), sid) for sid in self._ids],
-                    )
-                except sqlite3.Error:
-                    continue
-        finally:
-            db.close()
 
 
 def _read_only(path: Path) -> bool:
@@ -483,55 +381,3 @@ def _configure(db: sqlite3.Connection) -> None:
     # NORMAL is durable against a killed process (only an OS crash can lose the last commit).
     db.execute("PRAGMA synchronous=NORMAL")
     db.execute("PRAGMA foreign_keys=ON")
-
-
-def _alive(
-    host: str, pid: int | None, finished_at: float | None, heartbeat: float | None, now: float
-) -> bool:
-    """Whether a session may still be running.
-
-    A session is dead once closed, or once its heartbeat (refreshed every
-    :data:`HEARTBEAT_SECONDS` while it runs) is older than :data:`CLAIM_LEASE_SECONDS`,
-    whatever its pid says: a pid is reused by unrelated processes, so a live process
-    with that pid proves nothing. On this host a session whose process is gone (signal
-    0) is dead at once, without waiting for the lease.
-    """
-    if finished_at is not None:
-        return False
-    if heartbeat is None or not now - heartbeat < CLAIM_LEASE_SECONDS:
-        return False
-    if host != socket.gethostname():
-        return True
-    if pid is None:  # a session of an rlci without pids cannot be asked
-        return False
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:  # someone else's live process
-        return True
-    return True
-
-
-def _close_dead_sessions(db: sqlite3.Connection, now: float) -> None:
-    """Close every unfinished session whose process is gone, as ``interrupted``."""
-    rows = db.execute(
-        "SELECT session_id, host, pid, heartbeat FROM sessions WHERE finished_at IS NULL"
-    ).fetchall()
-    for session_id, host, pid, heartbeat in rows:
-        if _alive(host, pid, None, heartbeat, now):
-            continue
-        db.execute(
-            "UPDATE sessions SET state = 'interrupted', finished_at = MAX(started_at, "
-            "COALESCE((SELECT MAX(started_at + seconds) FROM jobs WHERE session_id = ?), 0)),"
-            " n_done = (SELECT COUNT(*) FROM jobs WHERE session_id = ? AND status = 'done'),"
-            " n_failed = (SELECT COUNT(*) FROM jobs WHERE session_id = ? AND status != 'done')"
-            " WHERE session_id = ?",
-            (session_id, session_id, session_id, session_id),
-        )
-        db.execute("DELETE FROM claims WHERE session_id = ?", (session_id,))
-
-
-def worker_name() -> str:
-    """``host:pid`` of the current process (recorded per job)."""
-    return f"{socket.gethostname()}:{os.getpid()}"

@@ -135,7 +135,7 @@ class SettingData:
 
 @dataclass(frozen=True)
 class ExperimentData:
-    """Everything the store knows about the last recorded configuration of an experiment.
+    """Everything the store knows about one recorded configuration of an experiment.
 
     ``config`` is the configuration recorded before the first job (see
     :meth:`Experiment.config`); ``settings`` holds only settings with finished jobs;
@@ -158,6 +158,8 @@ class ExperimentData:
     mixed_versions: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
     diverged_jobs: tuple[str, ...] = ()
     """The jobs of ``failed_jobs`` that diverged (deterministic: a rerun skips them)."""
+    config_id: str = ""
+    """The id of the configuration (:meth:`Experiment.config_id`)."""
 
     @property
     def diverged_runs(self) -> int:
