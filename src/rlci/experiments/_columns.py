@@ -79,10 +79,8 @@ def _fast_array(values: list[Any]) -> np.ndarray | None:
     """:func:`column_array` of ``values`` read by numpy in one pass, or None where it
     would not give the same (NULLs, text mixed with numbers)."""
     array = np.asarray(values)
-    if (
-        array.dtype.kind == "O"
-        or array.dtype.kind == "U"
-        and not all(isinstance(v, str) for v in values)
+    if array.dtype.kind == "O" or (
+        array.dtype.kind == "U" and not all(isinstance(v, str) for v in values)
     ):
         return None
     return array

@@ -49,11 +49,15 @@ def differences(configs: Sequence[Mapping[str, Any]]) -> list[dict[str, str]]:
 
 
 def describe(config_id: str, config: Mapping[str, Any], differs: Mapping[str, str]) -> str:
-    """``config 1a2b3c4d: quick variant, 6 runs x 60 episodes, seed 61 (differs: runs=6)``."""
+    """``config 1a2b3c4d: quick variant, 20 settings x 6 runs x 60 episodes, seed 61, 20
+    jobs (differs: runs=6)``: which configuration a report section reports."""
+    if not {"settings", "runs", "episodes", "seed", "jobs"} <= set(config):
+        return f"config {short_id(config_id)}: configuration not read"
     variant = "quick" if config.get("quick") else "full"
     text = (
-        f"config {short_id(config_id)}: {variant} variant, {config.get('runs')} runs x "
-        f"{config.get('episodes')} episodes, seed {config.get('seed')}"
+        f"config {short_id(config_id)}: {variant} variant, {len(config['settings'])} "
+        f"settings x {config['runs']} runs x {config['episodes']} episodes, seed "
+        f"{config['seed']}, {len(config['jobs'])} jobs"
     )
     if differs:
         text += " (differs: " + "; ".join(f"{k}={v}" for k, v in differs.items()) + ")"

@@ -94,7 +94,7 @@ def _copy_job(db: sqlite3.Connection, job_id: int, key: str, config_id: str) -> 
 
 def _rekey_configs(db: sqlite3.Connection) -> None:
     """Every configuration under its current id, every job under its configuration."""
-    job_ids = {key: job_id for key, job_id in db.execute("SELECT key, job_id FROM jobs")}
+    job_ids = dict(db.execute("SELECT key, job_id FROM jobs"))
     current: dict[int, str] = {}  # job_id -> its key once a configuration took it
     configs = db.execute("SELECT * FROM configs ORDER BY created_at, config_id").fetchall()
     for old_id, experiment, text, *rest in configs:

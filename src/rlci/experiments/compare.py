@@ -18,9 +18,17 @@ import numpy as np
 
 from rlci._typing import FloatArray
 from rlci._validation import check_bool, check_choice, check_int, check_probability
+from rlci.experiments._compare_format import format_comparison
+from rlci.experiments._compare_resolve import (
+    Resolved,
+    experiment_of,
+    one_config,
+    resolve,
+    stored_datasets,
+)
+from rlci.experiments._config_diff import short_id
 from rlci.experiments._estimates import mean_estimate
-from rlci.experiments.store import ResultsStore
-from rlci.experiments.types import Estimate, ExperimentData, SettingData
+from rlci.experiments.types import Estimate, SettingData
 from rlci.stats import (
     AggregateInterval,
     aggregate_iqm,
@@ -29,6 +37,18 @@ from rlci.stats import (
     probability_of_improvement,
 )
 from rlci.stats._args import resampling_alpha_iv
+
+__all__ = [
+    "REDUCTIONS",
+    "Comparison",
+    "Side",
+    "compare_all",
+    "compare_settings",
+    "format_comparison",
+    "metric_names",
+    "run_scores",
+    "text_names",
+]
 
 Reduction: TypeAlias = Literal["mean", "sum", "last"]
 
@@ -90,6 +110,8 @@ class Comparison:
     a: Side
     b: Side
     a_beats_b: AggregateInterval
+    config_a: str = ""
+    config_b: str = ""
 
     def to_json(self) -> dict[str, Any]:
         """A JSON-ready dict with stable keys (numbers as floats, intervals as pairs)."""
@@ -104,6 +126,7 @@ class Comparison:
         def side(s: Side) -> dict[str, Any]:
             t = s.t_mean.to_json()
             return {
+                "config": self.config_a if s is self.a else self.config_b,
                 "query": s.query,
                 "setting_id": s.setting_id,
                 "n_runs": s.n_runs,
@@ -138,52 +161,38 @@ def metric_names(data: SettingData) -> list[str]:
     ]
 
 
+def text_names(data: SettingData) -> list[str]:
+    """The text records columns of a setting (an episode's ``outcome``)."""
+    return [n for n, c in data.records.items() if np.asarray(c).dtype.kind in "USO"]
+
+
+def _check_metric(data: SettingData, metric: str) -> None:
+    """ValueError unless ``metric`` is a numeric column or ``text column=value``."""
+    name, equals, _ = metric.partition("=")
+    if (equals and name in text_names(data)) or (not equals and metric in metric_names(data)):
+        return
+    choices = metric_names(data) + [f"{n}=VALUE" for n in text_names(data)]
+    raise ValueError(f"metric must be one of {choices} for {data.setting.id!r}; got {metric!r}")
+
+
 def run_scores(data: SettingData, metric: str, reduce: str) -> FloatArray:
     """One score per run (run order): the reduction of ``metric`` over the run's rows.
 
-    Rows are in the store's order (episode order within a run); diverged runs are left
-    out, as in the report (their later episodes hold placeholders).
+    ``metric`` is a numeric column, or ``column=value`` for a text column: the run's
+    rows then count 1 where the column holds ``value`` and 0 elsewhere, so ``mean`` is
+    the fraction of its episodes that ended so (``outcome=flashing``, as the tracking
+    and exploration reports count goals). Rows are in the store's order (episode order
+    within a run); diverged runs are left out, as in the report (their later episodes
+    hold placeholders).
     """
-    values = np.asarray(data.column(metric), dtype=np.float64)
+    name, equals, wanted = metric.partition("=")
+    if equals:
+        values = (np.asarray(data.records[name]).astype(str) == wanted).astype(np.float64)
+    else:
+        values = np.asarray(data.column(metric), dtype=np.float64)
     runs = np.asarray(data.records["run"]) if "run" in data.records else np.arange(values.size)
     kept = [int(r) for r in dict.fromkeys(runs.tolist()) if int(r) not in set(data.diverged)]
     return np.array([_REDUCERS[reduce](values[runs == r]) for r in kept])
-
-
-# --------------------------------------------------------------------------- resolving
-
-
-@dataclass(frozen=True)
-class _Resolved:
-    """A query resolved to candidate settings of one experiment (several for a group)."""
-
-    experiment: str
-    candidates: tuple[SettingData, ...]
-
-
-def _resolve(query: str, datasets: Sequence[ExperimentData]) -> _Resolved:
-    """A setting id, ``experiment/group``, a label or a group name, in that order."""
-    matchers = (
-        lambda d, s: s.setting.id == query,
-        lambda d, s: f"{d.experiment}/{s.setting.group}" == query,
-        lambda d, s: s.setting.label == query,
-        lambda d, s: s.setting.group == query,
-    )
-    for matches in matchers:
-        found = [(d.experiment, s) for d in datasets for s in d.settings if matches(d, s)]
-        experiments = list(dict.fromkeys(name for name, _ in found))
-        if len(experiments) > 1:
-            raise ValueError(
-                f"{query!r} names settings of several experiments ({', '.join(experiments)}); "
-                f"prefix it with one, e.g. {experiments[0]}/{query}"
-            )
-        if found:
-            return _Resolved(experiments[0], tuple(s for _, s in found))
-    known = sorted({s.setting.group for d in datasets for s in d.settings})
-    raise ValueError(
-        f"no setting or group {query!r} in the store; groups: {', '.join(known)} "
-        "(or give a setting id such as those `rlci export` lists)"
-    )
 
 
 def _best(candidates: Sequence[SettingData], metric: str, reduce: str, sign: float) -> SettingData:
@@ -207,11 +216,96 @@ def _side(query: str, data: SettingData, scores: FloatArray, settings: dict[str,
     return Side(query, data.setting.id, scores, mean, iqm, mean_estimate(scores))
 
 
+def _compare(
+    first: Resolved, second: Resolved, query: tuple[str, str], how: dict[str, Any]
+) -> Comparison:
+    """A against B, the candidates already resolved (``how``: the checked options)."""
+    names = metric_names(first.candidates[0])
+    metric = how["metric"] or ("return" if "return" in names else names[0])
+    for resolved in (first, second):
+        for candidate in resolved.candidates:
+            _check_metric(candidate, metric)
+    sign = -1.0 if how["lower"] else 1.0
+    data_a = _best(first.candidates, metric, how["reduce"], sign)
+    data_b = _best(second.candidates, metric, how["reduce"], sign)
+    scores_a = run_scores(data_a, metric, how["reduce"])
+    scores_b = run_scores(data_b, metric, how["reduce"])
+    # Each interval is seeded with ``seed`` on its own, as the report's are: the report's
+    # bootstrap numbers for the same per-run scores are these.
+    settings = {"alpha": how["alpha"], "n_resamples": how["n_resamples"], "rng": how["seed"]}
+    side_a = _side(query[0], data_a, scores_a, settings)
+    side_b = _side(query[1], data_b, scores_b, settings)
+    beats = probability_of_improvement(sign * scores_a, sign * scores_b, **settings)
+    return Comparison(
+        first.data.experiment, metric, how["reduce"], not how["lower"], how["alpha"],
+        how["n_resamples"], how["seed"], side_a, side_b, beats,
+        short_id(first.data.config_id), short_id(second.data.config_id),
+    )  # fmt: skip
+
+
+def compare_all(
+    out_dir: str | os.PathLike[str],
+    a: str,
+    b: str,
+    *,
+    out_b: str | os.PathLike[str] | None = None,
+    experiment: str | None = None,
+    config: str | None = None,
+    config_b: str | None = None,
+    metric: str | None = None,
+    reduce: Reduction = "mean",
+    lower_is_better: bool = False,
+    alpha: float = 0.05,
+    n_resamples: int = 2000,
+    seed: int = 0,
+) -> list[Comparison]:
+    """A against B in each configuration that holds both, or across two stores or two
+    configurations (see :func:`compare_settings` for the parameters).
+
+    With one folder and no ``config_b``, A and B are compared within every configuration
+    of their experiment that holds both (within ``config`` only, if given), first run
+    first: one comparison each. With ``out_b`` (B's folder) or ``config_b`` (B's
+    configuration), A is taken from ``out_dir``/``config`` and B from
+    ``out_b``/``config_b``, each from the one configuration that holds it.
+    """
+    how = {
+        "reduce": check_choice(reduce, "reduce", REDUCTIONS),
+        "lower": check_bool(lower_is_better, "lower_is_better"),
+        "alpha": check_probability(alpha, "alpha", open_ends=True),
+        "seed": check_int(seed, "seed", minimum=0),
+        "metric": metric,
+    }
+    how["n_resamples"] = check_int(
+        n_resamples, "n_resamples", minimum=min_resamples(resampling_alpha_iv(how["alpha"]))
+    )
+    across = out_b is not None or config_b is not None
+    datasets_a = stored_datasets(out_dir, experiment, config)
+    datasets_b = stored_datasets(out_b or out_dir, experiment, config_b) if across else datasets_a
+    first, second = resolve(a, datasets_a), resolve(b, datasets_b)
+    name = experiment_of(a, b, first, second)
+    first = [r for r in first if r.data.experiment == name]
+    second = [r for r in second if r.data.experiment == name]
+    if across:
+        pair = (one_config(a, first, "config"), one_config(b, second, "config-b"))
+        return [_compare(*pair, (a, b), how)]
+    pairs = [(x, y) for x in first for y in second if x.data.config_id == y.data.config_id]
+    if not pairs:
+        raise ValueError(
+            f"no configuration of {name} holds both {a!r} and {b!r}; compare across "
+            "configurations with --config and --config-b"
+        )
+    return [_compare(x, y, (a, b), how) for x, y in pairs]
+
+
 def compare_settings(
     out_dir: str | os.PathLike[str],
     a: str,
     b: str,
     *,
+    out_b: str | os.PathLike[str] | None = None,
+    experiment: str | None = None,
+    config: str | None = None,
+    config_b: str | None = None,
     metric: str | None = None,
     reduce: Reduction = "mean",
     lower_is_better: bool = False,
@@ -219,20 +313,31 @@ def compare_settings(
     n_resamples: int = 2000,
     seed: int = 0,
 ) -> Comparison:
-    """Setting A against setting B of one experiment, across runs.
+    """Setting A against setting B, across runs.
 
     Parameters
     ----------
     out_dir : path
-        The output folder holding ``results.sqlite``.
+        The output folder holding ``results.sqlite`` (A's, and B's unless ``out_b``).
     a, b : str
         Each a setting id (``exploration/softmax/temperature=1.0``), its label without the
         experiment (``softmax/temperature=1.0``), ``experiment/group`` or a group name
         (``softmax``): a group stands for its best setting, the one with the best mean
         score (first in sweep order on ties), as the report picks a policy's best setting.
+    out_b : path, optional
+        B's output folder, to compare two stores (default: ``out_dir``).
+    experiment : str, optional
+        The experiment (default: the one experiment in which both A and B name settings).
+    config, config_b : str, optional
+        A's and B's configuration (an id or a prefix of it). Without ``config_b`` and
+        ``out_b`` both are taken from one configuration: ``config``, or the one
+        configuration that holds both (ValueError naming them if several do: see
+        :func:`compare_all`).
     metric : str, optional
-        A numeric records column (``return``, ``steps``, ...); default ``return`` where
-        there is one, else the first.
+        A numeric records column (``return``, ``steps``, ...), default ``return`` where
+        there is one, else the first; or ``column=value`` for a text column, such as
+        ``outcome=flashing``: a run's rows then count 1 where it holds the value (with
+        ``reduce="mean"``, the fraction of the run's episodes that ended so).
     reduce : {"mean", "sum", "last"}
         A run's score: the mean, the sum or the last of its values of ``metric`` (for the
         exploration report's cumulative reward: ``metric="return", reduce="sum"``).
@@ -256,98 +361,21 @@ def compare_settings(
     Raises
     ------
     FileNotFoundError
-        No results database in ``out_dir``.
+        No results database in ``out_dir`` (or ``out_b``).
     ValueError
-        Unknown settings, settings of two experiments, an unknown metric, fewer than two
-        runs, and settings out of range.
+        Unknown settings, experiments or configurations, settings of two experiments,
+        names that fit several, an unknown metric, fewer than two runs, and settings out
+        of range.
     """
-    reduce_ = check_choice(reduce, "reduce", REDUCTIONS)
-    lower = check_bool(lower_is_better, "lower_is_better")
-    alpha = check_probability(alpha, "alpha", open_ends=True)
-    n_resamples = check_int(
-        n_resamples, "n_resamples", minimum=min_resamples(resampling_alpha_iv(alpha))
-    )
-    seed = check_int(seed, "seed", minimum=0)
-    with ResultsStore.open_existing(out_dir) as store:
-        datasets = [d for d in (store.load(name) for name in store.experiments()) if d]
-    first, second = _resolve(a, datasets), _resolve(b, datasets)
-    if first.experiment != second.experiment:
-        raise ValueError(
-            f"A and B must be settings of one experiment; {a!r} is in {first.experiment}, "
-            f"{b!r} in {second.experiment}"
-        )
-    names = metric_names(first.candidates[0])
-    metric_ = metric or ("return" if "return" in names else names[0])
-    for resolved in (first, second):
-        for candidate in resolved.candidates:
-            if metric_ not in metric_names(candidate):
-                raise ValueError(
-                    f"metric must be one of {metric_names(candidate)} for "
-                    f"{candidate.setting.id!r}; got {metric_!r}"
-                )
-    sign = -1.0 if lower else 1.0
-    data_a = _best(first.candidates, metric_, reduce_, sign)
-    data_b = _best(second.candidates, metric_, reduce_, sign)
-    scores_a = run_scores(data_a, metric_, reduce_)
-    scores_b = run_scores(data_b, metric_, reduce_)
-    # Each interval is seeded with ``seed`` on its own, as the report's are: the report's
-    # bootstrap numbers for the same per-run scores are these.
-    settings: dict[str, Any] = {"alpha": alpha, "n_resamples": n_resamples, "rng": seed}
-    side_a = _side(a, data_a, scores_a, settings)
-    side_b = _side(b, data_b, scores_b, settings)
-    beats = probability_of_improvement(sign * scores_a, sign * scores_b, **settings)
-    return Comparison(
-        first.experiment, metric_, reduce_, not lower, alpha, n_resamples, seed,
-        side_a, side_b, beats,
+    comparisons = compare_all(
+        out_dir, a, b, out_b=out_b, experiment=experiment, config=config, config_b=config_b,
+        metric=metric, reduce=reduce, lower_is_better=lower_is_better, alpha=alpha,
+        n_resamples=n_resamples, seed=seed,
     )  # fmt: skip
-
-
-def _cell(value: float, low: float, high: float) -> str:
-    """``value [low, high]`` with four significant digits."""
-    return f"{value:.4g} [{low:.4g}, {high:.4g}]"
-
-
-def _rows(c: Comparison) -> list[tuple[str, str, str]]:
-    """The table's rows: label, A's cell, B's cell."""
-
-    def both(cell: Any) -> tuple[str, str]:
-        return cell(c.a), cell(c.b)
-
-    def aggregate(pick: Any) -> Any:
-        return lambda s: _cell(float(pick(s).estimate), float(pick(s).low), float(pick(s).high))
-
-    return [
-        ("", "A", "B"),
-        ("asked", *both(lambda s: s.query)),
-        ("setting", *both(lambda s: s.setting_id)),
-        ("runs", *both(lambda s: str(s.n_runs))),
-        ("mean (bootstrap)", *both(aggregate(lambda s: s.mean))),
-        ("IQM (bootstrap)", *both(aggregate(lambda s: s.iqm))),
-        ("mean (Student-t)", *both(lambda s: _cell(s.t_mean.value, s.t_mean.low, s.t_mean.high))),
-    ]
-
-
-def format_comparison(comparison: Comparison) -> str:
-    """The comparison as a plain-text table (what ``rlci compare`` prints)."""
-    c = comparison
-    better = "higher" if c.higher_is_better else "lower"
-    rows = _rows(c)
-    widths = [max(len(row[i]) for row in rows) for i in range(3)]
-    table = [
-        "  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)).rstrip()
-        for row in rows
-    ]
-    p = c.a_beats_b
-    return "\n".join(
-        [
-            f"{c.experiment}: {c.metric}, {c.reduce} over each run's episodes ({better} is "
-            f"better), {1.0 - c.alpha:.0%} intervals",
-            "",
-            *table,
-            "",
-            f"P(A beats B) = {_cell(float(p.estimate), float(p.low), float(p.high))}: the "
-            f"chance that a run of A scores {better} than a run of B (ties count 1/2)",
-            f"bootstrap: stratified over runs, {c.n_resamples} resamples, percentile "
-            f"intervals, seed {c.seed}",
-        ]
-    )
+    if len(comparisons) > 1:
+        shown = ", ".join(c.config_a for c in comparisons)
+        raise ValueError(
+            f"{a!r} and {b!r} are both in several configurations ({shown}); choose one "
+            "with config= (or compare each with compare_all)"
+        )
+    return comparisons[0]

@@ -1,9 +1,14 @@
 """The report: ``report.md``, PNG figures and ``summary.json``, from the store only.
 
 ``write_report(out_dir)`` opens ``out_dir/results.sqlite``, and for every experiment
-with a recorded session (in registry order) loads the data of its latest configuration
-and calls the experiment's analysis, which returns a
-:class:`~rlci.experiments.types.Section`. Nothing is rerun.
+with a recorded session (in registry order) loads the data of each of its
+configurations (first run first) and calls the experiment's analysis, which returns a
+:class:`~rlci.experiments.types.Section`. Nothing is rerun. Each section says which
+configuration it reports (its id, variant, runs, episodes, seed and what differs from
+the experiment's other configurations). The latest configuration's figures go into
+``out_dir`` and its numbers under the keys below; an earlier configuration's figures go
+into ``out_dir/configs/<config>/`` and its numbers under ``configs.<config>`` in
+``summary.json``.
 
 ``summary.json`` is one flat JSON object: each headline number under its stable dotted
 key (``exploration.bootstrap_ucb.flashing_goal_fraction``, ...) as
@@ -25,6 +30,7 @@ from typing import Any
 
 from rlci import __version__
 from rlci import _json as strict_json
+from rlci.experiments._config_diff import describe, differences, short_id
 from rlci.experiments._estimates import BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED
 from rlci.experiments._files import write_text_atomically
 from rlci.experiments.experiment import Experiment
@@ -57,19 +63,6 @@ def _format_seconds(seconds: float) -> str:
     return f"{minutes} min {rest:02d} s"
 
 
-def _config_line(data: ExperimentData) -> str:
-    """Runs, episodes, seed and variant of the analysed configuration."""
-    config = data.config
-    if not {"settings", "runs", "episodes", "seed", "jobs"} <= set(config):
-        return "configuration not read"
-    variant = "quick" if config.get("quick") else "full"
-    return (
-        f"{variant} variant: {len(config['settings'])} settings x {config['runs']} runs x "
-        f"{config['episodes']} episodes, seed {config['seed']}, "
-        f"{len(config['jobs'])} jobs"
-    )
-
-
 def _advice(data: ExperimentData) -> list[str]:
     """What a rerun of the same ``rlci run`` does: retry failed and missing jobs; never
     rerun diverged ones (deterministic), so it does not promise that."""
@@ -93,12 +86,29 @@ def _advice(data: ExperimentData) -> list[str]:
     return lines
 
 
-def _section_markdown(section: Section, data: ExperimentData) -> str:
-    """One experiment's part of report.md."""
+@dataclass(frozen=True)
+class _Analysed:
+    """One configuration's section, its data and how the report names it."""
+
+    section: Section
+    data: ExperimentData
+    label: str
+    """``config 1a2b3c4d: ...`` (:func:`._config_diff.describe`)."""
+    several: bool
+    """Whether the experiment has other configurations in the store."""
+    latest: bool
+
+
+def _section_markdown(item: _Analysed) -> str:
+    """One configuration's part of report.md."""
+    section, data = item.section, item.data
     experiment = EXPERIMENTS[section.experiment]
     notes = [f"*Notes: {experiment.notes}*", ""] if experiment.notes else []
+    title = experiment.title
+    if item.several:
+        title += f" (config {short_id(data.config_id)})"
     lines = [
-        f"## {experiment.title}",
+        f"## {title}",
         "",
         f"**Paper's claim.** {experiment.claim}",
         "",
@@ -106,7 +116,7 @@ def _section_markdown(section: Section, data: ExperimentData) -> str:
         "",
         f"**Verdict: {section.verdict}.** Rule: {section.verdict_rule}.",
         "",
-        f"*{_config_line(data)}; {_format_seconds(data.compute_seconds)} of compute "
+        f"*{item.label}; {_format_seconds(data.compute_seconds)} of compute "
         f"in its jobs; its sessions took {_format_seconds(data.elapsed_seconds)} of "
         "wall clock (shared with the experiments run alongside in `rlci "
         "reproduce`).*",
@@ -168,7 +178,7 @@ def _bootstrap_table(section: Section) -> list[str]:
     ]
 
 
-def _overview(sections: list[tuple[Section, ExperimentData]], wall_seconds: float) -> str:
+def _overview(items: list[_Analysed], wall_seconds: float) -> str:
     """The table at the top: claim, measured, verdict and compute time per experiment.
 
     The time column is compute (the sum of the experiment's job times): ``rlci
@@ -179,13 +189,17 @@ def _overview(sections: list[tuple[Section, ExperimentData]], wall_seconds: floa
         "| experiment | paper's claim | measured | verdict | compute time |",
         "|---|---|---|---|---:|",
     ]
-    for section, data in sections:
+    for item in items:
+        section, data = item.section, item.data
+        name = section.experiment
+        if item.several:
+            name += f" (config {short_id(data.config_id)})"
         rows.append(
-            f"| {section.experiment} | {EXPERIMENTS[section.experiment].claim} | "
+            f"| {name} | {EXPERIMENTS[section.experiment].claim} | "
             f"{section.measured} | "
             f"**{section.verdict}** | {_format_seconds(data.compute_seconds)} |"
         )
-    compute = sum(data.compute_seconds for _, data in sections)
+    compute = sum(item.data.compute_seconds for item in items)
     rows += [
         "",
         f"Compute time is the sum of an experiment's job times on all workers; "
@@ -196,38 +210,57 @@ def _overview(sections: list[tuple[Section, ExperimentData]], wall_seconds: floa
     return "\n".join(rows)
 
 
-def write_report(out_dir: str | os.PathLike[str]) -> Report:
-    """Write ``report.md``, figures and ``summary.json`` into ``out_dir`` from its store.
+def _analyse(name: str, data: ExperimentData, out: Path, errors: list[str]) -> Section:
+    """The section of one configuration (its analysis' figures written into ``out``)."""
+    if not data.settings:
+        return _empty_section(EXPERIMENTS[name], data)
+    try:
+        return _only_from_numbers(EXPERIMENTS[name].analyse(data, out), data)
+    except DamagedStore:  # the store itself is not trusted: no report from it
+        raise
+    except Exception as err:  # one broken section must not hide the others
+        errors.append(f"{name}: analysis failed: {type(err).__name__}: {err}")
+        return _failed_section(EXPERIMENTS[name], errors[-1], traceback.format_exc())
 
-    Raises FileNotFoundError if ``out_dir`` holds no results database.
+
+def _analysed_experiment(
+    store: ResultsStore, name: str, out: Path, configs: list[str] | None, errors: list[str]
+) -> list[_Analysed]:
+    """Every configuration of one experiment (those named in ``configs`` if given).
+
+    A failure to load (not a damaged store) is one failed section, as a failed analysis.
     """
-    out = Path(out_dir)
-    analysed: list[tuple[Section, ExperimentData]] = []
-    errors: list[str] = []
-    with ResultsStore.open_existing(out) as store:
-        recorded = store.experiments()
-        wall_seconds = store.wall_seconds()
-        names = [n for n in EXPERIMENTS if n in recorded]
-        for name in names:
-            data: ExperimentData | None = ExperimentData(name, {}, (), 0.0)
-            try:
-                data = store.load(name)
-                if data is None:
-                    continue
-                if not data.settings:
-                    analysed.append((_empty_section(EXPERIMENTS[name], data), data))
-                    continue
-                analysed.append(
-                    (_only_from_numbers(EXPERIMENTS[name].analyse(data, out), data), data)
-                )
-            except DamagedStore:  # the store itself is not trusted: no report from it
-                raise
-            except Exception as err:  # one broken section must not hide the others
-                assert data is not None
-                errors.append(f"{name}: analysis failed: {type(err).__name__}: {err}")
-                analysed.append(
-                    (_failed_section(EXPERIMENTS[name], errors[-1], traceback.format_exc()), data)
-                )
+    try:
+        datasets = store.load_all(name)
+    except DamagedStore:
+        raise
+    except Exception as err:
+        errors.append(f"{name}: analysis failed: {type(err).__name__}: {err}")
+        failed = _failed_section(EXPERIMENTS[name], errors[-1], traceback.format_exc())
+        return [_Analysed(failed, ExperimentData(name, {}, (), 0.0), "configuration not read",
+                          False, True)]  # fmt: skip
+    diffs = differences([data.config for data in datasets])
+    items = []
+    for index, (data, differs) in enumerate(zip(datasets, diffs, strict=True)):
+        if configs is not None and not any(data.config_id.startswith(c) for c in configs):
+            continue
+        latest = index == len(datasets) - 1
+        where = out if latest else out / "configs" / short_id(data.config_id)
+        where.mkdir(parents=True, exist_ok=True)
+        section = _analyse(name, data, where, errors)
+        if not latest:
+            prefix = f"configs/{short_id(data.config_id)}/"
+            section = dataclasses.replace(
+                section, figures=tuple(prefix + f for f in section.figures)
+            )
+        label = describe(data.config_id, data.config, differs)
+        items.append(_Analysed(section, data, label, len(datasets) > 1, latest))
+    return items
+
+
+def _summary(items: list[_Analysed], out: Path, wall_seconds: float) -> dict[str, Any]:
+    """``summary.json``: the latest configurations' numbers flat, the others under
+    ``configs``."""
     summary: dict[str, Any] = {
         "meta": {
             "rlci_version": __version__,
@@ -237,12 +270,51 @@ def write_report(out_dir: str | os.PathLike[str]) -> Report:
         },
     }
     summary["wall_seconds"] = round(wall_seconds, 3)
-    for section, data in analysed:
-        summary[f"{section.experiment}.verdict"] = section.verdict
-        summary[f"{section.experiment}.seconds"] = round(data.elapsed_seconds, 3)
-        summary[f"{section.experiment}.compute_seconds"] = round(data.compute_seconds, 3)
-        summary[f"{section.experiment}.quick"] = bool(data.config.get("quick"))
-        summary.update({key: est.to_json() for key, est in section.summary.items()})
+    earlier: dict[str, Any] = {}
+    for item in items:
+        section, data = item.section, item.data
+        numbers: dict[str, Any] = {
+            f"{section.experiment}.config": short_id(data.config_id),
+            f"{section.experiment}.verdict": section.verdict,
+            f"{section.experiment}.seconds": round(data.elapsed_seconds, 3),
+            f"{section.experiment}.compute_seconds": round(data.compute_seconds, 3),
+            f"{section.experiment}.quick": bool(data.config.get("quick")),
+        }
+        numbers.update({key: est.to_json() for key, est in section.summary.items()})
+        if item.latest:
+            summary.update(numbers)
+        else:
+            earlier[short_id(data.config_id)] = {"description": item.label, **numbers}
+    if earlier:
+        summary["configs"] = earlier
+    return summary
+
+
+def write_report(out_dir: str | os.PathLike[str], *, configs: list[str] | None = None) -> Report:
+    """Write ``report.md``, figures and ``summary.json`` into ``out_dir`` from its store.
+
+    Parameters
+    ----------
+    out_dir : path
+        The output folder holding ``results.sqlite``.
+    configs : list of str, optional
+        Only the configurations whose ids start with one of these (default: every one,
+        each in a section of its own).
+
+    Raises FileNotFoundError if ``out_dir`` holds no results database, and ValueError
+    if ``configs`` names none of its configurations.
+    """
+    out = Path(out_dir)
+    items: list[_Analysed] = []
+    errors: list[str] = []
+    with ResultsStore.open_existing(out) as store:
+        recorded = store.experiments()
+        wall_seconds = store.wall_seconds()
+        for name in [n for n in EXPERIMENTS if n in recorded]:
+            items += _analysed_experiment(store, name, out, configs, errors)
+    if configs is not None and not items:
+        raise ValueError(f"config must name configurations in {str(out)!r}; got {configs!r}")
+    summary = _summary(items, out, wall_seconds)
     text = [
         "# rlci reproduction report",
         "",
@@ -252,21 +324,20 @@ def write_report(out_dir: str | os.PathLike[str]) -> Report:
         "is a 95% interval across independent runs (Student-t for means, Wilson for "
         "fractions). Verdicts are computed from the numbers by the rule printed with them.",
         "",
-        _overview(analysed, wall_seconds),
+        _overview(items, wall_seconds),
         "",
     ]
-    text += [_section_markdown(section, data) for section, data in analysed]
+    text += [_section_markdown(item) for item in items]
     report_path = out / REPORT_NAME
     write_text_atomically(report_path, "\n".join(text))
     summary_path = out / SUMMARY_NAME
     write_text_atomically(
         summary_path, strict_json.dumps(summary, indent=2, sort_keys=False) + "\n"
     )
-    figures = tuple(name for section, _ in analysed for name in section.figures)
-    seconds = {section.experiment: data.elapsed_seconds for section, data in analysed}
-    return Report(
-        report_path, summary_path, tuple(s for s, _ in analysed), figures, seconds, tuple(errors)
-    )
+    figures = tuple(name for item in items for name in item.section.figures)
+    seconds = {i.section.experiment: i.data.elapsed_seconds for i in items if i.latest}
+    sections = tuple(item.section for item in items)
+    return Report(report_path, summary_path, sections, figures, seconds, tuple(errors))
 
 
 MIN_RUNS_FOR_VERDICT = 2

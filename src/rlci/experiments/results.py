@@ -12,12 +12,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any, Literal, TypeAlias
 
-import numpy as np
-
 from rlci._files import check_output
 from rlci._validation import check_choice
-from rlci.experiments._files import store_files, write_atomically
 from rlci.experiments._config_diff import SCALE_FIELDS, differences, short_id
+from rlci.experiments._files import store_files, write_atomically
 from rlci.experiments._frame import Source, build_frame
 from rlci.experiments.store import ResultsStore, db_path
 from rlci.experiments.types import ExperimentData
