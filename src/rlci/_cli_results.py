@@ -21,7 +21,8 @@ def _cmd_export(args: argparse.Namespace) -> int:
     from rlci.experiments.results import MissingDependency, export_results
 
     try:
-        path = export_results(args.out, args.file, format=args.format)
+        with bad_input():
+            path = export_results(args.out, args.file, format=args.format, configs=args.config)
     except (MissingDependency, FileNotFoundError, UnsafeOutput) as err:
         raise UsageError(str(err)) from None
     except IsADirectoryError as err:
@@ -36,12 +37,13 @@ def add_export(commands: argparse._SubParsersAction[Any]) -> None:
 
     parser = commands.add_parser(
         "export",
-        help="write DIR/results.sqlite's records as one tidy table (csv or parquet)",
-        description="Write every stored value as one row (experiment, setting id and "
-        "parameters, run, episode, metric, value) to DIR/results.csv or .parquet; needs "
-        "pandas (pip install 'rlci[pandas]'), and pyarrow for parquet.",
+        help="write DIR/results.sqlite's records as one tidy table (csv, parquet or json)",
+        description="Write every stored value as one row (configuration, experiment, setting "
+        "id and parameters, run, episode, metric, value) to DIR/results.csv, .parquet or "
+        ".json; needs pandas (pip install 'rlci[pandas]'), and pyarrow for parquet.",
     )
     add_out(parser)
+    add_config(parser)
     parser.add_argument(
         "--format", choices=EXPORT_FORMATS, default="csv", help="file format (default: csv)"
     )
@@ -49,21 +51,39 @@ def add_export(commands: argparse._SubParsersAction[Any]) -> None:
         "--file",
         default=None,
         metavar="PATH",
-        help="file to write (default: DIR/results.csv or DIR/results.parquet)",
+        help="file to write (default: DIR/results.FORMAT)",
     )
     parser.set_defaults(handler=_cmd_export)
 
 
-def _cmd_compare(args: argparse.Namespace) -> int:
-    """``rlci compare``: :func:`rlci.experiments.compare.compare_settings` as a table."""
-    from rlci.experiments.compare import compare_settings, format_comparison
+def add_config(parser: argparse.ArgumentParser) -> None:
+    """The --config option of the commands that read a store."""
+    parser.add_argument(
+        "--config",
+        action="append",
+        default=None,
+        metavar="ID",
+        help="only this configuration (its id or a prefix, as the report names it; "
+        "repeatable; default: every configuration, each reported separately)",
+    )
 
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    """``rlci compare``: :func:`rlci.experiments.compare.compare_all` as tables."""
+    from rlci.experiments.compare import compare_all, format_comparison
+
+    if args.config is not None and len(args.config) > 1:
+        raise UsageError("compare: give --config once (and --config-b for B)")
     try:
         with bad_input():
-            comparison = compare_settings(
+            comparisons = compare_all(
                 args.out,
                 args.a,
                 args.b,
+                out_b=args.out_b,
+                experiment=args.experiment,
+                config=args.config[0] if args.config else None,
+                config_b=args.config_b,
                 metric=args.metric,
                 reduce=args.reduce,
                 lower_is_better=args.lower_is_better,
@@ -73,9 +93,10 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     except FileNotFoundError as err:
         raise UsageError(str(err)) from None
     if args.json:
-        print(strict_json.dumps(comparison.to_json(), indent=2))
+        shown = [c.to_json() for c in comparisons]
+        print(strict_json.dumps(shown[0] if len(shown) == 1 else shown, indent=2))
     else:
-        print(format_comparison(comparison))
+        print("\n\n".join(format_comparison(c) for c in comparisons))
     return 0
 
 
@@ -86,7 +107,9 @@ def add_compare(commands: argparse._SubParsersAction[Any]) -> None:
     parser = commands.add_parser(
         "compare",
         help="two settings (or policies at their best settings) of one experiment, across runs",
-        description="Compare two settings of one experiment across runs: the mean and the "
+        description="Compare two settings of one experiment across runs, in each "
+        "configuration that holds both, or across two folders (--out-b) or two "
+        "configurations (--config, --config-b): the mean and the "
         "interquartile mean with 95% stratified-bootstrap intervals (beside the Student-t "
         "interval of the mean) and the probability that a run of A beats a run of B. A and B "
         "are setting ids, labels (group/key=value) or groups (a group stands for its best "
@@ -96,10 +119,30 @@ def add_compare(commands: argparse._SubParsersAction[Any]) -> None:
     parser.add_argument("b", metavar="B", help="setting id, label or group")
     add_out(parser)
     parser.add_argument(
+        "--out-b",
+        default=None,
+        metavar="DIR",
+        help="B's output folder, to compare two stores (default: --out)",
+    )
+    parser.add_argument(
+        "--experiment",
+        default=None,
+        metavar="E",
+        help="the experiment (default: the one in which both A and B name settings)",
+    )
+    add_config(parser)
+    parser.add_argument(
+        "--config-b",
+        default=None,
+        metavar="ID",
+        help="B's configuration, to compare across configurations (A's is --config)",
+    )
+    parser.add_argument(
         "--metric",
         default=None,
         metavar="M",
-        help="a records column (default: return)",
+        help="a records column (default: return), or COLUMN=VALUE for the fraction of a "
+        "run's episodes whose text column holds VALUE, e.g. outcome=flashing",
     )
     parser.add_argument(
         "--reduce",

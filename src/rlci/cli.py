@@ -14,6 +14,7 @@ mistaken for bad input (run ``python -m rlci ...`` under a debugger to see the t
 from __future__ import annotations
 
 import argparse
+import os
 import sqlite3
 import sys
 from collections.abc import Callable, Sequence
@@ -30,7 +31,7 @@ from rlci._cli_parsing import (
     seed_arg,
     set_arg,
 )
-from rlci._cli_results import add_compare, add_export
+from rlci._cli_results import add_compare, add_config, add_export
 
 if TYPE_CHECKING:
     from rlci.experiments.executors import Executor
@@ -39,14 +40,18 @@ if TYPE_CHECKING:
 EXIT_OK = 0
 EXIT_FAILURE = 1
 EXIT_USAGE = 2
+EXIT_BROKEN_PIPE = 128 + 13
+"""A reader of stdout that went away (``rlci ... | head``): the shell's status of a
+command ended by SIGPIPE, reached quietly."""
 
 
 class _Parser(argparse.ArgumentParser):
     """An ArgumentParser whose errors are one line and raise instead of exiting."""
 
     def error(self, message: str) -> NoReturn:
-        """Raise UsageError with argparse's message instead of exiting."""
-        raise UsageError(f"{self.prog}: {message}")
+        """Raise UsageError with argparse's message (and the sub-command) instead of exiting."""
+        command = self.prog.removeprefix("rlci").strip()
+        raise UsageError(f"{command}: {message}" if command else message)
 
 
 # --------------------------------------------------------------------------- interval
@@ -134,6 +139,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             out=args.out,
             quiet=args.quiet,
             argv=_recorded_args(args),
+            as_json=args.json,
         )
     finally:
         executor.shutdown()
@@ -168,7 +174,13 @@ def _add_run(commands: argparse._SubParsersAction[_Parser]) -> None:
     )
     add_out(parser)
     _add_execution(parser)
+    _add_json(parser, "print the summary as one JSON object")
     parser.set_defaults(handler=_cmd_run)
+
+
+def _add_json(parser: _Parser, what: str) -> None:
+    """The --json option."""
+    parser.add_argument("--json", action="store_true", help=f"{what} (strict JSON)")
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
@@ -176,7 +188,8 @@ def _cmd_report(args: argparse.Namespace) -> int:
     from rlci.experiments import commands
 
     try:
-        ok = commands.report_command(out=args.out)
+        with bad_input():
+            ok = commands.report_command(out=args.out, configs=args.config, as_json=args.json)
     except FileNotFoundError as err:
         raise UsageError(str(err)) from None
     return EXIT_OK if ok else EXIT_FAILURE
@@ -188,9 +201,12 @@ def _add_report(commands: argparse._SubParsersAction[_Parser]) -> None:
         "report",
         help="write DIR/report.md, figures and summary.json from DIR/results.sqlite",
         description="Write the report (markdown, PNG figures, summary.json) from the results "
-        "database only; nothing is rerun.",
+        "database only; nothing is rerun. Each configuration of an experiment in the "
+        "folder gets a section of its own that names it.",
     )
     add_out(parser)
+    add_config(parser)
+    _add_json(parser, "print what was written as one JSON object")
     parser.set_defaults(handler=_cmd_report)
 
 
@@ -260,9 +276,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     from rlci.experiments.executors import ClusterError
 
     parser = build_parser()
+    given = sys.argv[1:] if argv is None else list(argv)
+    if not given:
+        sys.stderr.write(parser.format_usage())
+        print("rlci: error: no command given; 'rlci --help' lists them", file=sys.stderr)
+        return EXIT_USAGE
     try:
-        args = parser.parse_args(argv)
+        args = parser.parse_args(given)
         status: int = args.handler(args)
+        sys.stdout.flush()  # a closed pipe shows here, not at interpreter exit
+    except BrokenPipeError:
+        _quiet_stdout()
+        return EXIT_BROKEN_PIPE
     except UsageError as err:
         print(f"rlci: error: {err}", file=sys.stderr)
         return EXIT_USAGE
@@ -279,6 +304,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"rlci: internal error: {type(err).__name__}: {_one_line(err)}", file=sys.stderr)
         return EXIT_FAILURE
     return status
+
+
+def _quiet_stdout() -> None:
+    """Point stdout at /dev/null, so the interpreter's last flush into the closed pipe
+    does not print an error (the recipe of Python's signal documentation)."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # stdout is not a file (a test's capture)
+        pass
 
 
 def _one_line(err: BaseException) -> str:

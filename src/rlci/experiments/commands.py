@@ -18,8 +18,11 @@ import sys
 import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
+from rlci import _json as strict_json
 from rlci.agents import warm_up
+from rlci.experiments._config_diff import short_id
 from rlci.experiments.executors import Executor
 from rlci.experiments.experiment import Experiment
 from rlci.experiments.registry import get_experiment, reproduced_experiments
@@ -52,6 +55,23 @@ def reproduce_variants(*, quick: bool = False, seed: int | None = None) -> list[
     return [variant(e.name, quick=quick, seed=seed) for e in reproduced_experiments()]
 
 
+def outcome_json(outcome: RunOutcome, out_dir: str | os.PathLike[str]) -> dict[str, Any]:
+    """What ``rlci run --json`` prints: the counts, the failures and where they went."""
+    return {
+        "experiment": outcome.experiment,
+        "config": short_id(outcome.config_id),
+        "config_id": outcome.config_id,
+        "jobs": outcome.n_jobs,
+        "skipped": outcome.n_skipped,
+        "run": outcome.n_done,
+        "failures": [
+            {"job": f.job_id, "status": f.status, "message": f.message} for f in outcome.failures
+        ],
+        "seconds": round(outcome.seconds, 3),
+        "database": str(db_path(out_dir)),
+    }
+
+
 def _print_outcome(outcome: RunOutcome, out_dir: str | os.PathLike[str]) -> None:
     """One summary line on stdout, one line per failed job on stderr."""
     print(
@@ -70,25 +90,60 @@ def run_command(
     out: str | os.PathLike[str] = DEFAULT_OUT,
     quiet: bool = False,
     argv: Sequence[str] = (),
+    as_json: bool = False,
 ) -> bool:
-    """``rlci run``: run (or resume) one experiment into ``out/results.sqlite``."""
+    """``rlci run``: run (or resume) one experiment into ``out/results.sqlite``.
+
+    With ``as_json`` the summary is one JSON object on stdout (:func:`outcome_json`);
+    failed jobs are named on stderr either way.
+    """
     warm_up(None if quiet else sys.stderr)
     (outcome,) = run_experiments(
         [experiment], out, executor=executor, quiet=quiet, argv=argv, check=False
     )
-    _print_outcome(outcome, out)
+    if as_json:
+        print(strict_json.dumps(outcome_json(outcome, out), indent=2))
+        for failure in outcome.failures:
+            print(
+                f"rlci: job {failure.job_id} {failure.status}: {failure.message}", file=sys.stderr
+            )
+    else:
+        _print_outcome(outcome, out)
     return outcome.ok
 
 
-def report_command(*, out: str | os.PathLike[str] = DEFAULT_OUT) -> bool:
-    """``rlci report``: write ``out/report.md``, figures and ``summary.json`` from the store."""
+def report_command(
+    *,
+    out: str | os.PathLike[str] = DEFAULT_OUT,
+    configs: list[str] | None = None,
+    as_json: bool = False,
+) -> bool:
+    """``rlci report``: write ``out/report.md``, figures and ``summary.json`` from the store.
+
+    ``configs`` limits it to those configurations (ids or prefixes); with ``as_json``
+    stdout gets one JSON object: the files written and each section's experiment,
+    configuration and verdict.
+    """
     from rlci.experiments.report import write_report
 
-    report = write_report(out)
-    print(
-        f"report: {report.path} ({len(report.sections)} experiments, "
-        f"{len(report.figures)} figures); summary: {report.summary_path}"
-    )
+    report = write_report(out, configs=configs)
+    if as_json:
+        shown = {
+            "report": str(report.path),
+            "summary": str(report.summary_path),
+            "sections": [
+                {"experiment": s.experiment, "config": c, "verdict": s.verdict}
+                for s, c in zip(report.sections, report.configs, strict=True)
+            ],
+            "figures": list(report.figures),
+            "errors": list(report.errors),
+        }
+        print(strict_json.dumps(shown, indent=2))
+    else:
+        print(
+            f"report: {report.path} ({len(report.sections)} sections, "
+            f"{len(report.figures)} figures); summary: {report.summary_path}"
+        )
     for error in report.errors:
         print(f"rlci: {error}", file=sys.stderr)
     return not report.errors

@@ -53,6 +53,8 @@ class Report:
     seconds: dict[str, float]
     errors: tuple[str, ...] = ()
     """One line per experiment whose analysis raised (its section says so)."""
+    configs: tuple[str, ...] = ()
+    """The configuration (short id) of each of ``sections``."""
 
 
 def _format_seconds(seconds: float) -> str:
@@ -337,7 +339,8 @@ def write_report(out_dir: str | os.PathLike[str], *, configs: list[str] | None =
     figures = tuple(name for item in items for name in item.section.figures)
     seconds = {i.section.experiment: i.data.elapsed_seconds for i in items if i.latest}
     sections = tuple(item.section for item in items)
-    return Report(report_path, summary_path, sections, figures, seconds, tuple(errors))
+    shown = tuple(short_id(item.data.config_id) for item in items)
+    return Report(report_path, summary_path, sections, figures, seconds, tuple(errors), shown)
 
 
 MIN_RUNS_FOR_VERDICT = 2
