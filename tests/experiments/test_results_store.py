@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import json
 import os
+import shutil
 import signal
 import sqlite3
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -195,3 +198,76 @@ def test_wall_seconds_counts_overlapping_sessions_once(tmp_path):
                 (started, finished),
             )
         assert store.wall_seconds() == pytest.approx(13.0)
+
+
+V2_STORE = Path(__file__).parent / "data" / "results_v2.sqlite"
+"""Written by rlci before schema 3: three configurations of ``reference`` (runs 4 and 2 with
+5 episodes, which share their jobs of runs 0-1, and runs 2 with 3 episodes)."""
+
+
+def _legacy_values(path: Path) -> dict[tuple[str, str, int, str], list[object]]:
+    """(config, setting, first run, column) -> values, read from a schema-2 store by SQL."""
+    db = sqlite3.connect(path)
+    out: dict[tuple[str, str, int, str], list[object]] = {}
+    for config_id, text in db.execute("SELECT config_id, config FROM configs"):
+        for key in json.loads(text)["jobs"]:
+            row = db.execute("SELECT job_id, setting_id, runs FROM jobs WHERE key = ?", (key,))
+            job_id, setting_id, runs = row.fetchone()
+            for name, value in db.execute(
+                "SELECT name, value FROM records WHERE job_id = ? ORDER BY name, row", (job_id,)
+            ):
+                first = json.loads(runs)[0]
+                out.setdefault((config_id, setting_id, first, name), []).append(value)
+    db.close()
+    return out
+
+
+def test_a_schema_2_store_is_migrated_in_one_transaction_and_keeps_every_value(tmp_path):
+    from rlci.experiments import _migrate
+
+    shutil.copy(V2_STORE, tmp_path / "results.sqlite")
+    legacy = _legacy_values(tmp_path / "results.sqlite")
+    sizes = {(c, s, r) for c, s, r, _ in legacy}
+
+    def broken(db, job_id):
+        raise RuntimeError("disk full")
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(_migrate, "pack_job_columns", broken)
+        with pytest.raises(RuntimeError, match="disk full"):
+            ResultsStore.open_existing(tmp_path)
+    db = sqlite3.connect(tmp_path / "results.sqlite")
+    assert db.execute("SELECT value FROM meta").fetchone() == ("2",)  # rolled back whole
+    db.close()
+    assert _legacy_values(tmp_path / "results.sqlite") == legacy
+
+    with ResultsStore.open_existing(tmp_path) as store:
+        configs = store.configs("reference")
+        datasets = store.load_all("reference")
+        version = store._db.execute("SELECT value FROM meta").fetchone()
+    assert version == ("3",) and len(configs) == len(datasets) == 3
+    old_ids = sorted({c for c, _, _ in sizes})
+    assert len(old_ids) == 3
+    got: dict[tuple[int, str, int, str], list[object]] = {}
+    for data in datasets:
+        assert data.missing_jobs == () and data.failed_jobs == ()
+        for setting in data.settings:
+            runs = setting.records["run"]
+            for first in sorted(set(runs.tolist()))[:: data.config["runs_per_job"]]:
+                rows = (runs >= first) & (runs < first + data.config["runs_per_job"])
+                for name, column in setting.records.items():
+                    key = (data.episodes * 100 + data.config["runs"], setting.setting.id, first)
+                    got[(*key, name)] = column[rows].tolist()
+    by_shape = {}
+    db = sqlite3.connect(V2_STORE)
+    for config_id, text in db.execute("SELECT config_id, config FROM configs"):
+        config = json.loads(text)
+        by_shape[config_id] = config["episodes"] * 100 + config["runs"]
+    db.close()
+    assert got == {(by_shape[c], s, r, n): v for (c, s, r, n), v in legacy.items()}
+    # the same command of this rlci finds its jobs done: nothing reruns after the upgrade
+    quick = REFERENCE.variant(quick=True)
+    again = run_experiment(
+        quick.with_overrides({"runs_per_job": 2, "episodes": 5}, runs=4), tmp_path, quiet=True
+    )
+    assert again.n_skipped == again.n_jobs == 4

@@ -18,8 +18,9 @@ Layout (one folder per experiment, as bsuite does; everything else is shared):
   (resumable, failure-tolerant), the SQLite results store, ``write_report`` (reads only
   the store) and what the CLI commands do;
 - :mod:`~rlci.experiments.results` and :mod:`~rlci.experiments.compare`: the store as a
-  tidy pandas DataFrame (:func:`load_results`, :func:`export_results`; pandas is an
-  optional extra) and two settings side by side across runs (:func:`compare_settings`);
+  tidy pandas DataFrame (:func:`load_results`, :func:`load_configs`,
+  :func:`export_results`; pandas is an optional extra) and two settings side by side
+  across runs (:func:`compare_settings`, :func:`compare_all`);
 - ``_rl.py`` (settings to Sarsa(lambda) agents, one job = one batched ``train``),
   ``_estimates.py`` (across-run t and Wilson intervals), ``_plotting.py`` (figure style);
 - one package per experiment: ``exploration/``, ``lambda_tuning/`` (registered as
@@ -60,7 +61,7 @@ Example
 >>> report = write_report("results")  # doctest: +SKIP
 """
 
-from rlci.experiments.compare import Comparison, compare_settings
+from rlci.experiments.compare import Comparison, compare_all, compare_settings
 from rlci.experiments.executors import (
     ClusterError,
     DaskExecutor,
@@ -74,7 +75,12 @@ from rlci.experiments.experiment import Experiment, Scale
 from rlci.experiments.jobs import Job, JobResult, Trajectory
 from rlci.experiments.registry import EXPERIMENTS, get_experiment, reproduced_experiments
 from rlci.experiments.report import Report, write_report
-from rlci.experiments.results import MissingDependency, export_results, load_results
+from rlci.experiments.results import (
+    MissingDependency,
+    export_results,
+    load_configs,
+    load_results,
+)
 from rlci.experiments.runner import JobsFailed, RunOutcome, run_experiment, run_experiments
 from rlci.experiments.setting import Setting
 from rlci.experiments.types import Estimate, ExperimentData, Section, SettingData
@@ -102,9 +108,11 @@ __all__ = [
     "SettingData",
     "Trajectory",
     "WorkersLost",
+    "compare_all",
     "compare_settings",
     "export_results",
     "get_experiment",
+    "load_configs",
     "load_results",
     "make_executor",
     "reproduced_experiments",
