@@ -141,7 +141,7 @@ def test_json_output_is_strict_with_null_for_non_finite_numbers(store, capsys, m
         def to_json(self):
             return {"low": -math.inf, "high": math.inf, "mean": math.nan, "n": 3, "x": [1.5]}
 
-    monkeypatch.setattr(compare, "compare_settings", lambda *args, **kwargs: Fake())
+    monkeypatch.setattr(compare, "compare_all", lambda *args, **kwargs: [Fake()])
     assert main(["compare", A, B, "--out", str(store), "--json"]) == 0
     assert _strict(capsys.readouterr().out) == {
         "low": None,

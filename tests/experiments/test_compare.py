@@ -109,7 +109,8 @@ def test_json_and_table(store):
     c = compare_settings(store, A, B, metric="steps")
     data = c.to_json()
     assert data["a"]["setting_id"] == A and data["b"]["n_runs"] == 8
-    assert set(data["a"]) == {"query", "setting_id", "n_runs", "mean", "iqm", "t_mean"}
+    assert set(data["a"]) == {"config", "query", "setting_id", "n_runs", "mean", "iqm", "t_mean"}
+    assert data["a"]["config"] == data["b"]["config"] == SMALL.config_id()[:8]
     assert data["probability_a_beats_b"]["value"] == float(c.a_beats_b.estimate)
     text = format_comparison(c)
     assert "mean (bootstrap)" in text and "IQM (bootstrap)" in text

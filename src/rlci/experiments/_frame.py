@@ -13,9 +13,9 @@ One row per stored value. What a column means does not depend on the experiment:
 
 Parameters keep their types: integers are ``int64`` (``Int64`` where some setting lacks
 the parameter), booleans ``bool``/``boolean``, reals ``float64``, a parameter whose
-values mix types (``n_resamples``: an integer or ``"ideal"``) ``object``; text
-(identifiers, text parameters, an episode's ``outcome``, ``metric``) is categorical,
-each distinct string stored once. The frame is assembled from per-setting code arrays,
+values mix types (``n_resamples``: an integer or ``"ideal"``) and text (identifiers,
+text parameters, an episode's ``outcome``, ``metric``) are categorical, each distinct
+value stored once and keeping its type. The frame is assembled from per-setting code arrays,
 so a full store's three million values take well under a second.
 """
 
@@ -117,16 +117,30 @@ def _param_array(pd: Any, values: list[Any]) -> Any:
         return pd.array(values, dtype="Int64") if missing else np.array(values, dtype=np.int64)
     if kinds and kinds <= {int, float}:
         return np.array([np.nan if v is None else v for v in values], dtype=np.float64)
-    if kinds == {str}:
-        return pd.Categorical(values)
-    return np.array(values, dtype=object)
+    return pd.Categorical(values)  # text, or values of several types (an int or "ideal")
+
+
+def _spread(pd: Any, array: Any, sizes: np.ndarray) -> Any:
+    """Each setting's value repeated over that setting's rows (they are contiguous)."""
+    if isinstance(array, pd.Categorical):
+        codes = np.repeat(array.codes, sizes)
+        return pd.Categorical.from_codes(codes, dtype=array.dtype)
+    if isinstance(array, np.ndarray):
+        return np.repeat(array, sizes)
+    mask = np.repeat(np.asarray(array.isna()), sizes)
+    if str(array.dtype) == "boolean":
+        data = np.repeat(array.to_numpy(dtype=bool, na_value=False), sizes)
+        return pd.arrays.BooleanArray(data, mask)
+    data = np.repeat(array.to_numpy(dtype=np.int64, na_value=0), sizes)
+    return pd.arrays.IntegerArray(data, mask)
 
 
 @dataclass
 class _Columns:
-    """The frame's columns as code and value arrays, one entry per setting part."""
+    """The frame's columns as code and value arrays, one entry per setting part (of
+    ``sizes`` rows)."""
 
-    setting: list[np.ndarray]
+    sizes: list[int]
     run: list[np.ndarray]
     episode: list[np.ndarray]
     diverged: list[np.ndarray]
@@ -157,7 +171,7 @@ def build_frame(pd: Any, sources: Sequence[Source]) -> Any:
         n_rows = len(next(iter(records.values()))) if records else 0
         width = len(metrics)
         params.append(frame_params(source.experiment, data.setting))
-        cols.setting.append(np.full(n_rows * width, index, dtype=np.int32))
+        cols.sizes.append(n_rows * width)
         run = _row_key(records, "run", n_rows)
         cols.run.append(np.repeat(run, width))
         cols.episode.append(np.repeat(_row_key(records, "episode", n_rows), width))
@@ -193,7 +207,7 @@ def _assemble(
 ) -> Any:
     """The frame from its code arrays."""
     metric_codes, method_codes, text_codes = codes
-    setting = _joined(cols.setting, np.int32)
+    sizes = np.array(cols.sizes, dtype=np.int64)
     frame: dict[str, Any] = {}
     per_setting = {
         "config": [s.config for s in sources],
@@ -202,18 +216,16 @@ def _assemble(
         "group": [s.data.setting.group for s in sources],
     }
     for name, values in per_setting.items():
-        frame[name] = pd.Categorical(values).take(setting) if sources else pd.Categorical([])
+        frame[name] = _spread(pd, pd.Categorical(values), sizes)
     names = list(dict.fromkeys(name for row in params for name in row))
     for name in names:
-        array = _param_array(pd, [row.get(name) for row in params])
-        frame[name] = array.take(setting)
+        frame[name] = _spread(pd, _param_array(pd, [row.get(name) for row in params]), sizes)
     method = _joined(cols.method, np.int32)
     if method_codes.index:
         frame["method"] = method_codes.categorical(pd, method)
     for key, parts in (("run", cols.run), ("episode", cols.episode)):
         values = _joined(parts, np.int64)
         frame[key] = pd.arrays.IntegerArray(values, values < 0)
-    sizes = [part.size for part in cols.setting]
     for column, pieces in cols.texts.items():
         text = [np.full(size, -1, dtype=np.int32) for size in sizes]
         for index, piece in pieces:
