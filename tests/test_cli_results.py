@@ -166,3 +166,89 @@ def test_exports_and_reports_get_one_mode(store, tmp_path, capsys):
         os.umask(previous)
     modes = {p.stat().st_mode & 0o777 for p in (tmp_path / "x.csv", store / "report.md")}
     assert modes == {0o644}
+
+
+def test_bare_rlci_prints_its_usage_and_a_hint(capsys):
+    assert main([]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("usage: rlci ") and "COMMAND" in err
+    assert err.splitlines()[-1] == "rlci: error: no command given; 'rlci --help' lists them"
+    assert main(["compare", A]) == 2
+    assert capsys.readouterr().err.startswith("rlci: error: compare: the following arguments")
+
+
+def test_a_closed_stdout_pipe_ends_quietly(store):
+    import subprocess
+
+    process = subprocess.Popen(
+        [sys.executable, "-m", "rlci", "compare", A, B, "--out", str(store), "--json"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    assert process.stdout is not None and process.stderr is not None
+    process.stdout.close()  # the reader is gone before rlci writes, as `| head` after a line
+    err = process.stderr.read().decode()
+    assert process.wait(timeout=120) == 141
+    assert "Broken pipe" not in err and "Traceback" not in err and "error" not in err
+
+
+def test_run_report_and_export_speak_json(tmp_path, capsys):
+    out = tmp_path / "out"
+    args = ["reference", "--quick", "--runs", "2", "--set", "episodes=3", "--quiet"]
+    assert main(["run", *args, "--out", str(out), "--json", "--workers", "1"]) == 0
+    ran = json.loads(capsys.readouterr().out)
+    assert ran["experiment"] == "reference" and ran["jobs"] == ran["run"] == 2
+    assert ran["failures"] == [] and len(ran["config"]) == 8
+    assert main(["report", "--out", str(out), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert (
+        report["sections"]
+        == [{"experiment": "reference", "config": ran["config"], "verdict": "inconclusive"}]
+        or report["sections"][0]["config"] == ran["config"]
+    )
+    pytest.importorskip("pandas")
+    assert main(["export", "--out", str(out), "--format", "json"]) == 0
+    rows = json.loads((out / "results.json").read_text())
+    assert len(rows) == 2 * 2 * 3 * 2 and {row["config"] for row in rows} == {ran["config"]}
+
+
+def test_two_configurations_are_reported_and_compared_each_by_name(tmp_path, capsys):
+    first = SMALL.with_overrides({"episodes": 4}, runs=2)
+    second = SMALL.with_overrides({"episodes": 6}, runs=2)
+    for experiment in (first, second):
+        run_experiment(experiment, tmp_path, executor=SerialExecutor(), quiet=True)
+    one, two = first.config_id()[:8], second.config_id()[:8]
+    assert main(["report", "--out", str(tmp_path)]) == 0
+    capsys.readouterr()
+    text = (tmp_path / "report.md").read_text()
+    for config, episodes in ((one, 4), (two, 6)):
+        assert f"(config {config})" in text
+        assert f"*config {config}: full variant, 2 settings x 2 runs x {episodes} episodes" in text
+    assert main(["report", "--out", str(tmp_path), "--config", two, "--json"]) == 0
+    assert [s["config"] for s in json.loads(capsys.readouterr().out)["sections"]] == [two]
+    assert main(["compare", A, B, "--out", str(tmp_path), "--json"]) == 0
+    both = json.loads(capsys.readouterr().out)
+    assert [c["a"]["config"] for c in both] == [one, two]
+    args = ["compare", A, A, "--out", str(tmp_path), "--config", one, "--config-b", two]
+    assert main([*args, "--metric", "steps"]) == 0
+    table = capsys.readouterr().out
+    assert re.search(rf"config\s+{one}\s+{two}", table)
+    assert main(["compare", A, B, "--out", str(tmp_path), "--experiment", "classic"]) == 2
+    assert "experiment must be one of ['reference']" in _error_line(capsys)
+    assert main(["compare", A, A, "--out", str(tmp_path), "--config-b", two]) == 2
+    assert "is in several configurations" in _error_line(capsys)
+
+
+def test_a_name_in_several_experiments_is_resolved_or_named():
+    from rlci.experiments._compare_resolve import Resolved, experiment_of
+    from rlci.experiments.types import ExperimentData
+
+    def found(*names: str) -> list[Resolved]:
+        return [Resolved(ExperimentData(name, {}, (), 0.0), ()) for name in names]
+
+    assert experiment_of("bootstrap_ucb", "epsilon_greedy", found("tracking", "exploration"),
+                         found("exploration")) == "exploration"  # fmt: skip
+    with pytest.raises(ValueError, match=r"several experiments \(exploration, tracking\); choose"):
+        experiment_of("b", "b", found("exploration", "tracking"), found("exploration", "tracking"))
+    with pytest.raises(ValueError, match=r"'a' is in tracking, 'b' in exploration"):
+        experiment_of("a", "b", found("tracking"), found("exploration"))
