@@ -201,11 +201,9 @@ def test_run_report_and_export_speak_json(tmp_path, capsys):
     assert ran["failures"] == [] and len(ran["config"]) == 8
     assert main(["report", "--out", str(out), "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
-    assert (
-        report["sections"]
-        == [{"experiment": "reference", "config": ran["config"], "verdict": "inconclusive"}]
-        or report["sections"][0]["config"] == ran["config"]
-    )
+    (section,) = report["sections"]
+    assert (section["experiment"], section["config"]) == ("reference", ran["config"])
+    assert report["errors"] == [] and report["report"] == str(out / "report.md")
     pytest.importorskip("pandas")
     assert main(["export", "--out", str(out), "--format", "json"]) == 0
     rows = json.loads((out / "results.json").read_text())
