@@ -96,3 +96,15 @@ def test_the_cluster_example_listens_on_loopback_only():
     for command in commands:
         for address in re.findall(r"tcp://([\w.]+):", command):
             assert address == "127.0.0.1", command
+
+
+@pytest.mark.slow
+def test_the_results_data_example_reads_both_configurations_and_compares_in_each(tmp_path):
+    pytest.importorskip("pandas")
+    language, code = _examples()["results-data"]
+    assert language == "python"
+    done = _run_script(code, tmp_path, timeout=900)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.count("P(A beats B) = ") == 2  # one comparison per configuration
+    assert "episodes=3" in done.stdout and "episodes=5" in done.stdout
+    assert "exploration: return, sum over each run's episodes" in done.stdout

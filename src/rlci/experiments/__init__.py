@@ -61,7 +61,7 @@ Example
 >>> report = write_report("results")  # doctest: +SKIP
 """
 
-from rlci.experiments.compare import Comparison, compare_all, compare_settings
+from rlci.experiments.compare import Comparison, compare_all, compare_settings, format_comparison
 from rlci.experiments.executors import (
     ClusterError,
     DaskExecutor,
@@ -111,6 +111,7 @@ __all__ = [
     "compare_all",
     "compare_settings",
     "export_results",
+    "format_comparison",
     "get_experiment",
     "load_configs",
     "load_results",

@@ -224,8 +224,8 @@ def _assemble(
     if method_codes.index:
         frame["method"] = method_codes.categorical(pd, method)
     for key, parts in (("run", cols.run), ("episode", cols.episode)):
-        values = _joined(parts, np.int64)
-        frame[key] = pd.arrays.IntegerArray(values, values < 0)
+        ids = _joined(parts, np.int64)
+        frame[key] = pd.arrays.IntegerArray(ids, ids < 0)
     for column, pieces in cols.texts.items():
         text = [np.full(size, -1, dtype=np.int32) for size in sizes]
         for index, piece in pieces:

@@ -268,7 +268,7 @@ def compare_all(
     configuration), A is taken from ``out_dir``/``config`` and B from
     ``out_b``/``config_b``, each from the one configuration that holds it.
     """
-    how = {
+    how: dict[str, Any] = {
         "reduce": check_choice(reduce, "reduce", REDUCTIONS),
         "lower": check_bool(lower_is_better, "lower_is_better"),
         "alpha": check_probability(alpha, "alpha", open_ends=True),
