@@ -271,3 +271,27 @@ def test_a_schema_2_store_is_migrated_in_one_transaction_and_keeps_every_value(t
         quick.with_overrides({"runs_per_job": 2, "episodes": 5}, runs=4), tmp_path, quiet=True
     )
     assert again.n_skipped == again.n_jobs == 4
+
+
+def test_a_schema_2_store_on_read_only_media_is_read_as_it_is(tmp_path, monkeypatch):
+    from rlci.experiments import store as store_module
+
+    shutil.copy(V2_STORE, tmp_path / "results.sqlite")
+    legacy = _legacy_values(tmp_path / "results.sqlite")
+    monkeypatch.setattr(store_module, "_read_only", lambda path: True)
+    with ResultsStore.open_existing(tmp_path) as store:
+        datasets = store.load_all("reference")
+    assert sorted(d.config_id for d in datasets) == sorted({c for c, _, _, _ in legacy})
+    for data in datasets:
+        for setting in data.settings:
+            for name, column in setting.records.items():
+                expected = [
+                    v
+                    for (c, s, _, n), values in sorted(legacy.items())
+                    if (c, s, n) == (data.config_id, setting.setting.id, name)
+                    for v in values
+                ]
+                assert column.tolist() == expected
+    db = sqlite3.connect(tmp_path / "results.sqlite")
+    assert db.execute("SELECT value FROM meta").fetchone() == ("2",)  # left as it was
+    db.close()
