@@ -224,6 +224,9 @@ def test_two_configurations_are_reported_and_compared_each_by_name(tmp_path, cap
         assert f"*config {config}: full variant, 2 settings x 2 runs x {episodes} episodes" in text
     assert main(["report", "--out", str(tmp_path), "--config", two, "--json"]) == 0
     assert [s["config"] for s in json.loads(capsys.readouterr().out)["sections"]] == [two]
+    for command in (["report"], ["export"], ["compare", A, B]):
+        assert main([*command, "--out", str(tmp_path), "--config", "ffff"]) == 2
+        assert "config must name" in _error_line(capsys)
     assert main(["compare", A, B, "--out", str(tmp_path), "--json"]) == 0
     both = json.loads(capsys.readouterr().out)
     assert [c["a"]["config"] for c in both] == [one, two]

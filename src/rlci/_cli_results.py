@@ -18,12 +18,12 @@ from rlci._cli_parsing import UsageError, add_out, bad_input, positive_int, seed
 def _cmd_export(args: argparse.Namespace) -> int:
     """``rlci export``: :func:`rlci.experiments.results.export_results`, then its path."""
     from rlci._files import UnsafeOutput
+    from rlci.experiments._config_diff import UnknownConfig
     from rlci.experiments.results import MissingDependency, export_results
 
     try:
-        with bad_input():
-            path = export_results(args.out, args.file, format=args.format, configs=args.config)
-    except (MissingDependency, FileNotFoundError, UnsafeOutput) as err:
+        path = export_results(args.out, args.file, format=args.format, configs=args.config)
+    except (MissingDependency, FileNotFoundError, UnsafeOutput, UnknownConfig) as err:
         raise UsageError(str(err)) from None
     except IsADirectoryError as err:
         raise UsageError(f"--file {args.file!r} is a folder: {err.strerror}") from None

@@ -186,11 +186,11 @@ def _add_json(parser: _Parser, what: str) -> None:
 def _cmd_report(args: argparse.Namespace) -> int:
     """``rlci report``: see :func:`rlci.experiments.commands.report_command`."""
     from rlci.experiments import commands
+    from rlci.experiments._config_diff import UnknownConfig
 
     try:
-        with bad_input():
-            ok = commands.report_command(out=args.out, configs=args.config, as_json=args.json)
-    except FileNotFoundError as err:
+        ok = commands.report_command(out=args.out, configs=args.config, as_json=args.json)
+    except (FileNotFoundError, UnknownConfig) as err:
         raise UsageError(str(err)) from None
     return EXIT_OK if ok else EXIT_FAILURE
 

@@ -10,6 +10,7 @@ import pytest
 
 from rlci._rng import run_seed_sequence
 from rlci.experiments import Estimate, Experiment, JobResult, Scale, Setting
+from rlci.experiments.jobs import job_key
 from rlci.experiments.reference import REFERENCE, run_reference_job
 
 
@@ -52,8 +53,14 @@ def test_job_key_is_stable_and_changes_with_content():
     job = REFERENCE.jobs()[0]
     # A literal: keys must not change between processes, machines or releases.
     assert job.id == "reference/walk/barrier=3/runs=0-9"
-    assert job.key == "reference/walk/barrier=3/runs=0-9@0235eec82ce2"
+    assert job.key == "reference/walk/barrier=3/runs=0-9@dcf4f2033c95"
     assert job.key == pickle.loads(pickle.dumps(job)).key
+    # the key of schema-2 stores (content only), which the migration recomputes
+    legacy = job_key(job.setting.to_json(), job.runs, job.episodes, job.seed)
+    assert legacy == "reference/walk/barrier=3/runs=0-9@0235eec82ce2"
+    # the same runs of another configuration are another job: stored beside this one
+    assert REFERENCE.with_overrides(runs=20).jobs()[0].runs == job.runs
+    assert REFERENCE.with_overrides(runs=20).jobs()[0].key != job.key
     assert REFERENCE.with_overrides(seed=1).jobs()[0].key != job.key
     assert REFERENCE.with_overrides({"episodes": 7}).jobs()[0].key != job.key
     assert REFERENCE.with_overrides({"delay": 0.5}).jobs()[0].key != job.key

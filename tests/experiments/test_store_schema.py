@@ -116,7 +116,7 @@ def test_one_broken_section_leaves_the_rest_of_the_report(store, monkeypatch):
     from rlci.experiments import report
     from rlci.experiments._store_reading import StoreReader
 
-    def broken(self, name):
+    def broken(self, name, *args, **kwargs):
         raise KeyError("restarts")
 
     monkeypatch.setattr(StoreReader, "load", broken)

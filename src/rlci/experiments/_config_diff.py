@@ -13,6 +13,11 @@ from typing import Any
 SHORT_ID = 8
 """Hex digits of a configuration id shown to users (the ``config`` column, the report)."""
 
+
+class UnknownConfig(ValueError):
+    """A configuration asked for (by id or prefix) that the store does not hold."""
+
+
 SCALE_FIELDS = ("quick", "runs", "episodes", "runs_per_job", "seed")
 """The fields of a recorded configuration besides its settings."""
 

@@ -30,7 +30,7 @@ from typing import Any
 
 from rlci import __version__
 from rlci import _json as strict_json
-from rlci.experiments._config_diff import describe, differences, short_id
+from rlci.experiments._config_diff import UnknownConfig, describe, differences, short_id
 from rlci.experiments._estimates import BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED
 from rlci.experiments._files import write_text_atomically
 from rlci.experiments.experiment import Experiment
@@ -303,8 +303,8 @@ def write_report(out_dir: str | os.PathLike[str], *, configs: list[str] | None =
         Only the configurations whose ids start with one of these (default: every one,
         each in a section of its own).
 
-    Raises FileNotFoundError if ``out_dir`` holds no results database, and ValueError
-    if ``configs`` names none of its configurations.
+    Raises FileNotFoundError if ``out_dir`` holds no results database, and
+    UnknownConfig (a ValueError) if ``configs`` names none of its configurations.
     """
     out = Path(out_dir)
     items: list[_Analysed] = []
@@ -315,7 +315,7 @@ def write_report(out_dir: str | os.PathLike[str], *, configs: list[str] | None =
         for name in [n for n in EXPERIMENTS if n in recorded]:
             items += _analysed_experiment(store, name, out, configs, errors)
     if configs is not None and not items:
-        raise ValueError(f"config must name configurations in {str(out)!r}; got {configs!r}")
+        raise UnknownConfig(f"config must name configurations in {str(out)!r}; got {configs!r}")
     summary = _summary(items, out, wall_seconds)
     text = [
         "# rlci reproduction report",

@@ -14,7 +14,7 @@ from typing import IO, TYPE_CHECKING, Any, Literal, TypeAlias
 
 from rlci._files import check_output
 from rlci._validation import check_choice
-from rlci.experiments._config_diff import SCALE_FIELDS, differences, short_id
+from rlci.experiments._config_diff import SCALE_FIELDS, UnknownConfig, differences, short_id
 from rlci.experiments._files import store_files, write_atomically
 from rlci.experiments._frame import Source, build_frame
 from rlci.experiments.store import ResultsStore, db_path
@@ -86,7 +86,7 @@ def _selected(
                 found.append(data)
     unknown = [p for p in wanted or [] if p not in matched]
     if unknown:
-        raise ValueError(
+        raise UnknownConfig(
             f"config must name configurations in {str(out_dir)!r}; got {unknown[0]!r} "
             "(rlci report and load_configs list them)"
         )
