@@ -159,6 +159,7 @@ class Claims:
     _db: sqlite3.Connection
 
     def _transaction(self) -> AbstractContextManager[sqlite3.Connection]:
+        """BEGIN IMMEDIATE ... COMMIT: given by the store."""
         raise NotImplementedError
 
     def finish_session(
