@@ -5,8 +5,8 @@ its ``results.sqlite`` or folder) to a temporary folder twice: one copy is opene
 with this rlci (which migrates it to the current schema, timed on its own), then
 ``load_results`` is timed on it; 0.2.0's ``load_results`` is timed on the other copy in
 a subprocess with ``PYTHONPATH=<0.2.0>/src`` (skipped when that checkout is absent).
-Prints the rows, seconds, peak memory of the frame and the load average (a script, not
-a timed test).
+Prints the rows, seconds (two loads of this rlci: the first may read the file from disk)
+and memory of the frame, and the load average (a script, not a timed test).
 
     python benchmarks/bench_results.py /path/to/full/results.sqlite --baseline ../rlci-0.2.0
 """
@@ -24,13 +24,15 @@ from pathlib import Path
 
 _TIMED = """
 import sys, time
+import pandas
 from rlci.experiments.results import load_results
 clock = time.perf_counter()
 frame = load_results(sys.argv[1])
 seconds = time.perf_counter() - clock
 print(len(frame), seconds, frame.memory_usage(deep=True).sum() / 2**20)
 """
-"""Run in a subprocess for each rlci: rows, seconds, MB of the frame."""
+"""Run in a subprocess for each rlci (pandas imported before the clock starts): rows,
+seconds, MB of the frame (``memory_usage(deep=True)``)."""
 
 
 def _copy(store: Path, into: Path) -> Path:
@@ -75,12 +77,19 @@ def main() -> None:
             env=env, check=True,
         )  # fmt: skip
         print(f"migration to the current schema (once): {time.perf_counter() - clock:.1f} s")
-        rows, seconds, mb = _timed(current, here).split()
-        print(f"this rlci: load_results {int(rows):,} rows in {float(seconds):.2f} s, {mb} MB")
+        for _ in range(2):
+            rows, seconds, mb = _timed(current, here).split()
+            print(
+                f"this rlci: load_results {int(rows):,} rows in {float(seconds):.2f} s, "
+                f"{float(mb):.0f} MB"
+            )
         if args.baseline is not None and (args.baseline / "src" / "rlci").is_dir():
             old = _copy(store, Path(tmp) / "baseline")
             rows, seconds, mb = _timed(old, args.baseline / "src").split()
-            print(f"0.2.0:     load_results {int(rows):,} rows in {float(seconds):.2f} s, {mb} MB")
+            print(
+                f"0.2.0:     load_results {int(rows):,} rows in {float(seconds):.2f} s, "
+                f"{float(mb):.0f} MB"
+            )
     print("load average (1, 5, 15 min): " + ", ".join(f"{x:.2f}" for x in os.getloadavg()))
 
 
