@@ -26,7 +26,7 @@ MARKER = re.compile(
 def _examples() -> dict[str, tuple[str, str]]:
     """name -> (language, code) of every marked block."""
     found = {m["name"]: (m["lang"], m["code"]) for m in MARKER.finditer(README.read_text())}
-    expected = {"own-agent", "own-experiment", "run-experiment", "cluster", "plots"}
+    expected = {"own-agent", "own-experiment", "run-experiment", "cluster", "plots", "results-data"}
     assert expected <= set(found), sorted(found)
     return found
 
@@ -91,7 +91,7 @@ def test_the_own_experiment_example_runs_and_rlci_report_reports_it(tmp_path):
 
     named = _rlci(tmp_path, "report", "--out", "bandit-results", "--experiment", "example.py:STUDY")
     assert named.returncode == 0, named.stderr
-    assert "(1 experiments, 0 figures)" in named.stdout
+    assert "(1 sections, 0 figures)" in named.stdout
     report = (tmp_path / "bandit-results/report.md").read_text()
     assert "## Bandit: how much to explore" in report
     assert "| 0.1 | " in report
@@ -144,3 +144,15 @@ def test_the_cluster_example_listens_on_loopback_only():
     for command in commands:
         for address in re.findall(r"tcp://([\w.]+):", command):
             assert address == "127.0.0.1", command
+
+
+@pytest.mark.slow
+def test_the_results_data_example_reads_both_configurations_and_compares_in_each(tmp_path):
+    pytest.importorskip("pandas")
+    language, code = _examples()["results-data"]
+    assert language == "python"
+    done = _run_script(code, tmp_path, timeout=900)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.count("P(A beats B) = ") == 2  # one comparison per configuration
+    assert "episodes=3" in done.stdout and "episodes=5" in done.stdout
+    assert "exploration: return, sum over each run's episodes" in done.stdout

@@ -14,6 +14,7 @@ mistaken for bad input (run ``python -m rlci ...`` under a debugger to see the t
 from __future__ import annotations
 
 import argparse
+import os
 import sqlite3
 import sys
 from collections.abc import Callable, Sequence
@@ -30,7 +31,7 @@ from rlci._cli_parsing import (
     seed_arg,
     set_arg,
 )
-from rlci._cli_results import add_compare, add_export
+from rlci._cli_results import add_compare, add_config, add_export
 
 if TYPE_CHECKING:
     from rlci.experiments.executors import Executor
@@ -39,14 +40,18 @@ if TYPE_CHECKING:
 EXIT_OK = 0
 EXIT_FAILURE = 1
 EXIT_USAGE = 2
+EXIT_BROKEN_PIPE = 128 + 13
+"""A reader of stdout that went away (``rlci ... | head``): the shell's status of a
+command ended by SIGPIPE, reached quietly."""
 
 
 class _Parser(argparse.ArgumentParser):
     """An ArgumentParser whose errors are one line and raise instead of exiting."""
 
     def error(self, message: str) -> NoReturn:
-        """Raise UsageError with argparse's message instead of exiting."""
-        raise UsageError(f"{self.prog}: {message}")
+        """Raise UsageError with argparse's message (and the sub-command) instead of exiting."""
+        command = self.prog.removeprefix("rlci").strip()
+        raise UsageError(f"{command}: {message}" if command else message)
 
 
 # --------------------------------------------------------------------------- experiments
@@ -133,6 +138,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             out=args.out,
             quiet=args.quiet,
             argv=_recorded_args(args),
+            as_json=args.json,
         )
     finally:
         executor.shutdown()
@@ -167,18 +173,27 @@ def _add_run(commands: argparse._SubParsersAction[_Parser]) -> None:
     )
     add_out(parser)
     _add_execution(parser)
+    _add_json(parser, "print the summary as one JSON object")
     parser.set_defaults(handler=_cmd_run)
+
+
+def _add_json(parser: _Parser, what: str) -> None:
+    """The --json option."""
+    parser.add_argument("--json", action="store_true", help=f"{what} (strict JSON)")
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
     """``rlci report``: see :func:`rlci.experiments.commands.report_command`."""
     from rlci.experiments import commands
+    from rlci.experiments._config_diff import UnknownConfig
 
     with bad_input("--experiment: "):
         own = [commands.load_experiment(spec) for spec in args.experiment or ()]
     try:
-        ok = commands.report_command(out=args.out, experiments=own)
-    except (FileNotFoundError, commands.UnknownExperiments) as err:
+        ok = commands.report_command(
+            out=args.out, experiments=own, configs=args.config, as_json=args.json
+        )
+    except (FileNotFoundError, UnknownConfig, commands.UnknownExperiments) as err:
         raise UsageError(str(err)) from None
     return EXIT_OK if ok else EXIT_FAILURE
 
@@ -189,7 +204,8 @@ def _add_report(commands: argparse._SubParsersAction[_Parser]) -> None:
         "report",
         help="write DIR/report.md, figures and summary.json from DIR/results.sqlite",
         description="Write the report (markdown, PNG figures, summary.json) from the results "
-        "database only; nothing is rerun.",
+        "database only; nothing is rerun. Each configuration of an experiment in the "
+        "folder gets a section of its own that names it.",
     )
     add_out(parser)
     parser.add_argument(
@@ -198,6 +214,8 @@ def _add_report(commands: argparse._SubParsersAction[_Parser]) -> None:
         metavar="FILE.py:NAME",
         help="an Experiment of your own recorded in DIR (repeatable), e.g. my_study.py:STUDY",
     )
+    add_config(parser)
+    _add_json(parser, "print what was written as one JSON object")
     parser.set_defaults(handler=_cmd_report)
 
 
@@ -264,12 +282,21 @@ def build_parser() -> _Parser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``rlci`` with ``argv`` (default: ``sys.argv[1:]``) and return the exit status."""
-    from rlci.experiments.executors import ClusterError
+    from rlci.experiments.errors import ClusterError
 
     parser = build_parser()
+    given = sys.argv[1:] if argv is None else list(argv)
+    if not given:
+        sys.stderr.write(parser.format_usage())
+        print("rlci: error: no command given; 'rlci --help' lists them", file=sys.stderr)
+        return EXIT_USAGE
     try:
-        args = parser.parse_args(argv)
+        args = parser.parse_args(given)
         status: int = args.handler(args)
+        sys.stdout.flush()  # a closed pipe shows here, not at interpreter exit
+    except BrokenPipeError:
+        _quiet_stdout()
+        return EXIT_BROKEN_PIPE
     except UsageError as err:
         print(f"rlci: error: {err}", file=sys.stderr)
         return EXIT_USAGE
@@ -286,6 +313,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"rlci: internal error: {type(err).__name__}: {_one_line(err)}", file=sys.stderr)
         return EXIT_FAILURE
     return status
+
+
+def _quiet_stdout() -> None:
+    """Point stdout at /dev/null, so the interpreter's last flush into the closed pipe
+    does not print an error (the recipe of Python's signal documentation)."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # stdout is not a file (a test's capture)
+        pass
 
 
 def _one_line(err: BaseException) -> str:

@@ -21,8 +21,11 @@ import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from types import ModuleType
+from typing import Any
 
+from rlci import _json as strict_json
 from rlci.agents import warm_up
+from rlci.experiments._config_diff import short_id
 from rlci.experiments.executors import Executor
 from rlci.experiments.experiment import Experiment
 from rlci.experiments.registry import get_experiment, reproduced_experiments
@@ -56,6 +59,23 @@ def reproduce_variants(*, quick: bool = False, seed: int | None = None) -> list[
     return [variant(e.name, quick=quick, seed=seed) for e in reproduced_experiments()]
 
 
+def outcome_json(outcome: RunOutcome, out_dir: str | os.PathLike[str]) -> dict[str, Any]:
+    """What ``rlci run --json`` prints: the counts, the failures and where they went."""
+    return {
+        "experiment": outcome.experiment,
+        "config": short_id(outcome.config_id),
+        "config_id": outcome.config_id,
+        "jobs": outcome.n_jobs,
+        "skipped": outcome.n_skipped,
+        "run": outcome.n_done,
+        "failures": [
+            {"job": f.job_id, "status": f.status, "message": f.message} for f in outcome.failures
+        ],
+        "seconds": round(outcome.seconds, 3),
+        "database": str(db_path(out_dir)),
+    }
+
+
 def _print_outcome(outcome: RunOutcome, out_dir: str | os.PathLike[str]) -> None:
     """One summary line on stdout, one line per failed job on stderr."""
     print(
@@ -74,13 +94,25 @@ def run_command(
     out: str | os.PathLike[str] = DEFAULT_OUT,
     quiet: bool = False,
     argv: Sequence[str] = (),
+    as_json: bool = False,
 ) -> bool:
-    """``rlci run``: run (or resume) one experiment into ``out/results.sqlite``."""
+    """``rlci run``: run (or resume) one experiment into ``out/results.sqlite``.
+
+    With ``as_json`` the summary is one JSON object on stdout (:func:`outcome_json`);
+    failed jobs are named on stderr either way.
+    """
     warm_up(None if quiet else sys.stderr)
     (outcome,) = run_experiments(
         [experiment], out, executor=executor, quiet=quiet, argv=argv, check=False
     )
-    _print_outcome(outcome, out)
+    if as_json:
+        print(strict_json.dumps(outcome_json(outcome, out), indent=2))
+        for failure in outcome.failures:
+            print(
+                f"rlci: job {failure.job_id} {failure.status}: {failure.message}", file=sys.stderr
+            )
+    else:
+        _print_outcome(outcome, out)
     return outcome.ok
 
 
@@ -126,38 +158,68 @@ def load_experiment(spec: str) -> Experiment:
     return experiment
 
 
-def _write_report(out: str | os.PathLike[str], experiments: Sequence[Experiment]) -> Report:
-    """Write the report; one summary line on stdout, one line per failed analysis on stderr."""
+def _report_json(report: Report) -> dict[str, Any]:
+    """What ``rlci report --json`` prints: the files written and each section's
+    experiment, configuration and verdict."""
+    return {
+        "report": str(report.path),
+        "summary": str(report.summary_path),
+        "sections": [
+            {"experiment": s.experiment, "config": c, "verdict": s.verdict}
+            for s, c in zip(report.sections, report.configs, strict=True)
+        ],
+        "figures": list(report.figures),
+        "errors": list(report.errors),
+        "unknown": list(report.unknown),
+    }
+
+
+def _write_report(
+    out: str | os.PathLike[str],
+    experiments: Sequence[Experiment],
+    *,
+    configs: Sequence[str] | None = None,
+    as_json: bool = False,
+) -> Report:
+    """Write the report; its summary on stdout (a line, or JSON with ``as_json``), one
+    line per failed analysis on stderr."""
     from rlci.experiments.report import write_report
 
-    report = write_report(out, experiments=experiments)
-    print(
-        f"report: {report.path} ({len(report.sections)} experiments, "
-        f"{len(report.figures)} figures); summary: {report.summary_path}"
-    )
+    report = write_report(out, experiments=experiments, configs=configs)
+    if as_json:
+        print(strict_json.dumps(_report_json(report), indent=2))
+    else:
+        print(
+            f"report: {report.path} ({len(report.sections)} sections, "
+            f"{len(report.figures)} figures); summary: {report.summary_path}"
+        )
     for error in report.errors:
         print(f"rlci: {error}", file=sys.stderr)
     return report
 
 
 def report_command(
-    *, out: str | os.PathLike[str] = DEFAULT_OUT, experiments: Sequence[Experiment] = ()
+    *,
+    out: str | os.PathLike[str] = DEFAULT_OUT,
+    experiments: Sequence[Experiment] = (),
+    configs: Sequence[str] | None = None,
+    as_json: bool = False,
 ) -> bool:
     """``rlci report``: write ``out/report.md``, figures and ``summary.json`` from the store.
 
-    ``experiments`` are one's own experiments recorded there (``--experiment``). Raises
+    ``experiments`` are one's own experiments recorded there (``--experiment``);
+    ``configs`` limits the report to those configurations (ids or prefixes); with
+    ``as_json`` stdout gets one JSON object (the files written and each section's
+    experiment, configuration and verdict) instead of the summary line. Raises
     :class:`UnknownExperiments` (after writing the report of the others) if the store
     holds an experiment that is neither registered nor given: its analysis is in the
     user's code, and a report without it would look complete.
     """
-    report = _write_report(out, experiments)
+    report = _write_report(out, experiments, configs=configs, as_json=as_json)
     if report.unknown:
         names = ", ".join(repr(name) for name in report.unknown)
-        others = (
-            f"; the report of the other {len(report.sections)} was written"
-            if report.sections
-            else ""
-        )
+        reported = len({section.experiment for section in report.sections})
+        others = f"; the report of the other {reported} was written" if reported else ""
         raise UnknownExperiments(
             f"{db_path(out)} holds experiment(s) {names} that rlci does not register (an "
             f"Experiment of your own): give its definition with --experiment FILE.py:NAME{others}"

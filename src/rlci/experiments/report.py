@@ -1,33 +1,36 @@
 """The report: ``report.md``, PNG figures and ``summary.json``, from the store only.
 
 ``write_report(out_dir)`` opens ``out_dir/results.sqlite``, and for every experiment
-with a recorded session (in registry order, then the caller's own experiments) loads
-the data of its latest configuration and calls the experiment's analysis, which returns
-a :class:`~rlci.experiments.types.Section`. Nothing is rerun. An experiment of one's own
-is analysed when its :class:`~rlci.experiments.Experiment` is passed
-(``experiments=[...]``; ``rlci report --experiment FILE.py:NAME``): the store records
-its name and settings, not its analysis. Recorded experiments that are neither
+with a recorded session (in registry order, then the caller's own experiments) loads the
+data of each of its configurations (first run first) and calls the experiment's
+analysis, which returns a :class:`~rlci.experiments.types.Section`. Nothing is rerun.
+An experiment of one's own is analysed when its :class:`~rlci.experiments.Experiment`
+is passed (``experiments=[...]``; ``rlci report --experiment FILE.py:NAME``): the store
+records its name and settings, not its analysis. Recorded experiments that are neither
 registered nor passed are named in :attr:`Report.unknown`.
 
-A verdict from fewer than :data:`~rlci.experiments._full_run.DECISIVE_RUNS` runs per
-setting (a quick run's) is shown as "indicative (N runs)", not in bold, beside what the
-full study measured.
+Each section says which configuration it reports (its id, variant, runs, episodes, seed
+and what differs from the experiment's other configurations). The latest
+configuration's figures go into ``out_dir`` and its numbers under the keys below; an
+earlier configuration's figures go into ``out_dir/configs/<config>/`` and its numbers
+under ``configs.<config>`` in ``summary.json``. A verdict from fewer than
+:data:`~rlci.experiments._full_run.DECISIVE_RUNS` runs per setting of its configuration
+(a quick run's) is shown as "indicative (N runs)", not in bold, beside what the full
+study measured.
 
 ``summary.json`` is one flat JSON object: each headline number under its stable dotted
 key (``exploration.bootstrap_ucb.flashing_goal_fraction``, ...) as
 ``{"value", "low", "high", "n"}`` (a 95% interval and the number of runs), plus
-``<experiment>.verdict``, ``<experiment>.indicative`` (fewer runs than decide a
-verdict), ``<experiment>.seconds`` (wall time of its sessions, which
+``<experiment>.config``, ``<experiment>.verdict``, ``<experiment>.indicative`` (fewer
+runs than decide a verdict), ``<experiment>.seconds`` (wall time of its sessions, which
 overlap other experiments' in ``rlci reproduce``), ``<experiment>.compute_seconds``,
 ``wall_seconds`` (union of all sessions) and a ``meta`` object.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import datetime as _dt
 import os
-import traceback
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,12 +38,18 @@ from typing import Any
 
 from rlci import __version__
 from rlci import _json as strict_json
+from rlci.experiments._config_diff import UnknownConfig, short_id
 from rlci.experiments._estimates import BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED
 from rlci.experiments._files import write_text_atomically
 from rlci.experiments._full_run import is_indicative, verdict_cell, verdict_lines
+from rlci.experiments._report_sections import (
+    Analysed,
+    analysed_experiment,
+    known_experiments,
+    section_name,
+)
 from rlci.experiments.experiment import Experiment
-from rlci.experiments.registry import EXPERIMENTS
-from rlci.experiments.store import DamagedStore, ResultsStore, db_path
+from rlci.experiments.store import ResultsStore, db_path
 from rlci.experiments.types import ExperimentData, Section
 
 REPORT_NAME = "report.md"
@@ -61,6 +70,8 @@ class Report:
     unknown: tuple[str, ...] = ()
     """Experiments recorded in the store that are neither registered nor passed to
     :func:`write_report` (no analysis to call: not in the report)."""
+    configs: tuple[str, ...] = ()
+    """The configuration (short id) of each of ``sections``."""
 
 
 def _format_seconds(seconds: float) -> str:
@@ -69,19 +80,6 @@ def _format_seconds(seconds: float) -> str:
         return f"{seconds:.1f} s"
     minutes, rest = divmod(round(seconds), 60)
     return f"{minutes} min {rest:02d} s"
-
-
-def _config_line(data: ExperimentData) -> str:
-    """Runs, episodes, seed and variant of the analysed configuration."""
-    config = data.config
-    if not {"settings", "runs", "episodes", "seed", "jobs"} <= set(config):
-        return "configuration not read"
-    variant = "quick" if config.get("quick") else "full"
-    return (
-        f"{variant} variant: {len(config['settings'])} settings x {config['runs']} runs x "
-        f"{config['episodes']} episodes, seed {config['seed']}, "
-        f"{len(config['jobs'])} jobs"
-    )
 
 
 def _advice(data: ExperimentData) -> list[str]:
@@ -107,18 +105,19 @@ def _advice(data: ExperimentData) -> list[str]:
     return lines
 
 
-def _section_markdown(section: Section, data: ExperimentData, experiment: Experiment) -> str:
-    """One experiment's part of report.md."""
+def _section_markdown(item: Analysed, experiment: Experiment) -> str:
+    """One configuration's part of report.md."""
+    section, data = item.section, item.data
     notes = [f"*Notes: {experiment.notes}*", ""] if experiment.notes else []
     lines = [
-        f"## {experiment.title}",
+        f"## {section_name(item, experiment.title)}",
         "",
         f"**Paper's claim.** {experiment.claim}",
         "",
         f"**Measured.** {section.measured}",
         "",
         *verdict_lines(section, data),
-        f"*{_config_line(data)}; {_format_seconds(data.compute_seconds)} of compute "
+        f"*{item.label}; {_format_seconds(data.compute_seconds)} of compute "
         f"in its jobs; its sessions took {_format_seconds(data.elapsed_seconds)} of "
         "wall clock (shared with the experiments run alongside in `rlci "
         "reproduce`).*",
@@ -180,12 +179,8 @@ def _bootstrap_table(section: Section) -> list[str]:
     ]
 
 
-def _overview(
-    sections: list[tuple[Section, ExperimentData]],
-    wall_seconds: float,
-    known: Mapping[str, Experiment],
-) -> str:
-    """The table at the top: claim, measured, verdict and compute time per experiment.
+def _overview(items: list[Analysed], wall_seconds: float, known: Mapping[str, Experiment]) -> str:
+    """The table at the top: claim, measured, verdict and compute time per configuration.
 
     The time column is compute (the sum of the experiment's job times): ``rlci
     reproduce`` runs every experiment's jobs in one pool, so per-experiment wall times
@@ -195,13 +190,14 @@ def _overview(
         "| experiment | paper's claim | measured | verdict | compute time |",
         "|---|---|---|---|---:|",
     ]
-    for section, data in sections:
+    for item in items:
+        section, data = item.section, item.data
         rows.append(
-            f"| {section.experiment} | {known[section.experiment].claim} | "
-            f"{section.measured} | "
+            f"| {section_name(item, section.experiment)} | "
+            f"{known[data.experiment].claim} | {section.measured} | "
             f"{verdict_cell(section, data)} | {_format_seconds(data.compute_seconds)} |"
         )
-    compute = sum(data.compute_seconds for _, data in sections)
+    compute = sum(item.data.compute_seconds for item in items)
     rows += [
         "",
         f"Compute time is the sum of an experiment's job times on all workers; "
@@ -212,17 +208,44 @@ def _overview(
     return "\n".join(rows)
 
 
-def _known_experiments(experiments: Sequence[Experiment]) -> dict[str, Experiment]:
-    """The registered experiments, then the caller's (which replace a registered one of
-    the same name)."""
-    for experiment in experiments:
-        if not isinstance(experiment, Experiment):
-            raise TypeError(f"experiments must hold Experiment objects; got {experiment!r}")
-    return {**EXPERIMENTS, **{experiment.name: experiment for experiment in experiments}}
+def _summary(items: list[Analysed], out: Path, wall_seconds: float) -> dict[str, Any]:
+    """``summary.json``: the latest configurations' numbers flat, the others under
+    ``configs``."""
+    summary: dict[str, Any] = {
+        "meta": {
+            "rlci_version": __version__,
+            "database": str(db_path(out)),
+            "generated_at": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+            "interval": "95%; Student-t across runs for means, Wilson for fractions",
+        },
+    }
+    summary["wall_seconds"] = round(wall_seconds, 3)
+    earlier: dict[str, Any] = {}
+    for item in items:
+        section, data = item.section, item.data
+        numbers: dict[str, Any] = {
+            f"{section.experiment}.config": short_id(data.config_id),
+            f"{section.experiment}.verdict": section.verdict,
+            f"{section.experiment}.indicative": is_indicative(section, data),
+            f"{section.experiment}.seconds": round(data.elapsed_seconds, 3),
+            f"{section.experiment}.compute_seconds": round(data.compute_seconds, 3),
+            f"{section.experiment}.quick": bool(data.config.get("quick")),
+        }
+        numbers.update({key: est.to_json() for key, est in section.summary.items()})
+        if item.latest:
+            summary.update(numbers)
+        else:
+            earlier[short_id(data.config_id)] = {"description": item.label, **numbers}
+    if earlier:
+        summary["configs"] = earlier
+    return summary
 
 
 def write_report(
-    out_dir: str | os.PathLike[str], *, experiments: Sequence[Experiment] = ()
+    out_dir: str | os.PathLike[str],
+    *,
+    experiments: Sequence[Experiment] = (),
+    configs: Sequence[str] | None = None,
 ) -> Report:
     """Write ``report.md``, figures and ``summary.json`` into ``out_dir`` from its store.
 
@@ -233,52 +256,29 @@ def write_report(
     experiments : sequence of Experiment
         Experiments of one's own recorded in the store (by :func:`run_experiment`), to
         analyse after the registered ones; one with a registered name replaces it.
+    configs : sequence of str, optional
+        Only the configurations whose ids start with one of these (default: every one,
+        each in a section of its own).
 
-    Raises FileNotFoundError if ``out_dir`` holds no results database.
+    Raises FileNotFoundError if ``out_dir`` holds no results database, and
+    UnknownConfig (a ValueError) if ``configs`` names none of the configurations of the
+    experiments it can analyse (and the store holds no others).
     """
     out = Path(out_dir)
-    known = _known_experiments(experiments)
-    analysed: list[tuple[Section, ExperimentData]] = []
+    known = known_experiments(experiments)
+    items: list[Analysed] = []
     errors: list[str] = []
     with ResultsStore.open_existing(out) as store:
         recorded = store.experiments()
         wall_seconds = store.wall_seconds()
-        names = [n for n in known if n in recorded]
         unknown = tuple(sorted(set(recorded) - set(known)))
-        for name in names:
-            data: ExperimentData | None = ExperimentData(name, {}, (), 0.0)
-            try:
-                data = store.load(name)
-                if data is None:
-                    continue
-                if not data.settings:
-                    analysed.append((_empty_section(known[name], data), data))
-                    continue
-                analysed.append((_only_from_numbers(known[name].analyse(data, out), data), data))
-            except DamagedStore:  # the store itself is not trusted: no report from it
-                raise
-            except Exception as err:  # one broken section must not hide the others
-                assert data is not None
-                errors.append(f"{name}: analysis failed: {type(err).__name__}: {err}")
-                analysed.append(
-                    (_failed_section(known[name], errors[-1], traceback.format_exc()), data)
-                )
-    summary: dict[str, Any] = {
-        "meta": {
-            "rlci_version": __version__,
-            "database": str(db_path(out)),
-            "generated_at": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
-            "interval": "95%; Student-t across runs for means, Wilson for fractions",
-        },
-    }
-    summary["wall_seconds"] = round(wall_seconds, 3)
-    for section, data in analysed:
-        summary[f"{section.experiment}.verdict"] = section.verdict
-        summary[f"{section.experiment}.seconds"] = round(data.elapsed_seconds, 3)
-        summary[f"{section.experiment}.compute_seconds"] = round(data.compute_seconds, 3)
-        summary[f"{section.experiment}.quick"] = bool(data.config.get("quick"))
-        summary[f"{section.experiment}.indicative"] = is_indicative(section, data)
-        summary.update({key: est.to_json() for key, est in section.summary.items()})
+        for name in [n for n in known if n in recorded]:
+            items += analysed_experiment(store, known[name], out, configs, errors)
+    if configs is not None and not items and not unknown:  # else: the config may be theirs
+        raise UnknownConfig(
+            f"config must name configurations in {str(out)!r}; got {list(configs)!r}"
+        )
+    summary = _summary(items, out, wall_seconds)
     text = [
         "# rlci reproduction report",
         "",
@@ -288,74 +288,23 @@ def write_report(
         "is a 95% interval across independent runs (Student-t for means, Wilson for "
         "fractions). Verdicts are computed from the numbers by the rule printed with them.",
         "",
-        _overview(analysed, wall_seconds, known),
+        _overview(items, wall_seconds, known),
         "",
     ]
-    text += [
-        _section_markdown(section, data, known[section.experiment]) for section, data in analysed
-    ]
+    text += [_section_markdown(item, known[item.data.experiment]) for item in items]
     report_path = out / REPORT_NAME
     write_text_atomically(report_path, "\n".join(text))
     summary_path = out / SUMMARY_NAME
     write_text_atomically(
         summary_path, strict_json.dumps(summary, indent=2, sort_keys=False) + "\n"
     )
-    figures = tuple(name for section, _ in analysed for name in section.figures)
-    seconds = {section.experiment: data.elapsed_seconds for section, data in analysed}
     return Report(
         report_path,
         summary_path,
-        tuple(s for s, _ in analysed),
-        figures,
-        seconds,
-        tuple(errors),
-        unknown,
-    )
-
-
-MIN_RUNS_FOR_VERDICT = 2
-"""A verdict compares numbers across runs: every setting needs two finite runs or more."""
-
-
-def _only_from_numbers(section: Section, data: ExperimentData) -> Section:
-    """``section`` with its verdict made "inconclusive" if too few runs stand behind it.
-
-    A setting with fewer than :data:`MIN_RUNS_FOR_VERDICT` finite (not diverged) runs
-    has no spread, so no interval and no verdict: ``[nan, nan]`` is not "not reproduced".
-    The rule printed says why.
-    """
-    thin = [s.setting.id for s in data.settings if s.n_runs < MIN_RUNS_FOR_VERDICT]
-    if not thin or section.verdict == "inconclusive":
-        return section
-    shown = ", ".join(f"`{name}`" for name in thin[:3]) + (" ..." if len(thin) > 3 else "")
-    return dataclasses.replace(
-        section,
-        verdict="inconclusive",
-        verdict_rule=(
-            f"no verdict: fewer than {MIN_RUNS_FOR_VERDICT} finite runs behind {shown} "
-            f"(the rule would have been: {section.verdict_rule})"
-        ),
-    )
-
-
-def _empty_section(experiment: Experiment, data: ExperimentData) -> Section:
-    """The section of an experiment with no finished job: what failed, no numbers."""
-    failed = ", ".join(data.failed_jobs) or "none"
-    return Section(
-        experiment=experiment.name,
-        verdict="inconclusive",
-        verdict_rule="no verdict: no job finished",
-        measured="no job finished yet",
-        markdown=f"No finished job. Failed or diverged: {failed}.",
-    )
-
-
-def _failed_section(experiment: Experiment, error: str, trace: str) -> Section:
-    """The section of an experiment whose analysis raised: the error, no numbers."""
-    return Section(
-        experiment=experiment.name,
-        verdict="inconclusive",
-        verdict_rule="no verdict: the analysis failed",
-        measured=f"analysis failed ({error.split(': ', 2)[-1]})",
-        markdown=f"```\n{trace.rstrip()}\n```",
+        sections=tuple(item.section for item in items),
+        figures=tuple(name for item in items for name in item.section.figures),
+        seconds={i.section.experiment: i.data.elapsed_seconds for i in items if i.latest},
+        errors=tuple(errors),
+        unknown=unknown,
+        configs=tuple(short_id(item.data.config_id) for item in items),
     )
