@@ -142,7 +142,7 @@ def _data_with_runs(name, runs):
         ("study", "must be FILE.py:NAME or MODULE:NAME"),
         ("missing.py:STUDY", "cannot load 'missing.py': FileNotFoundError"),
         ("rlci.experiments.reference:NOTHING", "defines no 'NOTHING'"),
-        ("rlci.experiments.reference:NAME", "must name an Experiment; got str"),
+        ("rlci.experiments.reference.sweep:NAME", "must name an Experiment; got str"),
     ],
 )
 def test_a_bad_own_experiment_is_one_line_and_exit_2(tmp_path, capsys, spec, message):

@@ -90,7 +90,6 @@ if TYPE_CHECKING:
 _MODULES: dict[str, tuple[str, ...]] = {
     "rlci.stats._aggregate": (
         "AggregateInterval",
-        "aggregate",
         "aggregate_iqm",
         "aggregate_mean",
         "aggregate_median",
@@ -108,7 +107,6 @@ _MODULES: dict[str, tuple[str, ...]] = {
         "BLOCK_LENGTH_BOOTSTRAPS",
         "auto_block_lengths",
         "optimal_block_length",
-        "pairwise_improvement",
         "paper_block_length",
     ),
     "rlci.stats._change": ("LevelShift", "level_shift_test"),
