@@ -142,7 +142,7 @@ def _data_with_runs(name, runs):
         ("study", "must be FILE.py:NAME or MODULE:NAME"),
         ("missing.py:STUDY", "cannot load 'missing.py': FileNotFoundError"),
         ("rlci.experiments.reference:NOTHING", "defines no 'NOTHING'"),
-        ("rlci.experiments.reference:NAME", "must name an Experiment; got str"),
+        ("rlci.experiments.reference.sweep:NAME", "must name an Experiment; got str"),
     ],
 )
 def test_a_bad_own_experiment_is_one_line_and_exit_2(tmp_path, capsys, spec, message):
@@ -167,8 +167,45 @@ def test_report_takes_an_own_experiment_by_module_name(tmp_path, capsys, monkeyp
     assert main(["report", "--out", str(tmp_path)]) == 2
     assert "'walks' that rlci does not register" in _error_line(capsys)
     assert main(["report", "--out", str(tmp_path), "--experiment", "my_walks:WALKS"]) == 0
-    assert "(1 experiments, 1 figures)" in capsys.readouterr().out
+    assert "(1 sections, 1 figures)" in capsys.readouterr().out
     assert "## Reference: random-walk exit times" in (tmp_path / "report.md").read_text()
+
+
+def test_an_own_experiment_gets_a_section_per_configuration(tmp_path, capsys, monkeypatch):
+    import dataclasses
+    import sys
+    import types
+
+    def analyse_walks(data, out_dir):
+        return dataclasses.replace(REFERENCE.analyse(data, out_dir), experiment="walks")
+
+    own = dataclasses.replace(REFERENCE, name="walks", analyse=analyse_walks, settings=tuple(
+        dataclasses.replace(s, experiment="walks") for s in REFERENCE.settings
+    ))  # fmt: skip
+    module = types.ModuleType("my_walks")
+    module.WALKS = own  # type: ignore[attr-defined]
+    monkeypatch.setitem(sys.modules, "my_walks", module)
+    first = own.variant(quick=True)
+    second = first.with_overrides({}, runs=3)
+    for experiment in (first, second):
+        run_experiment(experiment, tmp_path, quiet=True)
+    one, two = first.config_id()[:8], second.config_id()[:8]
+    args = ["report", "--out", str(tmp_path), "--experiment", "my_walks:WALKS", "--json"]
+    assert main(args) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert [(s["experiment"], s["config"]) for s in report["sections"]] == [
+        ("walks", one),
+        ("walks", two),
+    ]
+    assert report["unknown"] == []
+    text = (tmp_path / "report.md").read_text()
+    assert f"## Reference: random-walk exit times (config {two})" in text
+    assert "indicative (3 runs)" in text
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["walks.config"] == two and summary["walks.indicative"] is True
+    assert summary["configs"][one]["walks.config"] == one
+    assert main([*args, "--config", one]) == 0
+    assert [s["config"] for s in json.loads(capsys.readouterr().out)["sections"]] == [one]
 
 
 def test_report_without_a_database_is_exit_2(tmp_path, capsys):
@@ -196,7 +233,7 @@ def test_a_failing_analysis_is_reported_and_does_not_hide_the_others(tmp_path, c
 
     experiments = dict(registry.EXPERIMENTS)
     experiments["reference"] = dataclasses.replace(REFERENCE, analyse=broken)
-    monkeypatch.setattr("rlci.experiments.report.EXPERIMENTS", experiments)
+    monkeypatch.setattr("rlci.experiments._report_sections.EXPERIMENTS", experiments)
     assert main(["report", "--out", str(tmp_path)]) == 1
     assert "reference: analysis failed: RuntimeError: no figure today" in capsys.readouterr().err
     assert "RuntimeError: no figure today" in (tmp_path / "report.md").read_text()

@@ -21,8 +21,9 @@ Layout (one folder per experiment, as bsuite does; everything else is shared):
   the store) and what the CLI commands do; :mod:`~rlci.experiments.errors`: what an
   executor raises when a scheduler or cluster fails (:class:`ClusterError`);
 - :mod:`~rlci.experiments.results` and :mod:`~rlci.experiments.compare`: the store as a
-  tidy pandas DataFrame (:func:`load_results`, :func:`export_results`; pandas is an
-  optional extra) and two settings side by side across runs (:func:`compare_settings`;
+  tidy pandas DataFrame (:func:`load_results`, :func:`load_configs`,
+  :func:`export_results`; pandas is an optional extra) and two settings side by side
+  across runs (:func:`compare_settings`, :func:`compare_all`;
   :mod:`~rlci.experiments.compare_figure` draws a comparison, ``rlci compare --plot``);
 - ``_rl.py`` (settings to Sarsa(lambda) agents, one job = one batched ``train``),
   ``_rl_experiment.py`` (an experiment of such settings), ``_estimates.py`` (across-run
@@ -68,14 +69,19 @@ Example
 >>> report = write_report("results")  # doctest: +SKIP
 """
 
-from rlci.experiments.compare import Comparison, compare_settings
+from rlci.experiments.compare import Comparison, compare_all, compare_settings, format_comparison
 from rlci.experiments.errors import ClusterError, SchedulerUnreachable, WorkersLost
 from rlci.experiments.executors import DaskExecutor, ProcessExecutor, SerialExecutor, make_executor
 from rlci.experiments.experiment import Experiment, Scale, SweepModule
 from rlci.experiments.jobs import Job, JobResult, Trajectory
 from rlci.experiments.registry import EXPERIMENTS, get_experiment, reproduced_experiments
 from rlci.experiments.report import Report, write_report
-from rlci.experiments.results import MissingDependency, export_results, load_results
+from rlci.experiments.results import (
+    MissingDependency,
+    export_results,
+    load_configs,
+    load_results,
+)
 from rlci.experiments.runner import JobsFailed, RunOutcome, run_experiment, run_experiments
 from rlci.experiments.setting import Setting
 from rlci.experiments.types import Estimate, ExperimentData, Section, SettingData
@@ -104,9 +110,12 @@ __all__ = [
     "SweepModule",
     "Trajectory",
     "WorkersLost",
+    "compare_all",
     "compare_settings",
     "export_results",
+    "format_comparison",
     "get_experiment",
+    "load_configs",
     "load_results",
     "make_executor",
     "reproduced_experiments",
