@@ -16,8 +16,6 @@ import ast
 from collections.abc import Iterator
 from pathlib import Path
 
-import pytest
-
 SRC = Path(__file__).resolve().parents[1] / "src"
 
 MAX_LINES = 400
@@ -209,10 +207,6 @@ def test_the_statistics_import_no_rl_library():
     assert not offenders, "\n".join(offenders)
 
 
-@pytest.mark.xfail(
-    strict=False,
-    reason="the remaining long modules are being split in parallel branches",
-)
 def test_no_module_in_src_is_longer_than_400_lines():
     lengths = {path: len(path.read_text().splitlines()) for path in sorted(SRC.rglob("*.py"))}
     long = [f"{p.relative_to(SRC)}: {n} lines" for p, n in lengths.items() if n > MAX_LINES]
