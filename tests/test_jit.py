@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import ast
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -108,20 +110,55 @@ def _read_only(path: Path) -> bool:
     return False
 
 
-def test_every_module_that_defines_kernels_is_in_the_cache_digest(tmp_path: Path) -> None:
-    package = Path(_jit.__file__).resolve().parent
-    with_kernels = sorted(
-        path.relative_to(package)
-        for path in package.rglob("*.py")
-        if "@compiled" in path.read_text()
+def _defines_kernels(source: str) -> bool:
+    """Whether a function of ``source`` is decorated with ``compiled`` (bare, called, as an
+    attribute) or with a module-level name bound to ``compiled(...)``."""
+    tree = ast.parse(source)
+    aliases = {
+        target.id
+        for node in tree.body
+        if isinstance(node, ast.Assign) and re.fullmatch(r"compiled\(.*\)", ast.unparse(node.value))
+        for target in node.targets
+        if isinstance(target, ast.Name)
+    }
+    decorator = re.compile(rf"(\w+\.)*({'|'.join(['compiled', *aliases])})(\(.*\))?")
+    return any(
+        decorator.fullmatch(ast.unparse(expression))
+        for node in ast.walk(tree)
+        if isinstance(node, ast.FunctionDef)
+        for expression in node.decorator_list
     )
+
+
+def test_the_kernel_finder_reads_decorators_not_text() -> None:
+    assert _jit.defines_kernels("from rlci._jit import compiled\n@compiled\ndef f(x):\n    pass\n")
+    assert _jit.defines_kernels(
+        "from rlci import _jit\n@_jit.compiled(error_model='numpy')\ndef f(x):\n    pass\n"
+    )
+    assert _jit.defines_kernels(
+        "from rlci._jit import (\n    pairwise_sum,\n    compiled,\n)\n"
+        "_fast = compiled(error_model='numpy')\n@_fast\ndef f(x):\n    pass\n"
+    )
+    assert _jit.defines_kernels("from rlci._jit import compiled as jit\n@jit\ndef f():\n    pass\n")
+    assert not _jit.defines_kernels('"""Decorate a rule with ``@compiled``."""\nx = 1\n')
+    assert not _jit.defines_kernels("from rlci.envs._compiled_form import compiled_form\n")
+    assert not _jit.defines_kernels("from rlci._jit import compiled\ndef f():\n    pass\n")
+
+
+def test_exactly_the_modules_that_define_kernels_are_in_the_cache_digest(tmp_path: Path) -> None:
+    package = Path(_jit.__file__).resolve().parent
+    sources = {path.relative_to(package): path.read_text() for path in package.rglob("*.py")}
+    with_kernels = sorted(path for path, source in sources.items() if _defines_kernels(source))
     assert len(with_kernels) > 10
+    digested = [path.relative_to(package) for path in _jit.kernel_modules(package)]
+    assert Path("_jit.py") in with_kernels and digested == with_kernels
     copy = tmp_path / "rlci"
     shutil.copytree(package, copy, ignore=shutil.ignore_patterns("__pycache__"))
     before = _jit._kernel_digest(copy)
-    for relative in with_kernels:
+    mentions = [p for p, s in sources.items() if "compiled" in s and p not in digested]
+    assert Path("agents/policies.py") in mentions
+    for relative in [*with_kernels, *mentions]:
         path = copy / relative
-        source = path.read_text()
-        path.write_text(source + "\n")
-        assert _jit._kernel_digest(copy) != before, relative
-        path.write_text(source)
+        path.write_text(sources[relative] + "\n")
+        assert (_jit._kernel_digest(copy) != before) == (relative in with_kernels), relative
+        path.write_text(sources[relative])

@@ -14,6 +14,7 @@ the cache and, when they differ, drops rlci's cached kernels (:func:`drop_stale_
 
 from __future__ import annotations
 
+import ast
 import contextlib
 import hashlib
 import os
@@ -29,19 +30,65 @@ from rlci._typing import FloatArray
 
 F = TypeVar("F", bound=Callable[..., Any])
 
-__all__ = ["compiled", "drop_stale_cache", "pairwise_sum"]
+__all__ = ["compiled", "defines_kernels", "drop_stale_cache", "kernel_modules", "pairwise_sum"]
 
 _PACKAGE = Path(__file__).resolve().parent
 _DIGEST = "kernels.sha256"
 
 
+def _decorator_name(node: ast.expr) -> str | None:
+    """The name a decorator is called by: ``f`` of ``@f``, ``@m.f`` and ``@f(...)``."""
+    if isinstance(node, ast.Call):
+        node = node.func
+    if isinstance(node, ast.Attribute):
+        return node.attr
+    return node.id if isinstance(node, ast.Name) else None
+
+
+def defines_kernels(source: str | bytes) -> bool:
+    """Whether ``source`` decorates a function with :func:`compiled`.
+
+    The decorator may be ``@compiled``, ``@compiled(...)``, ``@_jit.compiled``, a name
+    ``compiled`` is imported as, or a module-level name bound to ``compiled(...)`` (``_jit =
+    compiled(error_model="numpy")``). The source is parsed, so a mention of ``@compiled``
+    in a docstring does not count.
+    """
+    tree = ast.parse(source)
+    names = {"compiled"}
+    for node in tree.body:
+        if isinstance(node, ast.ImportFrom):
+            names.update(a.asname for a in node.names if a.name == "compiled" and a.asname)
+        elif (
+            isinstance(node, ast.Assign)
+            and isinstance(node.value, ast.Call)
+            and _decorator_name(node.value) in names
+        ):
+            names.update(t.id for t in node.targets if isinstance(t, ast.Name))
+    return any(
+        _decorator_name(decorator) in names
+        for node in ast.walk(tree)
+        if isinstance(node, ast.FunctionDef)
+        for decorator in node.decorator_list
+    )
+
+
+def kernel_modules(package: Path) -> list[Path]:
+    """The modules of ``package`` that define kernels (:func:`defines_kernels`), and
+    ``_jit.py``, sorted. Only sources that import from a ``_jit`` module are parsed."""
+    return [
+        path
+        for path in sorted(package.rglob("*.py"))
+        if path.name == "_jit.py"
+        or (b"_jit" in (source := path.read_bytes()) and defines_kernels(source))
+    ]
+
+
 def _kernel_digest(package: Path) -> str:
     """A digest of the source of every module of ``package`` that compiles kernels."""
     digest = hashlib.sha256()
-    for path in sorted(package.rglob("*.py")):
+    for path in kernel_modules(package):
         source = path.read_bytes()
-        if b"import compiled" in source or path.name == "_jit.py":
-            digest.update(path.relative_to(package).as_posix().encode() + b"\0" + source)
+        digest.update(path.relative_to(package).as_posix().encode() + b"\0" + source)
     return digest.hexdigest()
 
 
