@@ -13,11 +13,15 @@ from dataclasses import InitVar, dataclass, field
 from typing import ClassVar, Literal, TypeAlias
 
 from rlci._typing import FloatArray
-from rlci._validation import check_int, check_real, show
+from rlci._validation import DEFAULT_ALPHA, check_choice, check_int, check_real, show
 from rlci.agents._policy_rules import BOOTSTRAP_UCB, NORMAL_UCB, rule_params
-from rlci.stats import BOOTSTRAP_METHODS, IntervalSettings
-from rlci.stats._methods import PAPER_METHOD, BootstrapMethod, OnlineMethod, interval_method
-from rlci.stats._settings import DEFAULT_ALPHA
+from rlci.stats import (
+    BOOTSTRAP_METHODS,
+    PAPER_METHOD,
+    BootstrapMethod,
+    IntervalSettings,
+    OnlineMethod,
+)
 
 __all__ = ["BootstrapUCB", "NormalUCB", "RestartOnChange", "UCBPolicy", "ucb_policy"]
 
@@ -199,7 +203,7 @@ class BootstrapUCB(_UCBBase):
     step_cost: ClassVar[float] = 20.0
 
     def __post_init__(self, confidence_level: float | None) -> None:
-        interval_method(self.method, choices=BOOTSTRAP_METHODS)  # not "normal": NormalUCB's
+        check_choice(self.method, "method", BOOTSTRAP_METHODS)  # not "normal": NormalUCB's
         self._carry(
             IntervalSettings(
                 method=self.method, window=self.window, n_resamples=self.n_resamples,

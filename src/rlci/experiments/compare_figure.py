@@ -16,7 +16,12 @@ from rlci._validation import show
 from rlci.experiments._files import write_atomically
 from rlci.experiments.compare import Comparison
 from rlci.experiments.store import db_path
-from rlci.plotting import COLOURS, plot_interval_estimates, plot_probability_of_improvement
+from rlci.plotting import (
+    COLOURS,
+    plot_interval_estimates,
+    plot_probability_of_improvement,
+    style_axes,
+)
 
 FIGURE_FORMATS: tuple[str, ...] = ("png", "pdf", "svg")
 """File formats of the comparison figure, by the file's suffix."""
@@ -50,8 +55,6 @@ def plot_comparison(comparison: Comparison) -> Any:
         Three panels; ``fig.savefig(path)`` writes it.
     """
     from matplotlib.figure import Figure
-
-    from rlci.plotting._style import style_axes
 
     c = comparison
     labels = {"A": _label(c, "A"), "B": _label(c, "B")}

@@ -11,7 +11,8 @@
 
 Each function draws on the ``ax`` given or on a new figure (a ``matplotlib.figure.Figure``
 made without pyplot, so no display is needed) and returns the Axes. Figures use Okabe and
-Ito's colour-blind-safe palette (:data:`COLOURS`). matplotlib is imported when a figure is
+Ito's colour-blind-safe palette (:data:`COLOURS`); :func:`style_axes` gives Axes of one's
+own (a panel drawn beside rlci's) the same look. matplotlib is imported when a figure is
 drawn, never by ``import rlci`` or ``import rlci.plotting``; this module reads results and
 never runs an experiment (it imports :mod:`rlci.stats` only).
 """
@@ -20,7 +21,7 @@ from __future__ import annotations
 
 from rlci.plotting._curves import CURVE_STATISTICS, plot_learning_curves, plot_performance_profiles
 from rlci.plotting._intervals import plot_interval_estimates, plot_probability_of_improvement
-from rlci.plotting._style import COLOURS
+from rlci.plotting._style import COLOURS, style_axes
 
 __all__ = [
     "COLOURS",
@@ -29,4 +30,5 @@ __all__ = [
     "plot_learning_curves",
     "plot_performance_profiles",
     "plot_probability_of_improvement",
+    "style_axes",
 ]

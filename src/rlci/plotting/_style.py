@@ -67,7 +67,28 @@ def new_figure(ncols: int, width: float, height: float) -> tuple[Any, list[Any]]
 
 
 def style_axes(ax: Any) -> None:
-    """Readable ticks, a light grid behind the data, no top and right spines."""
+    """Give ``ax`` the look of rlci's figures: readable ticks, a light grid behind the
+    data, no top and right spines.
+
+    Every Axes that :mod:`rlci.plotting` makes is styled so; this is for Axes of one's own,
+    e.g. a figure laid out by hand whose panels are then passed to the plotting functions
+    as ``ax=``.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The Axes, changed in place.
+
+    Examples
+    --------
+    >>> from matplotlib.figure import Figure
+    >>> from rlci.plotting import style_axes
+    >>> fig = Figure(layout="constrained")
+    >>> ax = fig.subplots()
+    >>> style_axes(ax)
+    >>> ax.spines["top"].get_visible()
+    False
+    """
     ax.tick_params(labelsize=TICK_SIZE)
     ax.grid(True, alpha=0.3, linewidth=0.8)
     ax.set_axisbelow(True)

@@ -19,7 +19,9 @@
   ``confidence_level``), taken by the estimators and carried by the UCB policies;
 - :data:`INTERVAL_METHODS`: every interval method by name (:class:`IntervalMethod`: its
   function and what it supports), the one table the CLI, the coverage study and the
-  policies read; :data:`BOOTSTRAP_METHODS` and :data:`ONLINE_METHODS` are views of it;
+  policies read; :data:`BOOTSTRAP_METHODS` and :data:`ONLINE_METHODS` are views of it
+  (:data:`BootstrapMethod` and :data:`OnlineMethod` their names for type checkers), and
+  :data:`PAPER_METHOD` is the paper's method, "basic";
 - aggregate metrics across runs and tasks after Agarwal et al. (2021): :func:`aggregate_mean`,
   :func:`aggregate_median`, :func:`aggregate_iqm`, :func:`aggregate_optimality_gap`,
   :func:`probability_of_improvement` and :func:`performance_profile`, with stratified
@@ -77,7 +79,10 @@ if TYPE_CHECKING:
         BOOTSTRAP_METHODS,
         INTERVAL_METHODS,
         ONLINE_METHODS,
+        PAPER_METHOD,
+        BootstrapMethod,
         IntervalMethod,
+        OnlineMethod,
     )
     from rlci.stats._online import ESTIMATOR_METHODS
     from rlci.stats._plan import ResamplingPlan, draw_plan
@@ -117,7 +122,10 @@ _MODULES: dict[str, tuple[str, ...]] = {
         "BOOTSTRAP_METHODS",
         "INTERVAL_METHODS",
         "ONLINE_METHODS",
+        "PAPER_METHOD",
+        "BootstrapMethod",
         "IntervalMethod",
+        "OnlineMethod",
     ),
     "rlci.stats._settings": ("IntervalSettings",),
     "rlci.stats._online": ("ESTIMATOR_METHODS",),
@@ -156,14 +164,17 @@ __all__ = [
     "ESTIMATOR_METHODS",
     "INTERVAL_METHODS",
     "ONLINE_METHODS",
+    "PAPER_METHOD",
     "PROFILE_KINDS",
     "TRACE_METHODS",
     "AggregateInterval",
+    "BootstrapMethod",
     "GlobalWindowEstimator",
     "Interval",
     "IntervalMethod",
     "IntervalSettings",
     "LevelShift",
+    "OnlineMethod",
     "PerformanceProfile",
     "ResamplingPlan",
     "SparseWeightEstimator",

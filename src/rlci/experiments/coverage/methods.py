@@ -42,12 +42,12 @@ from rlci._typing import FloatArray, IntArray
 from rlci.stats import (
     BOOTSTRAP_METHODS,
     INTERVAL_METHODS,
+    PAPER_METHOD,
     auto_block_lengths,
     bootstrap_interval,
     paper_block_length,
 )
 from rlci.stats._interval import bootstrap_interval_unbounded
-from rlci.stats._methods import PAPER_METHOD
 
 Endpoints = tuple[FloatArray, FloatArray]
 Method = Callable[[FloatArray, Sequence[np.random.SeedSequence], float, int], Endpoints]
