@@ -22,6 +22,7 @@ from rlci._cli_parsing import (
     seed_arg,
 )
 from rlci._typing import FloatArray
+from rlci._validation import check_level, one_minus
 
 if TYPE_CHECKING:
     from rlci.stats import Interval
@@ -33,6 +34,9 @@ DEFAULT_RESAMPLES = 1000
 _NOT_GIVEN = object()
 """``--resamples`` and ``--block-length`` left out (None is ``--resamples ideal``; not a
 string, which argparse would pass through the option's type)."""
+
+_LEVEL_OPTIONS = ("--alpha", "--confidence-level")
+"""How the level's messages name its two options."""
 
 _BYTES_PER_BLOCK = 24
 """Bytes the bootstrap holds per resample and block (block sums, indices, statistics),
@@ -84,10 +88,8 @@ def _check_memory(samples: FloatArray, args: argparse.Namespace) -> None:
 
 def _level(args: argparse.Namespace) -> float:
     """alpha from ``--alpha`` or ``--confidence-level`` (argparse allows one of them)."""
-    from rlci.stats._settings import level_iv
-
     try:
-        return level_iv(args.alpha, args.confidence_level, option=True)
+        return check_level(args.alpha, args.confidence_level, names=_LEVEL_OPTIONS)
     except (ValueError, TypeError) as err:
         raise UsageError(str(err)) from None
 
@@ -114,7 +116,6 @@ def _interval_of(samples: FloatArray, args: argparse.Namespace) -> Interval:
 def _heading(args: argparse.Namespace) -> str:
     """The line above the table: the method and the level."""
     from rlci.stats import INTERVAL_METHODS
-    from rlci.stats._settings import one_minus
 
     return (
         f"method {args.method} ({INTERVAL_METHODS[args.method].summary}); confidence level "
@@ -125,8 +126,6 @@ def _heading(args: argparse.Namespace) -> str:
 def _cmd_interval(args: argparse.Namespace) -> int:
     """``rlci interval``: one interval per CSV column, as a table under a line naming the
     method and level, or JSON (each column's object holds them too)."""
-    from rlci.stats._settings import one_minus
-
     _resampling_flags(args)
     args.alpha = _level(args)
     if args.resamples is _NOT_GIVEN:
@@ -174,8 +173,7 @@ def _cmd_interval(args: argparse.Namespace) -> int:
 def add_interval(commands: argparse._SubParsersAction[Any]) -> None:
     """Add the ``interval`` sub-command (its ``--method`` choices are
     :data:`rlci.stats.INTERVAL_METHODS`)."""
-    from rlci.stats import INTERVAL_METHODS
-    from rlci.stats._methods import PAPER_METHOD
+    from rlci.stats import INTERVAL_METHODS, PAPER_METHOD
 
     parser = commands.add_parser(
         "interval",

@@ -101,54 +101,96 @@ def check_probability(value: object, name: str, *, open_ends: bool = False) -> f
     return check_real(value, name, low=0.0, high=1.0, low_open=open_ends, high_open=open_ends)
 
 
-def check_level(alpha: object, confidence_level: object, *, default_alpha: float = 0.05) -> float:
+class _Unset(float):
+    """A float default that was not given: ``confidence_level`` may replace it."""
+
+
+DEFAULT_ALPHA: float = _Unset(0.05)
+"""The default level, alpha = 0.05 (a 95% interval), as the paper's. As a keyword's default
+it counts as not given, so ``confidence_level`` may be given instead of it."""
+
+MAX_ALPHA = 0.5
+"""The widest two-sided level accepted: an alpha above it (an interval that misses more
+often than it covers) is almost surely a confidence level given as alpha."""
+
+LEVEL_NAMES = ("alpha", "confidence_level")
+"""The names of the two spellings of a level, as keywords."""
+
+
+def one_minus(value: float) -> float:
+    """1 - value in decimal arithmetic on value's shortest repr, so that 1 - 0.95 is 0.05
+    (in floats it is 0.050000000000000044, and intervals would differ from alpha=0.05)."""
+    return float(Decimal(1) - Decimal(repr(float(value))))
+
+
+def _spelled(name: str, value: object) -> str:
+    """``name=value``, or ``--name value`` for a command-line option (``name`` "--...")."""
+    return f"{name} {show(value)}" if name.startswith("--") else f"{name}={show(value)}"
+
+
+def check_level(
+    alpha: object,
+    confidence_level: object,
+    *,
+    default_alpha: float = DEFAULT_ALPHA,
+    names: tuple[str, str] = LEVEL_NAMES,
+) -> float:
     """The two-sided ``alpha`` of an interval, given as ``alpha`` or as ``confidence_level``.
 
-    At most one of the two may be given; neither gives ``default_alpha``. ``alpha`` is
-    the probability outside the interval (alpha/2 in each tail), in (0, 0.5];
-    ``confidence_level`` is scipy's name for 1 - alpha, in [0.5, 1). Its complement is
-    taken in decimal, so ``confidence_level=0.95`` is ``alpha=0.05`` exactly (the float
-    1 - 0.95 is 0.050000000000000044). An alpha above 0.5 is refused: an interval that
-    misses more often than it covers is almost always a confidence level passed as alpha.
+    At most one of the two may be given; neither (None, or :data:`DEFAULT_ALPHA` as
+    ``alpha``) gives ``default_alpha``. ``alpha`` is the probability outside the interval
+    (alpha/2 in each tail), in (0, 0.5]; ``confidence_level`` is scipy's name for 1 - alpha,
+    in [0.5, 1). Its complement is taken in decimal (:func:`one_minus`), so
+    ``confidence_level=0.95`` is ``alpha=0.05`` exactly. A value of one that lies in the
+    other's range is refused with a hint to pass it as the other (an alpha of 0.95 is
+    almost always a confidence level).
+
+    ``names``: how messages name the two, e.g. ``("--alpha", "--confidence-level")`` for a
+    command line (then a hint reads ``--confidence-level 0.95``).
     """
-    if alpha is not None and confidence_level is not None:
+    alpha_given = alpha is not None and not isinstance(alpha, _Unset)
+    if alpha_given and confidence_level is not None:
         raise ValueError(
-            "give alpha or confidence_level, not both; got "
-            f"alpha={show(alpha)} and confidence_level={show(confidence_level)}"
+            f"give {names[0]} or {names[1]}, not both; got {_spelled(names[0], alpha)} and "
+            f"{_spelled(names[1], confidence_level)}"
         )
     if confidence_level is not None:
-        return _alpha_of_confidence_level(confidence_level)
-    if alpha is None:
-        return default_alpha
-    try:
-        value = check_real(alpha, "alpha")
-    except ValueError:  # NaN, infinities and huge integers get the range message
-        raise ValueError(f"alpha must be in (0, 0.5]; got {show(alpha)}") from None
-    if 0.5 < value < 1.0:
+        return _alpha_of_confidence_level(confidence_level, names)
+    if not alpha_given:
+        return float(default_alpha)
+    return _alpha_iv(alpha, names)
+
+
+def _alpha_iv(alpha: object, names: tuple[str, str]) -> float:
+    """``alpha`` as a float in (0, 0.5]; one in (0.5, 1) is refused as a likely confidence
+    level."""
+    value = check_real(alpha, names[0])
+    if MAX_ALPHA < value < 1.0:
         raise ValueError(
-            f"alpha is the two-sided probability outside the interval, in (0, 0.5]; got "
-            f"alpha={show(alpha)}, a {100 * (1.0 - value):g}% interval. For a "
-            f"{100 * value:g}% interval pass confidence_level={show(alpha)}"
+            f"{names[0]} is 1 - confidence level (two-sided), in (0, 0.5]; got {value!r}: did "
+            f"you mean {_spelled(names[1], value)}? ({_spelled(names[0], value)} is a "
+            f"{100 * (1.0 - value):g}% interval)"
         )
-    if not 0.0 < value <= 0.5:
-        raise ValueError(f"alpha must be in (0, 0.5]; got {show(alpha)}")
+    if not 0.0 < value <= MAX_ALPHA:
+        raise ValueError(
+            f"{names[0]} must be in (0, 0.5] (1 - confidence level, two-sided); got {show(alpha)}"
+        )
     return value
 
 
-def _alpha_of_confidence_level(confidence_level: object) -> float:
-    """1 - ``confidence_level`` (in [0.5, 1)), the difference taken in decimal."""
-    try:
-        level = check_real(confidence_level, "confidence_level")
-    except ValueError:
+def _alpha_of_confidence_level(confidence_level: object, names: tuple[str, str]) -> float:
+    """1 - ``confidence_level`` (in [0.5, 1)); one in (0, 0.5) is refused as a likely alpha,
+    one in [50, 100) as a likely percentage."""
+    level = check_real(confidence_level, names[1])
+    if 0.0 < level < 1.0 - MAX_ALPHA:
         raise ValueError(
-            f"confidence_level must be in [0.5, 1); got {show(confidence_level)}"
-        ) from None
-    if not 0.5 <= level < 1.0:
-        hint = f" (a fraction: {level / 100!r}, not a percentage)" if 50 <= level < 100 else ""
-        raise ValueError(
-            f"confidence_level must be in [0.5, 1){hint}; got {show(confidence_level)}"
+            f"{names[1]} is 1 - alpha, in [0.5, 1); got {level!r}: did you mean "
+            f"{_spelled(names[0], level)}?"
         )
-    return float(1 - Decimal(repr(level)))
+    if not 1.0 - MAX_ALPHA <= level < 1.0:
+        hint = f" (a fraction: {level / 100!r}, not a percentage)" if 50 <= level < 100 else ""
+        raise ValueError(f"{names[1]} must be in [0.5, 1){hint}; got {show(confidence_level)}")
+    return one_minus(level)
 
 
 def check_axis(axis: object, ndim: int, name: str = "samples") -> int:

@@ -74,11 +74,19 @@ def test_time_axis_first_equals_its_transpose_bitwise(name):
 @pytest.mark.parametrize(
     ("kwargs", "error", "match"),
     [
-        ({"alpha": 0.9}, ValueError, r"got alpha=0.9, a 10% interval\. .* confidence_level=0.9"),
-        ({"alpha": 0.6}, ValueError, r"alpha is the two-sided probability .* \(0, 0.5\]"),
+        (
+            {"alpha": 0.9},
+            ValueError,
+            r"got 0.9: did you mean confidence_level=0.9\? \(alpha=0.9 is a 10% interval\)",
+        ),
+        ({"alpha": 0.6}, ValueError, r"alpha is 1 - confidence level \(two-sided\), in \(0, 0.5\]"),
         ({"alpha": 0.05, "confidence_level": 0.95}, ValueError, r"not both; got alpha=0.05"),
         ({"confidence_level": 95}, ValueError, r"in \[0.5, 1\) \(a fraction: 0.95.*got 95"),
-        ({"confidence_level": 0.3}, ValueError, r"confidence_level must be in \[0.5, 1\); got 0.3"),
+        (
+            {"confidence_level": 0.3},
+            ValueError,
+            r"in \[0.5, 1\); got 0.3: did you mean alpha=0.3\?",
+        ),
         ({"confidence_level": 1.0}, ValueError, r"confidence_level must be in \[0.5, 1\); got 1.0"),
         ({"confidence_level": np.nan}, ValueError, r"confidence_level must be .*; got nan"),
         ({"confidence_level": "0.9"}, TypeError, r"confidence_level must be a real number"),

@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import dataclasses
 import typing
+from decimal import Decimal
 
 import numpy as np
 import pytest
 
+from rlci._validation import DEFAULT_ALPHA, check_level
 from rlci.stats import (
     BOOTSTRAP_METHODS,
     ESTIMATOR_METHODS,
@@ -103,6 +105,18 @@ def test_a_confidence_level_is_exactly_the_alpha_it_names(level, alpha):
     assert by_level.alpha == alpha  # decimal: 1 - 0.95 is 0.05, not 0.050000000000000044
     assert by_level == IntervalSettings(window=30, alpha=alpha)
     assert by_level.confidence_level == level
+
+
+def test_settings_and_the_interval_functions_read_a_level_alike():
+    levels = np.random.default_rng(0).uniform(0.5, 1.0, 500)
+    grid = np.round(np.arange(0.5, 1.0, 0.001), 3)
+    for level in [*levels.tolist(), *grid.tolist(), np.float64(0.95), np.float32(0.9)]:
+        alpha = IntervalSettings(method="normal", confidence_level=level).alpha
+        assert alpha == check_level(None, level) == float(1 - Decimal(repr(float(level))))
+        assert IntervalSettings(method="normal", alpha=alpha).alpha == check_level(alpha, None)
+    with pytest.raises(ValueError, match=r"not both; got alpha=0.05 and confidence_level=0.9"):
+        IntervalSettings(alpha=0.05, confidence_level=0.9)
+    assert IntervalSettings(alpha=DEFAULT_ALPHA, confidence_level=0.9).alpha == 0.1
 
 
 def test_the_default_level_is_alpha_0_05_and_the_other_settings_the_paper_s():

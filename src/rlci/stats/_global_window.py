@@ -12,7 +12,7 @@ import numpy as np
 import numpy.typing as npt
 
 from rlci._typing import FloatArray
-from rlci._validation import check_bool, check_samples, show
+from rlci._validation import DEFAULT_ALPHA, check_bool, check_samples, show
 from rlci.stats._core import plus_offset, power_of_two_scale, times_scale, window_mean
 from rlci.stats._interval import Interval
 from rlci.stats._methods import PAPER_METHOD, OnlineMethod
@@ -23,7 +23,7 @@ from rlci.stats._online import (
     run_generators,
     windows_intervals,
 )
-from rlci.stats._settings import DEFAULT_ALPHA, IntervalSettings, Unvisited
+from rlci.stats._settings import IntervalSettings, Unvisited
 from rlci.stats._value_function import ValueFunction, queries_iv, value_windows
 
 

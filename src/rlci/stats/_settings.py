@@ -15,10 +15,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from decimal import Decimal
 from typing import Literal, TypeAlias
 
-from rlci._validation import check_choice, check_int, check_real, is_real, show
+from rlci._validation import (
+    check_choice,
+    check_int,
+    check_level,
+    check_real,
+    is_real,
+    one_minus,
+    show,
+)
 from rlci.stats._args import block_rule_iv, resamples_or_ideal_iv
 from rlci.stats._methods import (
     IDEAL_METHODS,
@@ -30,75 +37,10 @@ from rlci.stats._methods import (
     interval_method,
 )
 
-__all__ = ["DEFAULT_ALPHA", "IntervalSettings", "level_iv"]
+__all__ = ["IntervalSettings"]
 
 BlockRule: TypeAlias = "int | Literal['auto'] | None"
 Unvisited: TypeAlias = "float | Literal['inf', 'value']"
-
-
-class _Unset(float):
-    """A float default that was not given: ``confidence_level`` may replace it."""
-
-
-DEFAULT_ALPHA: float = _Unset(0.05)
-"""The default level, alpha = 0.05 (a 95% interval), as the paper's."""
-
-MAX_ALPHA = 0.5
-"""The widest two-sided level accepted: an alpha above it is almost surely a confidence
-level given as alpha."""
-
-
-def one_minus(value: float) -> float:
-    """1 - value in decimal arithmetic on value's shortest repr, so that 1 - 0.95 is 0.05
-    (in floats it is 0.050000000000000044, and intervals would differ from alpha=0.05)."""
-    return float(Decimal(1) - Decimal(repr(float(value))))
-
-
-def _spelled(name: str, value: float, option: bool) -> str:
-    """``name=value``, or ``--name value`` for a command-line option."""
-    return f"--{name.replace('_', '-')} {value!r}" if option else f"{name}={value!r}"
-
-
-def level_iv(alpha: object, confidence_level: object, *, option: bool = False) -> float:
-    """alpha from exactly one of ``alpha`` and ``confidence_level`` (None or
-    :data:`DEFAULT_ALPHA`: not given), in (0, 0.5]; ``confidence_level`` c is alpha = 1 - c.
-
-    ``option``: name them as the command line's ``--alpha`` and ``--confidence-level``.
-    """
-    names = ("--alpha", "--confidence-level") if option else ("alpha", "confidence_level")
-    alpha_given = alpha is not None and not isinstance(alpha, _Unset)
-    if confidence_level is None:
-        return _alpha_iv(DEFAULT_ALPHA if alpha is None else alpha, names[0], option)
-    if alpha_given:
-        raise ValueError(
-            f"give {names[0]} or {names[1]}, not both; got {names[0]} {show(alpha)} and "
-            f"{names[1]} {show(confidence_level)}"
-        )
-    level = check_real(confidence_level, names[1])
-    if 0.0 < level < 1.0 - MAX_ALPHA:
-        raise ValueError(
-            f"{names[1]} is 1 - alpha, in [0.5, 1); got {level!r}: did you mean "
-            f"{_spelled('alpha', level, option)}?"
-        )
-    if not 1.0 - MAX_ALPHA <= level < 1.0:
-        raise ValueError(f"{names[1]} must be in [0.5, 1); got {show(confidence_level)}")
-    return _alpha_iv(one_minus(level), names[0], option)
-
-
-def _alpha_iv(alpha: object, name: str, option: bool) -> float:
-    """alpha as a float in (0, 0.5]; one above 0.5 and below 1 is refused as a likely
-    confidence level."""
-    level = check_real(alpha, name)
-    if MAX_ALPHA < level < 1.0:
-        raise ValueError(
-            f"{name} is 1 - confidence level (two-sided), in (0, 0.5]; got {level!r}: did "
-            f"you mean {_spelled('confidence_level', level, option)}?"
-        )
-    if not 0.0 < level <= MAX_ALPHA:
-        raise ValueError(
-            f"{name} must be in (0, 0.5] (1 - confidence level, two-sided); got {show(alpha)}"
-        )
-    return level
 
 
 def _unvisited_iv(unvisited: object) -> float | Literal["inf", "value"]:
@@ -243,7 +185,7 @@ class IntervalSettings:
         ``confidence_level``)."""
         record = interval_method(self.method, choices=ONLINE_METHODS)
         window = check_int(self.window, "window", minimum=2)
-        alpha = level_iv(self.alpha, confidence_level)
+        alpha = check_level(self.alpha, confidence_level)
         min_history = check_int(self.min_history, "min_history", minimum=2)
         if min_history > window:
             raise ValueError(

@@ -14,12 +14,12 @@ import numpy as np
 import numpy.typing as npt
 
 from rlci._typing import BoolArray, FloatArray, IntArray
-from rlci._validation import check_choice, check_indices, check_int, check_real
+from rlci._validation import DEFAULT_ALPHA, check_choice, check_indices, check_int, check_real
 from rlci.stats._change import MIN_REFERENCE, level_shift_test
 from rlci.stats._histories import Histories
 from rlci.stats._methods import PAPER_METHOD, OnlineMethod
 from rlci.stats._online import PlanCache, RunRNGs, estimator_settings, history_grid, run_generators
-from rlci.stats._settings import DEFAULT_ALPHA, IntervalSettings, Unvisited
+from rlci.stats._settings import IntervalSettings, Unvisited
 from rlci.stats._sparse_bounds import QueryKernel
 from rlci.stats._sparse_fused import FusedBootstrap, products_dtype
 from rlci.stats._sparse_level_shift_kernels import level_shift_alarms

@@ -15,11 +15,11 @@ import numpy as np
 import numpy.typing as npt
 
 from rlci._typing import FloatArray, RNGLike
-from rlci._validation import check_int, check_samples, is_int, show
+from rlci._validation import DEFAULT_ALPHA, check_int, check_samples, is_int, show
 from rlci.stats._interval import Interval, bootstrap_interval_unbounded, normal_interval
 from rlci.stats._methods import ONLINE_METHODS, PAPER_METHOD, OnlineMethod
 from rlci.stats._online import run_generators
-from rlci.stats._settings import DEFAULT_ALPHA, IntervalSettings
+from rlci.stats._settings import IntervalSettings
 
 TRACE_METHODS: tuple[str, ...] = ONLINE_METHODS
 """Methods of :class:`ValueTrace` (:data:`rlci.stats.INTERVAL_METHODS` with ``online``)."""
