@@ -1,5 +1,6 @@
 """``rlci interval``, run in-process through ``rlci.cli.main``."""
 
+import importlib
 import json
 import re
 
@@ -243,11 +244,10 @@ def test_the_memory_check_uses_the_block_length_auto_will_use(tmp_path, capsys, 
 
 
 def test_running_out_of_memory_is_one_line(csv_file, capsys, monkeypatch):
-    from rlci import stats
-
     def exhausted(*args, **kwargs):
         raise MemoryError
 
-    monkeypatch.setattr(stats, "bootstrap_interval", exhausted)
+    basic = INTERVAL_METHODS["basic"]
+    monkeypatch.setattr(importlib.import_module(basic.module), basic.function, exhausted)
     status, _, err = _run(["interval", str(csv_file[0])], capsys)
     assert status == 2 and err.count("\n") == 1 and "out of memory" in err

@@ -6,11 +6,15 @@ anything else has imported it.
 
 from __future__ import annotations
 
+import ast
+import importlib
+import inspect
 import json
 import os
 import subprocess
 import sys
 from pathlib import Path
+from types import FunctionType, ModuleType
 
 import pytest
 
@@ -81,3 +85,38 @@ def test_import_rlci_envs_registers_every_task() -> None:
         "print(json.dumps({'ids': len(ids), 'registered': sum(i in gym.registry for i in ids)}))\n"
     )
     assert seen == {"ids": 4, "registered": 4}
+
+
+def _assigned_names(module: ModuleType) -> set[str]:
+    """The names a module's source assigns at module level (constants, type aliases)."""
+    tree = ast.parse(inspect.getsource(module))
+    targets = [
+        target
+        for node in tree.body
+        if isinstance(node, ast.Assign | ast.AnnAssign)
+        for target in (node.targets if isinstance(node, ast.Assign) else [node.target])
+    ]
+    return {target.id for target in targets if isinstance(target, ast.Name)}
+
+
+def test_every_public_statistics_name_comes_from_the_module_its_lazy_table_names() -> None:
+    import rlci.stats
+
+    assert sorted(rlci.stats.__all__) == sorted(rlci.stats._LAZY)
+    assert len(set(rlci.stats.__all__)) == len(rlci.stats.__all__)
+    for name, where in rlci.stats._LAZY.items():
+        value = getattr(rlci.stats, name)
+        module = importlib.import_module(where)
+        assert value is getattr(module, name), name
+        if isinstance(value, type | FunctionType) or callable(getattr(value, "__wrapped__", None)):
+            assert value.__module__ == where, name
+        else:  # a constant or a typing alias has no module of its own: assigned there
+            assert name in _assigned_names(module), name
+
+
+def test_every_interval_method_names_the_module_that_defines_its_function() -> None:
+    import rlci.stats
+
+    for method in rlci.stats.INTERVAL_METHODS.values():
+        assert method.module == rlci.stats._LAZY[method.function], method.name
+        assert method.compute is getattr(rlci.stats, method.function), method.name

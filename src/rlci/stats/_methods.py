@@ -43,6 +43,9 @@ class IntervalMethod:
     function : str
         The public function of :mod:`rlci.stats` that computes it; a bootstrap method is
         passed to it as ``method=name``. :attr:`compute` is the function itself.
+    module : str
+        The module that defines :attr:`function` (its entry in ``rlci.stats``' lazy
+        table).
     bootstrap : bool
         A moving-block-bootstrap method: it takes ``block_length``, ``n_resamples`` and
         ``rng`` (Algorithm 1 and its variants).
@@ -62,6 +65,7 @@ class IntervalMethod:
 
     name: str
     function: str
+    module: str
     bootstrap: bool
     ideal: bool
     online: bool
@@ -69,35 +73,41 @@ class IntervalMethod:
 
     @property
     def compute(self) -> Callable[..., Any]:
-        """The function :attr:`function` names (imported on first use: the HAC ones need
-        scipy)."""
-        function: Callable[..., Any] = getattr(importlib.import_module("rlci.stats"), self.function)
+        """The function :attr:`function` names, from :attr:`module` (imported on first use:
+        the HAC ones need scipy)."""
+        function: Callable[..., Any] = getattr(importlib.import_module(self.module), self.function)
         return function
 
 
 _TABLE = (
     IntervalMethod(
-        "basic", "bootstrap_interval", bootstrap=True, ideal=True, online=True,
+        "basic", "bootstrap_interval", "rlci.stats._interval",
+        bootstrap=True, ideal=True, online=True,
         summary="moving block bootstrap, basic interval: the paper's Algorithm 1",
     ),
     IntervalMethod(
-        "percentile", "bootstrap_interval", bootstrap=True, ideal=True, online=True,
+        "percentile", "bootstrap_interval", "rlci.stats._interval",
+        bootstrap=True, ideal=True, online=True,
         summary="moving block bootstrap, percentile interval (Efron)",
     ),
     IntervalMethod(
-        "studentized", "bootstrap_interval", bootstrap=True, ideal=False, online=True,
+        "studentized", "bootstrap_interval", "rlci.stats._interval",
+        bootstrap=True, ideal=False, online=True,
         summary="moving block bootstrap, block-studentized percentile-t (Goetze & Kuensch 1996)",
     ),
     IntervalMethod(
-        "normal", "normal_interval", bootstrap=False, ideal=False, online=True,
+        "normal", "normal_interval", "rlci.stats._interval",
+        bootstrap=False, ideal=False, online=True,
         summary="iid normal interval, the paper's baseline (ignores dependence)",
     ),
     IntervalMethod(
-        "hac", "hac_interval", bootstrap=False, ideal=False, online=False,
+        "hac", "hac_interval", "rlci.stats._hac",
+        bootstrap=False, ideal=False, online=False,
         summary="normal critical value with a HAC (Newey-West) long-run variance",
     ),
     IntervalMethod(
-        "fixed_b", "fixed_b_interval", bootstrap=False, ideal=False, online=False,
+        "fixed_b", "fixed_b_interval", "rlci.stats._fixed_b",
+        bootstrap=False, ideal=False, online=False,
         summary="fixed-b HAC interval, rlci's recommendation for coverage",
     ),
 )  # fmt: skip
