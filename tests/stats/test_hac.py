@@ -63,9 +63,13 @@ def _exact_gaussian_ar1_coverage(
         (
             lambda: fixed_b_interval(np.ones(5), alpha=1.5),
             ValueError,
-            r"alpha must be in \(0, 0.5\]; got 1.5",
+            r"alpha must be in \(0, 0.5\] .*; got 1.5",
         ),
-        (lambda: fixed_b_interval(np.ones(5), alpha=math.nan), ValueError, "alpha must be in"),
+        (
+            lambda: fixed_b_interval(np.ones(5), alpha=math.nan),
+            ValueError,
+            "alpha must be a finite",
+        ),
         (lambda: fixed_b_interval(np.ones(5), alpha="0.05"), TypeError, "alpha"),  # type: ignore[arg-type]
         (
             lambda: fixed_b_interval(np.ones(5), b=0.0),
@@ -402,7 +406,7 @@ def test_critical_value_for_a_tiny_level_attains_it() -> None:
 def test_levels_beyond_the_accurate_range_are_refused(alpha: float) -> None:
     with pytest.raises(ValueError, match=r"alpha must be in \[1e-12, 1 - 1e-12\].*got"):
         fixed_b_critical_value(20, alpha=alpha)
-    refusal = r"alpha must be in \[1e-12" if alpha < 0.5 else r"got alpha=0.99.*confidence_level"
+    refusal = r"alpha must be in \[1e-12" if alpha < 0.5 else r"got 0.99.*confidence_level"
     with pytest.raises(ValueError, match=refusal):
         fixed_b_interval(np.arange(5.0), alpha=alpha)
 

@@ -218,10 +218,10 @@ def test_studentized_degenerate_resamples_are_refused_never_infinite_nor_nan():
         ({"samples": [1.0]}, r"at least 2 samples .* got shape \(1,\)"),
         ({"samples": 3.0}, r"at least 2 samples .* got shape \(\)"),
         ({"samples": np.zeros((3, 0))}, r"at least 2 samples .* got shape \(3, 0\)"),
-        ({"alpha": 0.0}, r"alpha must be in \(0, 0.5\]; got 0.0"),
-        ({"alpha": 1.0}, r"alpha must be in \(0, 0.5\]; got 1.0"),
-        ({"alpha": float("nan")}, r"alpha must be in \(0, 0.5\]; got nan"),
-        ({"alpha": -0.5}, r"alpha must be in \(0, 0.5\]; got -0.5"),
+        ({"alpha": 0.0}, r"alpha must be in \(0, 0.5\] .*; got 0.0"),
+        ({"alpha": 1.0}, r"alpha must be in \(0, 0.5\] .*; got 1.0"),
+        ({"alpha": float("nan")}, r"alpha must be a finite .*; got nan"),
+        ({"alpha": -0.5}, r"alpha must be in \(0, 0.5\] .*; got -0.5"),
         ({"block_length": 0}, r"block_length must be in \[1, n=10\]; got 0"),
         ({"block_length": 11}, r"block_length must be in \[1, n=10\]; got 11"),
         ({"block_length": 2.5}, r"block_length must be an integer, 'auto' or None; got float 2.5"),
@@ -270,7 +270,7 @@ def test_plan_leading_axis_must_match_samples():
     [
         ({"samples": [1.0, np.nan]}, ValueError, r"samples must be finite"),
         ({"samples": [1.0]}, ValueError, r"at least 2 samples"),
-        ({"alpha": 1.5}, ValueError, r"alpha must be in \(0, 0.5\]; got 1.5"),
+        ({"alpha": 1.5}, ValueError, r"alpha must be in \(0, 0.5\] .*; got 1.5"),
         ({"alpha": "0.05"}, TypeError, r"alpha must be a real number; got str '0.05'"),
     ],
 )
