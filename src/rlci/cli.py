@@ -71,7 +71,7 @@ def _add_execution(parser: _Parser) -> None:
         "--scheduler",
         default=None,
         metavar="ADDR",
-        help="Dask scheduler address, e.g. tcp://HOST:8786 (cluster extra)",
+        help="Dask scheduler address, e.g. tcp://127.0.0.1:PORT (cluster extra)",
     )
     parser.add_argument(
         "--seed",

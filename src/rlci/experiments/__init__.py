@@ -61,7 +61,7 @@ Example
 >>> from rlci.experiments import get_experiment, make_executor, run_experiment, write_report
 >>> experiment = get_experiment("exploration").variant(quick=True)
 >>> experiment = experiment.with_overrides({"epsilon": 0.05}, runs=4)
->>> executor = make_executor(workers=2)  # or scheduler="tcp://HOST:8786"
+>>> executor = make_executor(workers=2)  # or scheduler="tcp://127.0.0.1:PORT"
 >>> try:  # check outcome.ok, or pass check=True to raise JobsFailed
 ...     outcome = run_experiment(experiment, "results", executor=executor)  # doctest: +SKIP
 ... finally:

@@ -164,7 +164,7 @@ def _per_series(
     return per_row.reshape(array.shape[:-1])
 
 
-def _auto_block_lengths_rows(rows: FloatArray) -> IntArray:
+def auto_block_lengths_rows(rows: FloatArray) -> IntArray:
     """:func:`auto_block_lengths` of validated windows (K, n), without the checks."""
     n = rows.shape[-1]
     # b_opt <= ceil(n / 3) <= n // 2 for n >= 2: the clip only makes two blocks explicit
@@ -198,7 +198,7 @@ def auto_block_lengths(samples: npt.ArrayLike, *, axis: int = -1) -> IntArray:
     >>> auto_block_lengths(np.ones((2, 50))).tolist()
     [1, 1]
     """
-    return _per_series(samples, axis, _auto_block_lengths_rows)
+    return _per_series(samples, axis, auto_block_lengths_rows)
 
 
 def optimal_block_length(

@@ -22,7 +22,7 @@ from rlci.stats._args import (
     resamples_or_ideal_iv,
     warn_constant_windows,
 )
-from rlci.stats._block_length import _auto_block_lengths_rows
+from rlci.stats._block_length import auto_block_lengths_rows
 from rlci.stats._core import interval_rows, normal_endpoints
 from rlci.stats._methods import BOOTSTRAP_METHODS, BootstrapMethod
 from rlci.stats._plan import ResamplingPlan, draw_plan_unchecked, plan_iv
@@ -323,7 +323,7 @@ def _bootstrap(args: _BootstrapArgs) -> Interval:
     else:
         rows = args.samples.reshape(-1, shape[-1])
         if args.block_length == "auto":
-            low, high, center = _grouped_by_block_length(rows, _auto_block_lengths_rows(rows), args)
+            low, high, center = _grouped_by_block_length(rows, auto_block_lengths_rows(rows), args)
         else:
             length = args.block_length if args.plan is None else args.plan.block_length
             low, high, center = _rows_interval(rows, int(length), args, args.plan)

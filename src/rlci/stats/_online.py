@@ -23,7 +23,7 @@ import numpy.typing as npt
 from rlci._rng import as_seed_sequence
 from rlci._typing import FloatArray, IntArray, RNGLike
 from rlci._validation import check_int, show
-from rlci.stats._block_length import _auto_block_lengths_rows, paper_block_length
+from rlci.stats._block_length import auto_block_lengths_rows, paper_block_length
 from rlci.stats._core import MonteCarlo, interval_rows, normal_endpoints
 from rlci.stats._methods import ONLINE_METHODS
 from rlci.stats._plan import ResamplingPlan, draw_plan_unchecked
@@ -283,7 +283,7 @@ def block_lengths_for(rows: FloatArray, block_length: int | str | None) -> IntAr
     """The block length of each window (K, n) under the estimator's rule."""
     n = rows.shape[-1]
     if block_length == "auto":
-        return _auto_block_lengths_rows(rows)
+        return auto_block_lengths_rows(rows)
     length = paper_block_length(n) if block_length is None else int(block_length)
     return np.full(rows.shape[0], length, dtype=np.intp)
 
