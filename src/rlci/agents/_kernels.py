@@ -188,6 +188,7 @@ def learn_rows(
     """One Sarsa(lambda) step of the runs ``rows`` (n,) (the module docstring of
     :mod:`rlci.agents.sarsa`): the TD error from Q before the step, the traces of (s_t, a_t),
     theta <- theta + (alpha / T) delta z, the divergence check, then z <- gamma lambda_t z.
+    ``z``, ``position``, ``slots`` and ``used`` are the traces of :mod:`rlci.agents._traces`.
 
     Arrays of one entry per run (R, ...) are indexed by run; ``lam``, ``ucb`` and ``center``
     (n,) by position in ``rows`` (``ucb``/``center``: the interval confidence-tuned lambda

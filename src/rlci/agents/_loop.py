@@ -161,7 +161,8 @@ def run_steps(
     (R, L), their positions (R,)). ``coder``: the tile coder's constants
     (:meth:`rlci.features.TileCoder.kernel_args`). ``agent``: (policy code, policy params,
     policy uniforms (R, L), their position (1,), uniforms per step, lambda, learn settings,
-    weights, traces, listed, slots, used, diverged). ``book``: (episode, episode steps,
+    weights, and the traces' values (R, C), positions, slots (R, C) and used counts
+    (:mod:`rlci.agents._traces`), diverged). ``book``: (episode, episode steps,
     episode return, steps, returns, outcome codes (R, E), diverged episode, E, the code of
     "terminated"; "timeout" and "diverged" follow it). ``record``: (recorded episodes (E,),
     open (R,), opened episode (R,), lengths (R,), observations (R, C + 1, D), actions (R, C),
