@@ -40,6 +40,9 @@ _MAX_STEPS = 4096
 _ENV_BLOCK = 4096
 """Uniforms per sub-env drawn at a time for the env's dynamics (rows are refilled together
 once any runs short, each with less than half a block left, so that refills are rare)."""
+_IDLE_RESETS = 8
+"""For a task that draws only at resets: a sub-env's block covers this many times the
+resets of its run's episodes (a finished run's sub-env goes on resetting while it idles)."""
 
 
 class CompilableAgent(TrainableAgent, Protocol):
@@ -208,8 +211,9 @@ def train_compiled(
         obs.copy(), tiles, actions.astype(np.intp), np.zeros(n_runs, dtype=np.bool_),
         np.zeros(n_runs, dtype=np.int64),
     )  # fmt: skip
-    # a task that draws only at resets (PoleBalancing) needs few uniforms per episode
-    need = form.n_reset_uniforms * book.n_episodes
+    # A task that draws only at resets (PoleBalancing) needs few uniforms per episode; the
+    # sub-envs of finished runs keep stepping, and resetting, until the last run finishes.
+    need = form.n_reset_uniforms * book.n_episodes * _IDLE_RESETS
     block = _ENV_BLOCK if form.n_step_uniforms else max(1, min(_ENV_BLOCK, need))
     blocks = UniformBlocks(form.generators, block)
     uniforms = agent._uniforms
@@ -225,9 +229,9 @@ def train_compiled(
     assert not isinstance(agent.lam, ConfidenceLambda)  # can_compile refused it
     lam = float(agent.lam)
     report = on_episode is not None
+    bounds = bounds_args(estimator)
     while True:
         traces = values.traces
-        bounds = bounds_args(estimator)
         status = _loop.run_steps(
             (form.task_code, form.params, form.state, form.elapsed, form.autoreset,
              form.max_steps, blocks.buffer, blocks.position),
@@ -261,8 +265,10 @@ def train_compiled(
             assert estimator is not None
             pool = estimator._pool
             pool._grow(pool._n_slots + agent.n_runs * traces.slots.shape[1])
+            bounds = bounds_args(estimator)  # the pool's arrays are new
         elif status == _loop.EVENTS:
             _report(agent, book, codes, names, step[4], trajectories, on_episode)
+            bounds = bounds_args(estimator)  # as the callbacks left the estimator
     blocks.settle()
     _outcome_names(book, codes, names, np.ones(codes.shape, dtype=np.bool_))
     return trajectories.done

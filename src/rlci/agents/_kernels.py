@@ -21,7 +21,7 @@ import numpy as np
 
 from rlci._jit import compiled, pairwise_sum
 from rlci._typing import BoolArray, FloatArray, IntArray
-from rlci.agents._traces import Int32Array, decay_entry, make_room, visit, zero_trace
+from rlci.agents._traces import Int32Array, decayed_trace, make_room, visit, zero_trace
 from rlci.agents.policies import select_action
 
 __all__ = [
@@ -43,7 +43,7 @@ RECORD_NONE, RECORD_VISITS, RECORD_CHANGES = 0, 1, 2
 """Which changed weights :func:`learn_rows` lists for the interval estimators."""
 
 
-@compiled
+@compiled(inline="always")
 def _tile_sum(w: FloatArray, offset: int, tiles: IntArray) -> float:
     """sum(w[offset + tiles]) in numpy's pairwise order (:func:`rlci._jit.pairwise_sum`),
     unrolled over the 8 partial sums so that a step gathers nothing into a temporary array."""
@@ -88,7 +88,7 @@ def _tile_sum(w: FloatArray, offset: int, tiles: IntArray) -> float:
     return float(total)
 
 
-@compiled
+@compiled(inline="always")
 def q_row(w: FloatArray, base: int, d: int, tiles: IntArray, out: FloatArray) -> None:
     """Q(s, a) = sum of the weights of the T active tiles, for every action a, into ``out``."""
     for a in range(out.shape[0]):
@@ -136,7 +136,7 @@ def choose(
         actions[r] = select_action(code, params, row, u[r])
 
 
-@compiled
+@compiled(inline="always")
 def _td_error(
     q_t: FloatArray, a_t: int, r_tp1: float, discount_tp1: float, q_tp1: FloatArray, a_tp1: int
 ) -> float:
@@ -146,13 +146,16 @@ def _td_error(
     return float(r_tp1 + bootstrap - q_t[a_t])
 
 
-@compiled
+@compiled(inline="always")
 def _all_finite(values: FloatArray) -> bool:
-    """Whether every entry is finite."""
-    return bool(np.isfinite(values).all())
+    """Whether every entry is finite (a loop: no temporary array)."""
+    for value in values:  # noqa: SIM110
+        if not np.isfinite(value):
+            return False
+    return True
 
 
-@compiled
+@compiled(inline="always")
 def _listed_before(flat: IntArray, t: int) -> bool:
     """Whether flat[t] occurs in flat[:t] (a hashed tile coder can repeat an index)."""
     for earlier in range(t):  # noqa: SIM110 - a loop: no temporary array per tile
@@ -259,7 +262,11 @@ def learn_rows(
                         record[m, 2] = 1
                 record_values[m] = w[slot]
                 m += 1
-            decay_entry(r, j, slot, z_j * factor, cutoff, z, position, slots, sink)
+            z_tp1 = decayed_trace(z_j, factor, cutoff)
+            z[r, j] = z_tp1
+            if cutoff > 0.0 and z_tp1 == 0.0:  # dropped: the entry becomes a hole
+                position[slot] = 0
+                slots[r, j] = sink
         if ucb.shape[0]:
             ok = ok and np.isfinite(center[i]) and not (np.isnan(ucb[i]) or ucb[i] == -np.inf)
         newly[r] = not ok

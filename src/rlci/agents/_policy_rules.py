@@ -21,7 +21,7 @@ def rule_params(*values: float) -> FloatArray:
     return np.array(values or (0.0,), dtype=np.float64)
 
 
-@compiled
+@compiled(inline="always")
 def argmax_random_ties_row(values: FloatArray, u: FloatArray) -> int:
     """argmax of one run's values (A,), ties broken by the largest of the uniforms ``u``.
 
@@ -42,13 +42,13 @@ def argmax_random_ties_row(values: FloatArray, u: FloatArray) -> int:
     return choice
 
 
-@compiled
+@compiled(inline="always")
 def _greedy_rule(params: FloatArray, values: FloatArray, u: FloatArray) -> int:
     """Greedy (also the UCB policies, on their bounds)."""
     return argmax_random_ties_row(values, u)
 
 
-@compiled
+@compiled(inline="always")
 def _epsilon_greedy_rule(params: FloatArray, values: FloatArray, u: FloatArray) -> int:
     """u[0] < epsilon explores with the action of u[1]; else greedy with ties from u[2:]."""
     n_actions = values.shape[0]
@@ -57,7 +57,7 @@ def _epsilon_greedy_rule(params: FloatArray, values: FloatArray, u: FloatArray) 
     return argmax_random_ties_row(values, u[2:])
 
 
-@compiled
+@compiled(inline="always")
 def _softmax_rule(params: FloatArray, values: FloatArray, u: FloatArray) -> int:
     """Inverse-CDF sample of exp((q - max q) / tau), normalised (no overflow)."""
     n_actions = values.shape[0]
@@ -75,14 +75,14 @@ def _softmax_rule(params: FloatArray, values: FloatArray, u: FloatArray) -> int:
     return min(below, n_actions - 1)
 
 
-@compiled
+@compiled(inline="always")
 def _uniform_rule(params: FloatArray, values: FloatArray, u: FloatArray) -> int:
     """A uniformly random action from u[0]."""
     n_actions = values.shape[0]
     return min(int(u[0] * n_actions), n_actions - 1)
 
 
-@compiled
+@compiled(inline="always")
 def select_action(code: int, params: FloatArray, values: FloatArray, u: FloatArray) -> int:
     """The action of the policy of ``code`` given one run's values (A,) and uniforms (k,)."""
     if code == EPSILON_GREEDY:

@@ -81,7 +81,10 @@ class RunUniforms:
         a new block (its rest is dropped, the same for every run)."""
         if self._position + k > self._buffer.shape[1]:
             size = max(self._block, k)
-            self._buffer = np.stack([g.random(size) for g in self._generators])
+            buffer = np.empty((len(self._generators), size))
+            for g, row in zip(self._generators, buffer, strict=True):
+                g.random(out=row)
+            self._buffer = buffer
             self._position = 0
 
     @property

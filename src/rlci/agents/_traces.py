@@ -137,7 +137,7 @@ def make_room(
     return bool(2 * (longest + room) <= capacity)
 
 
-@compiled
+@compiled(inline="always")
 def visit(
     r: int,
     flat: IntArray,
@@ -170,7 +170,7 @@ def visit(
         values[r, j] = values[r, j] + 1.0 if accumulating else 1.0
 
 
-@compiled
+@compiled(inline="always")
 def _sorted_into(values: IntArray, out: IntArray) -> IntArray:
     """``values`` in ascending order, written to ``out``: an insertion sort, for the T
     entries of one step (no allocation, unlike ``np.sort``)."""
@@ -184,7 +184,7 @@ def _sorted_into(values: IntArray, out: IntArray) -> IntArray:
     return out
 
 
-@compiled
+@compiled(inline="always")
 def zero_trace(r: int, slot: int, values: FloatArray, position: Int32Array) -> None:
     """z_i <- 0 for weight ``slot`` of run ``r`` if it is traced (it stays listed until the
     decay drops it)."""
@@ -194,26 +194,15 @@ def zero_trace(r: int, slot: int, values: FloatArray, position: Int32Array) -> N
 
 
 @compiled
-def decay_entry(
-    r: int,
-    j: int,
-    slot: int,
-    decayed: float,
-    cutoff: float,
-    values: FloatArray,
-    position: Int32Array,
-    slots: IntArray,
-    sink: int,
-) -> None:
-    """Store the trace ``decayed`` = gamma lambda_t z of run ``r``'s list entry ``j`` (weight
-    ``slot``), dropped (0, unlisted, the entry freed) below ``cutoff``.
+def decayed_trace(z: float, factor: float, cutoff: float) -> float:
+    """gamma lambda_t z, or 0 below ``cutoff`` (the trace is then dropped: its entry freed).
 
     As :func:`rlci.agents.rules.decay_traces`; traces of binary features are >= 0, so the
-    dropped ones are exactly those that became 0 (none are dropped when ``cutoff`` is 0).
+    dropped ones are exactly those that become 0 (none are dropped when ``cutoff`` is 0).
+    A scalar rule: the pass over a run's list writes the entry itself, because a helper
+    taking the list's arrays would count references to them on every entry.
     """
+    decayed = z * factor
     if cutoff > 0.0 and abs(decayed) < cutoff:
-        decayed = 0.0
-    values[r, j] = decayed
-    if cutoff > 0.0 and decayed == 0.0:
-        position[slot] = 0
-        slots[r, j] = sink
+        return 0.0
+    return decayed

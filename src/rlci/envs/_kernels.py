@@ -69,7 +69,7 @@ OBS_DIM = (2, 2, 4)
 # ----------------------------------------------------------------------------- dispatch
 
 
-@compiled
+@compiled(inline="always")
 def reset_row(
     code: int, params: FloatArray, state: FloatArray, row: int, u: Any, restarted: bool
 ) -> None:
@@ -86,7 +86,7 @@ def reset_row(
         _pole_balancing_reset(params, state, row, u)
 
 
-@compiled
+@compiled(inline="always")
 def step_row(
     code: int, params: FloatArray, state: FloatArray, row: int, action: int, u: Any
 ) -> tuple[float, bool]:
@@ -98,7 +98,7 @@ def step_row(
     return _pole_balancing_step(params, state, row, action)
 
 
-@compiled
+@compiled(inline="always")
 def observe_row(code: int, params: FloatArray, state: FloatArray, row: int, out: Any) -> None:
     """Write copy ``row``'s observation (OBS_DIM[code] floats) to ``out``."""
     if code == POLE_BALANCING:
@@ -109,7 +109,7 @@ def observe_row(code: int, params: FloatArray, state: FloatArray, row: int, out:
         out[1] = state[row, Y]
 
 
-@compiled
+@compiled(inline="always")
 def outcome_row(code: int, params: FloatArray, state: FloatArray, row: int) -> int:
     """What info says of copy ``row`` now: -1 for nothing, else an index into outcome names.
 

@@ -28,14 +28,14 @@ OLD_X, OLD_Y, NEW_X, NEW_Y, GOAL_RADIUS = 10, 11, 12, 13, 14
 MG_STEP_REWARD, GOAL_REWARD, OLD_GOAL_REWARD, MOVE_AFTER = 15, 16, 17, 18
 
 
-@compiled
+@compiled(inline="always")
 def _clip(value: float, low: float, high: float) -> float:
     """``np.clip`` of one float: ``min(max(value, low), high)``, with numpy's comparisons."""
     v = value if value > low else low
     return v if v < high else high
 
 
-@compiled
+@compiled(inline="always")
 def move(
     x: float,
     y: float,
@@ -72,7 +72,7 @@ def move(
     return _clip(x + dx, low_x, high_x), _clip(y + dy, low_y, high_y)
 
 
-@compiled
+@compiled(inline="always")
 def _in_disc(x: float, y: float, cx: float, cy: float, radius: float) -> bool:
     """Whether (x, y) lies in the disc: ``(x - cx)^2 + (y - cy)^2 <= radius^2``."""
     ox = x - cx
@@ -80,7 +80,7 @@ def _in_disc(x: float, y: float, cx: float, cy: float, radius: float) -> bool:
     return ox * ox + oy * oy <= radius * radius
 
 
-@compiled
+@compiled(inline="always")
 def _navigation_move(params: FloatArray, state: FloatArray, row: int, action: int, u: Any) -> None:
     """Move copy ``row`` by ``action`` with the noise of ``u[0:3]``, in place."""
     x, y = move(
@@ -92,7 +92,7 @@ def _navigation_move(params: FloatArray, state: FloatArray, row: int, action: in
     state[row, Y] = y
 
 
-@compiled
+@compiled(inline="always")
 def _navigation_reset(params: FloatArray, state: FloatArray, row: int, u: Any) -> None:
     """Copy ``row`` at the start plus jitter ``start_noise * (2 u - 1)`` (clipped); no goal."""
     noise = params[START_NOISE]
@@ -103,7 +103,7 @@ def _navigation_reset(params: FloatArray, state: FloatArray, row: int, u: Any) -
     state[row, GOAL] = 0.0
 
 
-@compiled
+@compiled(inline="always")
 def _flashing_goal_step(
     params: FloatArray, state: FloatArray, row: int, action: int, u: Any
 ) -> tuple[float, bool]:
@@ -128,7 +128,7 @@ def _flashing_goal_step(
     return params[FG_STEP_REWARD], False
 
 
-@compiled
+@compiled(inline="always")
 def _moving_goal_reset(
     params: FloatArray, state: FloatArray, row: int, u: Any, restarted: bool
 ) -> None:
@@ -139,7 +139,7 @@ def _moving_goal_reset(
     _navigation_reset(params, state, row, u)
 
 
-@compiled
+@compiled(inline="always")
 def _moving_goal_step(
     params: FloatArray, state: FloatArray, row: int, action: int, u: Any
 ) -> tuple[float, bool]:

@@ -19,7 +19,7 @@ GRAVITY, CART_MASS, POLE_MASS, HALF_LENGTH, FORCE, TAU = 0, 1, 2, 3, 4, 5
 X_THRESHOLD, THETA_THRESHOLD, PB_START_NOISE = 6, 7, 8
 
 
-@compiled
+@compiled(inline="always")
 def cart_pole_euler(
     params: FloatArray, x: float, x_dot: float, theta: float, theta_dot: float, push: float
 ) -> tuple[float, float, float, float]:
@@ -54,7 +54,7 @@ def cart_pole_euler(
     )
 
 
-@compiled
+@compiled(inline="always")
 def _pole_failed(params: FloatArray, state: FloatArray, row: int) -> bool:
     """The cart left the track (|x| > x_threshold) or the pole fell (|theta| > limit)."""
     off_track: bool = abs(state[row, 0]) > params[X_THRESHOLD]
@@ -62,7 +62,7 @@ def _pole_failed(params: FloatArray, state: FloatArray, row: int) -> bool:
     return off_track or fallen
 
 
-@compiled
+@compiled(inline="always")
 def _pole_balancing_step(
     params: FloatArray, state: FloatArray, row: int, action: int
 ) -> tuple[float, bool]:
@@ -78,7 +78,7 @@ def _pole_balancing_step(
     return 1.0, _pole_failed(params, state, row)
 
 
-@compiled
+@compiled(inline="always")
 def _pole_balancing_reset(params: FloatArray, state: FloatArray, row: int, u: Any) -> None:
     """At rest at the origin plus ``start_noise * (2 u - 1)`` per component.
 
