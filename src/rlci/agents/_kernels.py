@@ -44,62 +44,65 @@ RECORD_NONE, RECORD_VISITS, RECORD_CHANGES = 0, 1, 2
 
 
 @compiled(inline="always")
-def _tile_sum(w: FloatArray, offset: int, tiles: IntArray) -> float:
-    """sum(w[offset + tiles]) in numpy's pairwise order (:func:`rlci._jit.pairwise_sum`),
-    unrolled over the 8 partial sums so that a step gathers nothing into a temporary array."""
-    n = tiles.shape[0]
+def _tile_sum(w: FloatArray, offset: int, tiles: IntArray, r: int) -> float:
+    """sum(w[offset + tiles[r]]) in numpy's pairwise order (:func:`rlci._jit.pairwise_sum`),
+    unrolled over the 8 partial sums so that a step gathers nothing into a temporary array.
+    ``tiles`` (R, T) is indexed by run, not sliced: a row view would count a reference."""
+    n = tiles.shape[1]
     if n < 8:
         total = 0.0
         for t in range(n):
-            total += w[offset + tiles[t]]
+            total += w[offset + tiles[r, t]]
         return float(total)
     if n > 128:
         gathered = np.empty(n)
         for t in range(n):
-            gathered[t] = w[offset + tiles[t]]
+            gathered[t] = w[offset + tiles[r, t]]
         return pairwise_sum(gathered, 0, n)
     r0, r1, r2, r3 = (
-        w[offset + tiles[0]],
-        w[offset + tiles[1]],
-        w[offset + tiles[2]],
-        w[offset + tiles[3]],
+        w[offset + tiles[r, 0]],
+        w[offset + tiles[r, 1]],
+        w[offset + tiles[r, 2]],
+        w[offset + tiles[r, 3]],
     )
     r4, r5, r6, r7 = (
-        w[offset + tiles[4]],
-        w[offset + tiles[5]],
-        w[offset + tiles[6]],
-        w[offset + tiles[7]],
+        w[offset + tiles[r, 4]],
+        w[offset + tiles[r, 5]],
+        w[offset + tiles[r, 6]],
+        w[offset + tiles[r, 7]],
     )
     i = 8
     while i < n - n % 8:
-        r0 += w[offset + tiles[i]]
-        r1 += w[offset + tiles[i + 1]]
-        r2 += w[offset + tiles[i + 2]]
-        r3 += w[offset + tiles[i + 3]]
-        r4 += w[offset + tiles[i + 4]]
-        r5 += w[offset + tiles[i + 5]]
-        r6 += w[offset + tiles[i + 6]]
-        r7 += w[offset + tiles[i + 7]]
+        r0 += w[offset + tiles[r, i]]
+        r1 += w[offset + tiles[r, i + 1]]
+        r2 += w[offset + tiles[r, i + 2]]
+        r3 += w[offset + tiles[r, i + 3]]
+        r4 += w[offset + tiles[r, i + 4]]
+        r5 += w[offset + tiles[r, i + 5]]
+        r6 += w[offset + tiles[r, i + 6]]
+        r7 += w[offset + tiles[r, i + 7]]
         i += 8
     total = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
     while i < n:
-        total += w[offset + tiles[i]]
+        total += w[offset + tiles[r, i]]
         i += 1
     return float(total)
 
 
 @compiled(inline="always")
-def q_row(w: FloatArray, base: int, d: int, tiles: IntArray, out: FloatArray) -> None:
-    """Q(s, a) = sum of the weights of the T active tiles, for every action a, into ``out``."""
+def q_row(w: FloatArray, base: int, d: int, tiles: IntArray, r: int, out: FloatArray) -> None:
+    """Q(s, a) = sum of the weights of run ``r``'s T active tiles (``tiles`` (R, T)), for
+    every action a, into ``out`` (A,)."""
     for a in range(out.shape[0]):
-        out[a] = _tile_sum(w, base + a * d, tiles)
+        out[a] = _tile_sum(w, base + a * d, tiles, r)
 
 
 @compiled
 def q_rows(w: FloatArray, n_weights: int, d: int, tiles: IntArray, out: FloatArray) -> None:
     """Q (R, A) of every run from its tiles (R, T); run r's weights start at r * n_weights."""
     for r in range(out.shape[0]):
-        q_row(w, r * n_weights, d, tiles[r], out[r])
+        for a in range(out.shape[1]):
+            out[r, a] = _tile_sum(w, r * n_weights + a * d, tiles, r)
 
 
 @compiled
@@ -125,7 +128,8 @@ def choose(
     for r in range(values.shape[0]):
         newly[r] = False
         if checked[r]:
-            for value in values[r]:
+            for a in range(values.shape[1]):
+                value = values[r, a]
                 broken = np.isnan(value) or value == -np.inf
                 if broken or (not on_bounds and not np.isfinite(value)):
                     newly[r] = True
@@ -228,11 +232,12 @@ def learn_rows(
     for i in range(rows.shape[0]):
         r = rows[i]
         base = r * n_weights
-        q_row(w, base, d, tiles_t[r], q_t)
+        q_row(w, base, d, tiles_t, r, q_t)
         if q_known.shape[0]:
-            q_tp1[:] = q_known[r]
+            for a in range(n_actions):
+                q_tp1[a] = q_known[r, a]
         else:
-            q_row(w, base, d, tiles_tp1[r], q_tp1)
+            q_row(w, base, d, tiles_tp1, r, q_tp1)
         discount = 0.0 if terminated[r] else gamma
         delta = _td_error(q_t, a_t[r], r_tp1[r], discount, q_tp1, a_tp1[r])
         for t in range(n_tiles):
