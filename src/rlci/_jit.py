@@ -126,7 +126,12 @@ def compiled(function: None = None, /, **options: Any) -> Callable[[F], F]: ...
 
 def compiled(function: F | None = None, /, **options: Any) -> F | Callable[[F], F]:
     """``numba.njit(cache=True, **options)(function)``, or without the cache where none can be
-    written; with options only, the decorator (``@compiled(error_model="numpy")``)."""
+    written; with options only, the decorator (``@compiled(error_model="numpy")``).
+
+    The small helpers a step calls per run or per trace are ``@compiled(inline="always")``:
+    a call into a separately compiled function counts a reference to each of its array
+    arguments on entry and on exit (atomic operations, not removed when LLVM inlines the
+    call), which in an inner loop costs more than the helper's own arithmetic."""
     if function is None:
         return lambda f: compiled(f, **options)
     try:

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 import rlci.envs  # noqa: F401 - registers the tasks
+from rlci._rng import UniformBlocks
 from rlci.agents import (
     BootstrapUCB,
     EpsilonGreedy,
@@ -118,18 +119,34 @@ def test_compiled_loop_equals_the_python_loop(case: str, monkeypatch: pytest.Mon
         assert fast.diverged.any()
 
 
-def test_compiled_loop_leaves_the_env_where_the_python_loop_does() -> None:
-    """After training, the env continues identically (its Generators were settled)."""
+@pytest.mark.parametrize(
+    ("env_id", "refilled"), [("rlci/FlashingGoal-v0", False), ("rlci/PoleBalancing-v0", True)]
+)
+def test_compiled_loop_leaves_the_env_where_the_python_loop_does(
+    env_id: str, refilled: bool, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """After training, the env continues identically (its Generators were settled): a
+    task drawing at every step, and one drawing only at resets, whose small block is
+    refilled while the sub-envs of finished runs idle."""
+    if refilled:  # blocks sized to the episodes alone: the idling sub-envs exhaust them
+        monkeypatch.setattr(_compiled_train, "_IDLE_RESETS", 1)
+    refills = []
+    refill = UniformBlocks.refill
+    monkeypatch.setattr(
+        UniformBlocks, "refill", lambda self, *a: refills.append(1) or refill(self, *a)
+    )
     envs = []
     for compiled in (True, False):
-        env = gym.make_vec(
-            "rlci/FlashingGoal-v0", num_envs=3, vectorization_mode="vector_entry_point"
-        )
+        env = gym.make_vec(env_id, num_envs=3, vectorization_mode="vector_entry_point")
         agent = SarsaLambda.for_env(env, policy=EpsilonGreedy(0.3), seed=1)
-        train(agent, env if compiled else gym.vector.VectorWrapper(env), 3)
+        result = train(agent, env if compiled else gym.vector.VectorWrapper(env), 12)
         envs.append(env)
-    actions = np.array([0, 1, 2])
-    for _ in range(50):
+    assert len(set(result.steps.sum(axis=1))) > 1  # some runs idled while others ran
+    assert (len(refills) > 1) == refilled  # the first block, then any refill
+    for g, h in zip(envs[0].sub_env_rngs, envs[1].sub_env_rngs, strict=True):
+        assert g.bit_generator.state == h.bit_generator.state
+    actions = np.array([0, 1, 1]) % envs[0].single_action_space.n
+    for _ in range(300):
         a, b = envs[0].step(actions), envs[1].step(actions)
         np.testing.assert_array_equal(a[0], b[0])
         np.testing.assert_array_equal(a[1], b[1])
