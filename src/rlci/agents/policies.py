@@ -24,8 +24,8 @@ Adding a policy:
    ``step_cost`` (its relative cost per step, for ordering experiment jobs), and the
    methods ``uniforms_per_step(n_actions)`` and ``kernel_params()`` (its parameters as the
    float64 vector its rule reads); here, or in :mod:`rlci.agents._ucb` for a UCB policy;
-2. its rule, ``@compiled def _name_rule(params, values, u) -> int`` (:mod:`rlci._jit`), and
-   one branch ``if code == NAME`` in :func:`select_action`
+2. its rule, ``@compiled(inline="always") def _name_rule(params, values, u) -> int``
+   (:mod:`rlci._jit`), and one branch ``if code == NAME`` in :func:`select_action`
    (:mod:`rlci.agents._policy_rules`);
 3. the class in :data:`POLICY_CLASSES`, which the agent, its file format and the
    experiments read (a setting's ``policy`` is the class's ``name``, its parameters the
