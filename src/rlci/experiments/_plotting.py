@@ -12,23 +12,26 @@ from typing import Any
 import numpy as np
 
 POLICY_COLOURS = {
-    "greedy": "#8c564b",
-    "epsilon_greedy": "#e377c2",
-    "softmax": "#9467bd",
-    "optimistic": "#ff7f0e",
-    "normal_ucb": "#2ca02c",
-    "bootstrap_ucb": "#1f77b4",
-    "normal_ucb_restart": "#17becf",
-    "bootstrap_ucb_restart": "#d62728",
+    "greedy": "#CC79A7",
+    "epsilon_greedy": "#CC79A7",
+    "softmax": "#56B4E9",
+    "optimistic": "#E69F00",
+    "normal_ucb": "#009E73",
+    "bootstrap_ucb": "#0072B2",
+    "normal_ucb_restart": "#F0E442",
+    "bootstrap_ucb_restart": "#D55E00",
     "fixed": "#555555",
-    "bootstrap": "#1f77b4",
-    "normal": "#2ca02c",
-    "control": "#8c564b",
-    "bootstrap_value": "#6baed6",
-    "normal_value": "#98df8a",
+    "bootstrap": "#0072B2",
+    "normal": "#009E73",
+    "control": "#D55E00",
+    "bootstrap_value": "#56B4E9",
+    "normal_value": "#E69F00",
 }
-"""Colour of each policy (and lambda rule); bootstrap is blue in every figure, and no
-policy is grey (grey is the colour of reference lines)."""
+"""Colour of each policy (and lambda rule), from Okabe and Ito's palette (2008), which stays
+distinguishable under the common colour-vision deficiencies (:mod:`rlci.plotting` uses the
+same); bootstrap is blue in every figure, and no policy is grey (grey is the colour of
+reference lines). A colour repeats only between names that no experiment draws together
+(greedy and ε-greedy, for example)."""
 
 POLICY_STYLES = {
     "greedy": ":",
