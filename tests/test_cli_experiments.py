@@ -168,7 +168,11 @@ def test_report_takes_an_own_experiment_by_module_name(tmp_path, capsys, monkeyp
     assert "'walks' that rlci does not register" in _error_line(capsys)
     assert main(["report", "--out", str(tmp_path), "--experiment", "my_walks:WALKS"]) == 0
     assert "(1 sections, 1 figures)" in capsys.readouterr().out
-    assert "## Reference: random-walk exit times" in (tmp_path / "report.md").read_text()
+    text = (tmp_path / "report.md").read_text()
+    assert "## Reference: random-walk exit times" in text
+    # one's own experiment alone is not a reproduction of the paper
+    assert text.startswith("# rlci report\n\nExperiments `walks`, analysed with rlci")
+    assert "White & White" not in text.split("\n## ")[0]
 
 
 def test_an_own_experiment_gets_a_section_per_configuration(tmp_path, capsys, monkeypatch):

@@ -49,6 +49,7 @@ from rlci.experiments._report_sections import (
     section_name,
 )
 from rlci.experiments.experiment import Experiment
+from rlci.experiments.registry import EXPERIMENTS
 from rlci.experiments.store import ResultsStore, db_path
 from rlci.experiments.types import ExperimentData, Section
 
@@ -208,6 +209,30 @@ def _overview(items: list[Analysed], wall_seconds: float, known: Mapping[str, Ex
     return "\n".join(rows)
 
 
+def _preamble(items: Sequence[Analysed], known: Mapping[str, Experiment], out: Path) -> list[str]:
+    """The report's title and what it is: a reproduction of the paper when it analyses one
+    of the registered experiments, else a report of one's own experiments."""
+    sources = (
+        f"Every number comes from `{db_path(out).name}`; every interval is a 95% interval "
+        "across independent runs (Student-t for means, Wilson for fractions). Verdicts are "
+        "computed from the numbers by the rule printed with them."
+    )
+    names = sorted({item.data.experiment for item in items})
+    if names and all(known[name] is not EXPERIMENTS.get(name) for name in names):
+        listed = ", ".join(f"`{name}`" for name in names)
+        return [
+            "# rlci report",
+            "",
+            f"Experiments {listed}, analysed with rlci {__version__}. {sources}",
+        ]
+    return [
+        "# rlci reproduction report",
+        "",
+        "White & White, *Interval Estimation for Reinforcement-Learning Algorithms in "
+        f"Continuous-State Domains*, section 6, reproduced with rlci {__version__}. {sources}",
+    ]
+
+
 def _summary(items: list[Analysed], out: Path, wall_seconds: float) -> dict[str, Any]:
     """``summary.json``: the latest configurations' numbers flat, the others under
     ``configs``."""
@@ -279,18 +304,7 @@ def write_report(
             f"config must name configurations in {str(out)!r}; got {list(configs)!r}"
         )
     summary = _summary(items, out, wall_seconds)
-    text = [
-        "# rlci reproduction report",
-        "",
-        "White & White, *Interval Estimation for Reinforcement-Learning Algorithms in "
-        "Continuous-State Domains*, section 6, reproduced with rlci "
-        f"{__version__}. Every number comes from `{db_path(out).name}`; every interval "
-        "is a 95% interval across independent runs (Student-t for means, Wilson for "
-        "fractions). Verdicts are computed from the numbers by the rule printed with them.",
-        "",
-        _overview(items, wall_seconds, known),
-        "",
-    ]
+    text = [*_preamble(items, known, out), "", _overview(items, wall_seconds, known), ""]
     text += [_section_markdown(item, known[item.data.experiment]) for item in items]
     report_path = out / REPORT_NAME
     write_text_atomically(report_path, "\n".join(text))
